@@ -1,0 +1,12 @@
+"""reflow: a real-time, mass-conserving fluid simulator on the GPU.
+
+An SPH-inspired fluid on a grid of cells, one particle a cell, advanced by two
+GLSL compute passes: forces, then reintegration tracking.
+"""
+
+from .gpu import GLUnavailableError
+from .sim import Emitter, Params, Simulation
+
+__version__ = "0.1.0"
+
+__all__ = ["Emitter", "GLUnavailableError", "Params", "Simulation", "__version__"]

@@ -1,0 +1,148 @@
+"""One headless OpenGL >= 4.3 core context through EGL, shared by the process.
+
+Where several EGL devices exist a hardware GPU is preferred over a software
+rasteriser (Mesa's llvmpipe); ``REFLOW_DEVICE=<index>`` picks one explicitly.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import sys
+
+import moderngl
+
+REQUIRED_GL = 430
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "swiftshader", "lavapipe")
+_MAX_DEVICES = 16
+_context: moderngl.Context | None = None
+
+
+class GLUnavailableError(RuntimeError):
+    """No OpenGL 4.3 context could be created."""
+
+
+def _help() -> str:
+    if sys.platform == "darwin":
+        return (
+            "macOS stops at OpenGL 4.1 and has no EGL, and reflow's physics needs compute shaders "
+            "(OpenGL 4.3). Run reflow on Linux or Windows, or in a Linux virtual machine or container "
+            "with Mesa (software rendering)."
+        )
+    return (
+        "reflow needs OpenGL 4.3 (compute shaders) through EGL. On Debian/Ubuntu without a GPU, "
+        "install Mesa's software renderer: apt-get install libegl1 libgl1-mesa-dri. With an NVIDIA "
+        "GPU, install its driver's EGL library (libnvidia-egl). REFLOW_DEVICE=<index> chooses an "
+        "EGL device."
+    )
+
+
+def is_software(renderer: str) -> bool:
+    return any(name in renderer.lower() for name in SOFTWARE_RENDERERS)
+
+
+def _create(device_index: int) -> moderngl.Context:
+    return moderngl.create_context(standalone=True, backend="egl", require=REQUIRED_GL, device_index=device_index)
+
+
+def create_context(device: int | None = None) -> moderngl.Context:
+    """A new context on EGL device ``device``, or on the best device when ``None``."""
+    if device is None and os.environ.get("REFLOW_DEVICE", "").strip():
+        value = os.environ["REFLOW_DEVICE"].strip()
+        if not value.isdigit():
+            raise ValueError(f"REFLOW_DEVICE = {value!r} is not allowed: expected an EGL device index (0, 1, ...)")
+        device = int(value)
+    try:
+        if device is not None:
+            return _create(device)
+        fallback = None
+        for index in range(_MAX_DEVICES):
+            try:
+                ctx = _create(index)
+            except Exception:
+                if index == 0:
+                    raise
+                break
+            if not is_software(ctx.info["GL_RENDERER"]):
+                if fallback is not None:
+                    fallback.release()
+                return ctx
+            if fallback is None:
+                fallback = ctx
+            else:
+                ctx.release()
+        return fallback
+    except Exception as error:  # moderngl raises plain Exceptions for every EGL/GL failure
+        where = f"EGL device {device}" if device is not None else "any EGL device"
+        raise GLUnavailableError(f"could not create an OpenGL 4.3 context on {where}: {error}. {_help()}") from error
+
+
+def get_context() -> moderngl.Context:
+    """The process-wide context, created on first use."""
+    global _context
+    if _context is None:
+        _context = create_context()
+    return _context
+
+
+# GL_NVX_gpu_memory_info and GL_ATI_meminfo report kilobytes.
+_GPU_MEMORY_TOTAL_NVX = 0x9048
+_GPU_MEMORY_AVAILABLE_NVX = 0x9049
+_VBO_FREE_MEMORY_ATI = 0x87FB
+
+
+def _get_integers(pname: int, count: int) -> list[int] | None:
+    for name in ("OpenGL", "GL"):
+        path = ctypes.util.find_library(name)
+        if path is None:
+            continue
+        try:
+            get = ctypes.CDLL(path).glGetIntegerv
+        except (OSError, AttributeError):
+            continue
+        values = (ctypes.c_int * count)()
+        get(ctypes.c_uint(pname), values)
+        return list(values)
+    return None
+
+
+def _memory(ctx: moderngl.Context) -> tuple[int, str]:
+    """(bytes of memory available to the GPU, where the figure comes from)."""
+    extensions = ctx.extensions
+    if "GL_NVX_gpu_memory_info" in extensions:
+        values = _get_integers(_GPU_MEMORY_AVAILABLE_NVX, 1)
+        if values and values[0] > 0:
+            return values[0] * 1024, "GL_NVX_gpu_memory_info (available)"
+    if "GL_ATI_meminfo" in extensions:
+        values = _get_integers(_VBO_FREE_MEMORY_ATI, 4)
+        if values and values[0] > 0:
+            return values[0] * 1024, "GL_ATI_meminfo (free)"
+    if is_software(ctx.info["GL_RENDERER"]):
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"), "system memory (software renderer)"
+    return 0, "not reported by the driver"
+
+
+def device_info(ctx: moderngl.Context | None = None) -> dict:
+    """Renderer, vendor, version, software or not, memory and the largest square grid that fits."""
+    from ..sim.simulation import BYTES_PER_CELL, LARGEST_BUFFER_ELEMENT
+
+    ctx = ctx or get_context()
+    memory, source = _memory(ctx)
+    max_block = int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
+    cells = max_block // LARGEST_BUFFER_ELEMENT
+    if memory:
+        cells = min(cells, memory // BYTES_PER_CELL)
+    side = int(cells**0.5)
+    return {
+        "renderer": ctx.info["GL_RENDERER"],
+        "vendor": ctx.info["GL_VENDOR"],
+        "version": ctx.info["GL_VERSION"],
+        "software": is_software(ctx.info["GL_RENDERER"]),
+        "memory_bytes": memory,
+        "memory_source": source,
+        "max_storage_block_bytes": max_block,
+        "bytes_per_cell": BYTES_PER_CELL,
+        "largest_grid": (side, side),
+        "largest_cells": int(cells),
+    }

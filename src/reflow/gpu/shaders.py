@@ -1,0 +1,52 @@
+"""Loading the ``.glsl`` files of ``reflow/shaders``: ``#include`` and ``#define`` injection.
+
+Programs are compiled once per (context, file, defines) and cached: never inside
+the step loop.
+"""
+
+from __future__ import annotations
+
+import re
+from importlib import resources
+
+import moderngl
+
+GLSL_VERSION = "#version 430 core"
+_INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
+_cache: dict[tuple, moderngl.ComputeShader] = {}
+
+
+def _read(name: str) -> str:
+    return resources.files("reflow").joinpath("shaders", name).read_text(encoding="utf-8")
+
+
+def load_source(name: str, defines: dict[str, object] | None = None) -> str:
+    """The full source of shader ``name``: version line, defines, then the file with its
+    includes expanded (each include once)."""
+    seen: set[str] = set()
+
+    def expand(file: str) -> str:
+        if file in seen:
+            return ""
+        seen.add(file)
+        text = _read(file)
+        return _INCLUDE.sub(lambda m: expand(m.group(1)), text)
+
+    header = [GLSL_VERSION]
+    for key, value in (defines or {}).items():
+        header.append(f"#define {key} {value}")
+    return "\n".join(header) + "\n" + expand(name)
+
+
+def compute_program(ctx: moderngl.Context, name: str, defines: dict[str, object] | None = None) -> moderngl.ComputeShader:
+    """The compiled compute shader ``name`` with ``defines``."""
+    key = (id(ctx), name, tuple(sorted((defines or {}).items())))
+    program = _cache.get(key)
+    if program is None:
+        source = load_source(name, defines)
+        try:
+            program = ctx.compute_shader(source)
+        except Exception as error:
+            raise RuntimeError(f"shader {name} failed to compile on {ctx.info['GL_RENDERER']}:\n{error}") from error
+        _cache[key] = program
+    return program

@@ -1,0 +1,44 @@
+// SPH kernels and pair terms: twins of the functions of the same names in
+// reflow/sim/reference.py.
+
+const float PI = 3.14159265358979;
+
+// Wendland C2 kernel in 2D with support h: 7/(pi h^2) (1-q)^4 (1+4q).
+float kernel_w(float dist, float h) {
+    float q = min(dist / h, 1.0);
+    float t = 1.0 - q;
+    return 7.0 / (PI * h * h) * (t * t) * (t * t) * (1.0 + 4.0 * q);
+}
+
+// dW/dr of kernel_w (<= 0).
+float kernel_dw(float dist, float h) {
+    float q = min(dist / h, 1.0);
+    float t = 1.0 - q;
+    return 7.0 / (PI * h * h) * (-20.0 * q * t * t * t) / h;
+}
+
+uniform float rest_density;
+uniform float stiffness;
+uniform float exponent;
+
+// Tait k((rho/rho0)^lambda - 1) or Moroz k rho (rho/rho0 - 1).
+float equation_of_state(float rho) {
+    float ratio = min(rho / rest_density, MAX_DENSITY_RATIO);
+#if EQUATION_OF_STATE_TAIT
+    return stiffness * (pow(ratio, exponent) - 1.0);
+#else
+    return stiffness * rho * (ratio - 1.0);
+#endif
+}
+
+// Symmetric pressure acceleration of one pair: -m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W.
+vec2 pressure_term(float p_i, float rho_i, float p_j, float rho_j, float m_j, vec2 grad) {
+    return -(m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j))) * grad;
+}
+
+// Morris's viscosity of one pair: nu m_j (1/rho_i + 1/rho_j) (x.gradW)/(r^2+eta^2) v_ij.
+vec2 viscosity_term(float nu, float rho_i, float rho_j, float m_j, vec2 x_ij, vec2 grad, vec2 v_ij, float h) {
+    float weight = nu * m_j * (1.0 / rho_i + 1.0 / rho_j) * dot(x_ij, grad)
+                 / (dot(x_ij, x_ij) + VISCOSITY_SOFTENING * h * h);
+    return weight * v_ij;
+}

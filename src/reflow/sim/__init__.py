@@ -1,0 +1,6 @@
+"""The simulation: parameters, the GPU state and step, and the numpy reference."""
+
+from .params import Params
+from .simulation import Emitter, Simulation, UnknownParameterError
+
+__all__ = ["Emitter", "Params", "Simulation", "UnknownParameterError"]

@@ -1,0 +1,182 @@
+"""Simulation parameters: one validated dataclass.
+
+Units are the grid's: lengths in cells, time in the unit that one step of
+``dt`` advances, so velocities are cells per unit time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+#: Distance, in cells, that every moved box keeps from a wall and from the edge
+#: of the stencil, so that float rounding of ``offset + dt * velocity`` can never
+#: put a sliver of mass where no receiver looks.
+SAFETY_MARGIN = 1e-4
+
+DENSITY_ESTIMATORS = ("kernel", "cell")
+EQUATIONS_OF_STATE = ("tait", "moroz")
+STENCIL_RADII = (1, 2)
+
+MIN_DIFFUSION_RADIUS = 0.01
+MAX_DIFFUSION_RADIUS = 0.49
+MAX_STIFFNESS = 1e6
+MAX_EXPONENT = 10.0
+MAX_MAGNITUDE = 1e6  # bound on gravity, densities and speeds: beyond it float32 physics is meaningless
+
+
+def _fail(name: str, value, allowed: str) -> ValueError:
+    return ValueError(f"{name} = {value!r} is not allowed: {allowed}")
+
+
+def _number(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
+        raise _fail(name, value, "expected a real number")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise _fail(name, value, "expected a real number") from None
+    if not math.isfinite(number):
+        raise _fail(name, value, "expected a finite number")
+    return number
+
+
+def _in_range(name: str, value, low: float, high: float, *, low_open: bool = False) -> float:
+    number = _number(name, value)
+    below = number <= low if low_open else number < low
+    if below or number > high:
+        bracket = "(" if low_open else "["
+        raise _fail(name, value, f"must lie in {bracket}{low:g}, {high:g}]")
+    return number
+
+
+def _choice(name: str, value, choices) -> str:
+    if value not in choices:
+        raise _fail(name, value, "choose one of " + ", ".join(repr(c) for c in choices))
+    return value
+
+
+def _vector(name: str, value, dim: int, bound: float) -> tuple[float, ...]:
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise _fail(name, value, f"expected {dim} numbers (x, y)") from None
+    if len(items) != dim:
+        raise _fail(name, value, f"expected {dim} numbers (x, y)")
+    return tuple(_in_range(f"{name}[{i}]", v, -bound, bound) for i, v in enumerate(items))
+
+
+@dataclass(frozen=True)
+class Params:
+    """Physical and numerical parameters of a simulation.
+
+    dt:
+        Time advanced by one step.
+    diffusion_radius:
+        Half-width ``r`` of the box over which reintegration spreads a
+        particle's mass, in cells. At most 0.49 so that a box beside a wall
+        fits inside its own cell.
+    stencil_radius:
+        ``R``: each cell gathers from the (2R+1)^2 cells around it (1 or 2).
+    kernel_radius:
+        Support ``h`` of the SPH kernel (Wendland C2), in cells.
+        ``None`` means ``stencil_radius + 0.5``.
+    rest_density:
+        ``rho0``: the density at which pressure vanishes (mass per cell).
+    stiffness:
+        ``k`` of the equation of state.
+    exponent:
+        ``lambda`` of the Tait equation (unused by ``"moroz"``).
+    viscosity:
+        Kinematic viscosity ``nu`` (cells^2 per unit time), Morris's
+        Laplacian form. Explicit, so ``viscosity * dt <= kernel_radius^2 / 8``.
+    gravity:
+        Acceleration ``(gx, gy)``; ``(0, -g)`` points down.
+    density_estimator:
+        ``"kernel"``: SPH sum ``sum_j m_j W(|x_i - x_j|, h)``;
+        ``"cell"``: the cell's own mass, as in Moroz's and the thesis's shaders.
+    equation_of_state:
+        ``"tait"``: ``k((rho/rho0)^lambda - 1)``;
+        ``"moroz"``: ``k rho (rho/rho0 - 1)``.
+    max_speed:
+        Per-component speed clamp. ``None`` means the largest speed the
+        invariant ``dt * max_speed + diffusion_radius <= stencil_radius``
+        allows, which is what makes mass conservation exact.
+    """
+
+    dt: float = 1.0
+    diffusion_radius: float = 0.4
+    stencil_radius: int = 1
+    kernel_radius: float | None = None
+    rest_density: float = 1.0
+    stiffness: float = 0.2
+    exponent: float = 3.0
+    viscosity: float = 0.02
+    gravity: tuple[float, float] = (0.0, -0.004)
+    density_estimator: str = "kernel"
+    equation_of_state: str = "tait"
+    max_speed: float | None = None
+    dim: int = field(default=2, repr=False)
+
+    def __post_init__(self):
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731  (frozen dataclass)
+        if self.dim != 2:
+            raise _fail("dim", self.dim, "only 2 dimensions are supported")
+        if isinstance(self.stencil_radius, bool) or self.stencil_radius not in STENCIL_RADII:
+            raise _fail("stencil_radius", self.stencil_radius, "choose 1 (3x3 stencil) or 2 (5x5 stencil)")
+        set_("stencil_radius", int(self.stencil_radius))
+        radius = self.stencil_radius
+        set_("dt", _in_range("dt", self.dt, 0.0, 100.0, low_open=True))
+        set_(
+            "diffusion_radius",
+            _in_range("diffusion_radius", self.diffusion_radius, MIN_DIFFUSION_RADIUS, MAX_DIFFUSION_RADIUS),
+        )
+        if self.kernel_radius is None:
+            set_("kernel_radius", radius + 0.5)
+        set_("kernel_radius", _in_range("kernel_radius", self.kernel_radius, 0.5, radius + 0.5))
+        set_("rest_density", _in_range("rest_density", self.rest_density, 0.0, MAX_MAGNITUDE, low_open=True))
+        set_("stiffness", _in_range("stiffness", self.stiffness, 0.0, MAX_STIFFNESS))
+        set_("exponent", _in_range("exponent", self.exponent, 1.0, MAX_EXPONENT))
+        viscosity_limit = self.kernel_radius**2 / 8.0 / self.dt
+        set_("viscosity", _in_range("viscosity", self.viscosity, 0.0, viscosity_limit))
+        set_("gravity", _vector("gravity", self.gravity, self.dim, MAX_MAGNITUDE))
+        _choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)
+        _choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
+        largest = self.largest_speed
+        if self.max_speed is None:
+            set_("max_speed", largest)
+        else:
+            speed = _number("max_speed", self.max_speed)
+            if speed <= 0.0:
+                raise _fail("max_speed", self.max_speed, "must be > 0")
+            if speed > largest * (1 + 1e-12):
+                raise ValueError(
+                    f"max_speed = {self.max_speed!r} with dt = {self.dt:g} and diffusion_radius = "
+                    f"{self.diffusion_radius:g} breaks the invariant dt*max_speed + diffusion_radius <= "
+                    f"stencil_radius = {radius}: allowed max_speed <= {largest:g} "
+                    f"(or a smaller diffusion_radius, or stencil_radius = 2)"
+                )
+            set_("max_speed", speed)
+
+    @property
+    def largest_speed(self) -> float:
+        """Largest per-component speed that keeps every box inside the stencil."""
+        return (self.stencil_radius - self.diffusion_radius) / self.dt
+
+    def replace(self, **changes) -> "Params":
+        """A validated copy with ``changes`` applied (``max_speed`` follows unless given)."""
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise TypeError(f"unknown parameter(s): {', '.join(sorted(unknown))}; known: {', '.join(field_names())}")
+        current = dataclasses.asdict(self)
+        if "max_speed" not in changes and self.max_speed == self.largest_speed:
+            current["max_speed"] = None
+        if "kernel_radius" not in changes and "stencil_radius" in changes and self.kernel_radius == self.stencil_radius + 0.5:
+            current["kernel_radius"] = None
+        current.update(changes)
+        return Params(**current)
+
+
+def field_names() -> list[str]:
+    return [f.name for f in dataclasses.fields(Params) if f.repr]

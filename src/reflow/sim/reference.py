@@ -1,0 +1,273 @@
+"""The numpy reference of one step: the oracle that the GLSL passes are tested against.
+
+Every function here has a twin of the same name in ``reflow/shaders/`` (kernels in
+``include/sph.glsl``, walls in ``include/walls.glsl``, boxes in
+``include/boxes.glsl``); read them side by side. The GLSL evaluates one cell per
+invocation; these evaluate whole grids at once, one stencil offset at a time.
+
+Arrays follow reflow's conventions: ``[y, x]`` indexing, vectors ``(x, y)`` in the
+last axis. Positions are *offsets* from the cell centre, in ``[-0.5, 0.5]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import SAFETY_MARGIN, Params
+
+#: Pressure terms divide by ``max(rho, DENSITY_FLOOR * rest_density)``: a near-empty
+#: cell is not torn apart by ``p / rho^2``.
+DENSITY_FLOOR = 1e-3
+#: ``rho / rest_density`` is capped here before the equation of state, so that
+#: ``pow`` can never overflow float32.
+MAX_DENSITY_RATIO = 1e3
+#: Squared softening (in units of ``h^2``) of Morris's viscosity ``1/(r^2 + eta^2)``.
+VISCOSITY_SOFTENING = 0.01
+#: Pairs closer than this are coincident: their kernel gradient has no direction.
+MIN_DISTANCE = 1e-6
+
+
+@dataclass
+class State:
+    """One particle per cell. ``offset`` and ``velocity`` are (H, W, 2), ``mass`` (H, W),
+    ``colour`` (H, W, 3); ``solid`` (H, W) bool marks obstacle cells."""
+
+    offset: np.ndarray
+    velocity: np.ndarray
+    mass: np.ndarray
+    colour: np.ndarray
+    solid: np.ndarray
+
+    def copy(self) -> "State":
+        return State(*(np.array(a, copy=True) for a in (self.offset, self.velocity, self.mass, self.colour, self.solid)))
+
+
+def stencil(radius: int):
+    """Integer offsets ``(dx, dy)`` of the (2R+1)^2 stencil, row by row, as the shaders loop."""
+    return [(dx, dy) for dy in range(-radius, radius + 1) for dx in range(-radius, radius + 1)]
+
+
+def neighbour(padded: np.ndarray, d, radius: int, shape) -> np.ndarray:
+    """The field of the neighbour at offset ``d`` of every cell (padded by ``radius``)."""
+    h, w = shape
+    dx, dy = d
+    return padded[radius + dy : radius + dy + h, radius + dx : radius + dx + w]
+
+
+def pad(field: np.ndarray, radius: int, value) -> np.ndarray:
+    widths = [(radius, radius), (radius, radius)] + [(0, 0)] * (field.ndim - 2)
+    return np.pad(field, widths, constant_values=value)
+
+
+# --- SPH kernels (include/sph.glsl) -------------------------------------------------
+
+
+def kernel_w(dist, h):
+    """Wendland C2 kernel in 2D, support ``h``: ``7/(pi h^2) (1-q)^4 (1+4q)``."""
+    q = np.minimum(dist / h, 1.0)
+    return 7.0 / (np.pi * h * h) * (1.0 - q) ** 4 * (1.0 + 4.0 * q)
+
+
+def kernel_dw(dist, h):
+    """``dW/dr`` of :func:`kernel_w` (<= 0)."""
+    q = np.minimum(dist / h, 1.0)
+    return 7.0 / (np.pi * h * h) * (-20.0 * q * (1.0 - q) ** 3) / h
+
+
+def equation_of_state(rho, p: Params):
+    """Pressure from density: Tait ``k((rho/rho0)^lambda - 1)`` or Moroz ``k rho (rho/rho0 - 1)``."""
+    ratio = np.minimum(rho / p.rest_density, MAX_DENSITY_RATIO)
+    if p.equation_of_state == "tait":
+        return p.stiffness * (ratio**p.exponent - 1.0)
+    return p.stiffness * rho * (ratio - 1.0)
+
+
+def pressure_term(p_i, rho_i, p_j, rho_j, m_j, grad):
+    """Symmetric pressure acceleration of one pair: ``-m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W``."""
+    return -(m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)))[..., None] * grad
+
+
+def viscosity_term(nu, rho_i, rho_j, m_j, x_ij, grad, v_ij, h):
+    """Morris's viscosity of one pair: ``nu m_j (1/rho_i + 1/rho_j) (x.gradW)/(r^2+eta^2) v_ij``."""
+    r2 = np.sum(x_ij * x_ij, axis=-1)
+    weight = nu * m_j * (1.0 / rho_i + 1.0 / rho_j) * np.sum(x_ij * grad, axis=-1) / (r2 + VISCOSITY_SOFTENING * h * h)
+    return weight[..., None] * v_ij
+
+
+# --- passes ---------------------------------------------------------------------------
+
+
+def density(state: State, p: Params) -> np.ndarray:
+    """SPH density of every cell with mass (the ``"kernel"`` estimator), or its mass (``"cell"``)."""
+    m = state.mass.astype(np.float64)
+    if p.density_estimator == "cell":
+        return m
+    radius = p.stencil_radius
+    shape = m.shape
+    o_pad = pad(state.offset.astype(np.float64), radius, 0.0)
+    m_pad = pad(m, radius, 0.0)
+    o_i = state.offset.astype(np.float64)
+    rho = np.zeros(shape)
+    for d in stencil(radius):
+        x_ij = o_i - (np.array(d, float) + neighbour(o_pad, d, radius, shape))
+        dist = np.sqrt(np.sum(x_ij * x_ij, axis=-1))
+        rho += neighbour(m_pad, d, radius, shape) * kernel_w(dist, p.kernel_radius)
+    return np.where(m > 0, rho, 0.0)
+
+
+def forces(state: State, p: Params) -> np.ndarray:
+    """The forces pass: returns the new velocity of every cell (after walls and clamp)."""
+    radius = p.stencil_radius
+    shape = state.mass.shape
+    h = p.kernel_radius
+    o_i = state.offset.astype(np.float64)
+    v_i = state.velocity.astype(np.float64)
+    m_i = state.mass.astype(np.float64)
+    rho = density(state, p)
+    floor = DENSITY_FLOOR * p.rest_density
+    rho_i = np.maximum(rho, floor)
+    p_i = equation_of_state(rho, p)
+
+    o_pad, v_pad = pad(o_i, radius, 0.0), pad(v_i, radius, 0.0)
+    m_pad, rho_pad = pad(m_i, radius, 0.0), pad(rho, radius, 0.0)
+    accel = np.broadcast_to(np.array(p.gravity, float), v_i.shape).copy()
+    for d in stencil(radius):
+        if d == (0, 0):
+            continue
+        m_j = neighbour(m_pad, d, radius, shape)
+        rho_j_raw = neighbour(rho_pad, d, radius, shape)
+        rho_j = np.maximum(rho_j_raw, floor)
+        x_ij = o_i - (np.array(d, float) + neighbour(o_pad, d, radius, shape))
+        dist = np.sqrt(np.sum(x_ij * x_ij, axis=-1))
+        interacts = (m_j > 0) & (dist > MIN_DISTANCE) & (dist < h)
+        safe = np.where(interacts, dist, 1.0)
+        grad = (np.where(interacts, kernel_dw(safe, h), 0.0) / safe)[..., None] * x_ij
+        accel += pressure_term(p_i, rho_i, equation_of_state(rho_j_raw, p), rho_j, m_j, grad)
+        v_ij = v_i - neighbour(v_pad, d, radius, shape)
+        accel += viscosity_term(p.viscosity, rho_i, rho_j, m_j, x_ij, grad, v_ij, h)
+
+    displacement = clamp_displacement(p.dt * (v_i + p.dt * accel), p)
+    displacement = confine_to_fluid(o_i, displacement, pad(state.solid, radius, True), p)
+    velocity = displacement / p.dt
+    return np.where((m_i > 0)[..., None], velocity, 0.0)
+
+
+# --- walls and clamp (include/walls.glsl) ---------------------------------------------
+
+
+def clamp_displacement(displacement, p: Params):
+    """Per-component clamp of ``dt*v``: the speed limit and the stencil invariant."""
+    reach = min(p.dt * p.max_speed, p.stencil_radius - p.diffusion_radius - SAFETY_MARGIN)
+    return np.clip(displacement, -reach, reach)
+
+
+def box_overlaps_cell(lo, hi, n):
+    """Whether the box ``[lo, hi]`` (per axis, own-centre coordinates) reaches cell offset ``n``,
+    with half the safety margin of tolerance."""
+    tol = 0.5 * SAFETY_MARGIN
+    n = np.asarray(n, float)
+    return np.all((hi > n - 0.5 - tol) & (lo < n + 0.5 + tol), axis=-1)
+
+
+def confine_to_fluid(offset, displacement, solid_padded, p: Params):
+    """Shorten ``displacement`` so that the moved box touches no solid cell.
+
+    1. along each axis, the box stops short of every solid cell in line with its cell;
+    2. a box that reaches another solid cell retreats along the axis where that costs least;
+    3. if a box still touches a solid cell, it is confined to its own cell (always possible,
+       since ``2 r < 1``).
+    """
+    radius = p.stencil_radius
+    r = p.diffusion_radius
+    shape = offset.shape[:-1]
+    s = displacement.copy()
+    offsets = [d for d in stencil(radius) if d != (0, 0)]
+    solid_of = {d: neighbour(solid_padded, d, radius, shape) for d in offsets}
+
+    def wall_limit(n, axis):
+        """Displacement along ``axis`` at which the box stops a margin short of cell ``n``."""
+        if n[axis] > 0:
+            return n[axis] - 0.5 - r - offset[..., axis] - SAFETY_MARGIN
+        return n[axis] + 0.5 + r - offset[..., axis] + SAFETY_MARGIN
+
+    for n in offsets:  # 1: in line with the cell
+        axes = [a for a in range(2) if n[a] != 0]
+        if len(axes) == 1:
+            a = axes[0]
+            bound = wall_limit(n, a)
+            clipped = np.minimum(s[..., a], bound) if n[a] > 0 else np.maximum(s[..., a], bound)
+            s[..., a] = np.where(solid_of[n], clipped, s[..., a])
+    for n in offsets:  # 2: off the axes
+        if n[0] == 0 or n[1] == 0:
+            continue
+        hit = solid_of[n] & box_overlaps_cell(offset + s - r, offset + s + r, n)
+        limit_x, limit_y = wall_limit(n, 0), wall_limit(n, 1)
+        x_is_cheaper = np.abs(s[..., 0] - limit_x) <= np.abs(s[..., 1] - limit_y)
+        s[..., 0] = np.where(hit & x_is_cheaper, limit_x, s[..., 0])
+        s[..., 1] = np.where(hit & ~x_is_cheaper, limit_y, s[..., 1])
+    touching = np.zeros(shape, bool)  # 3: the fallback
+    for n in offsets:
+        touching |= solid_of[n] & box_overlaps_cell(offset + s - r, offset + s + r, n)
+    own = np.clip(s, -0.5 + r - offset + SAFETY_MARGIN, 0.5 - r - offset - SAFETY_MARGIN)
+    return np.where(touching[..., None], own, s)
+
+
+# --- reintegration (include/boxes.glsl) ----------------------------------------------
+
+
+def box_overlap(centre, k, r):
+    """Share of the box ``[centre - r, centre + r]`` that falls in the cell ``[k - 0.5, k + 0.5]``,
+    along one axis, both relative to the source cell's centre.
+
+    Returns ``(fraction, middle)``: the fraction of the box's mass in the cell and the middle of the
+    overlap relative to cell ``k``'s centre. Since ``2r < 1`` the box spans at most two cells, split at
+    ``edge``: the lower one takes ``t`` and the upper one exactly ``1 - t``, so the fractions of all
+    receivers sum to 1 to one rounding, whatever ``r``: that keeps mass conservation exact.
+    """
+    a = centre - r
+    b = centre + r
+    lower = np.floor(a + 0.5)
+    edge = lower + 0.5
+    t = np.clip((edge - a) / (b - a), 0.0, 1.0)
+    in_lower, in_upper = k == lower, k == lower + 1.0
+    fraction = np.where(in_lower, t, np.where(in_upper, 1.0 - t, 0.0))
+    middle = np.where(in_lower, 0.5 * (a + np.minimum(b, edge)), 0.5 * (edge + b)) - k
+    return fraction, np.where(in_lower | in_upper, middle, 0.0)
+
+
+def reintegrate(state: State, velocity: np.ndarray, p: Params) -> State:
+    """The reintegration pass: move every particle by ``dt*v``, spread it over its box, gather."""
+    radius = p.stencil_radius
+    shape = state.mass.shape
+    r = p.diffusion_radius
+    moved = state.offset.astype(np.float64) + p.dt * velocity
+    pads = [pad(a, radius, 0.0) for a in (moved, velocity, state.mass.astype(np.float64), state.colour.astype(np.float64))]
+    mass = np.zeros(shape)
+    weighted_offset = np.zeros(shape + (2,))
+    weighted_velocity = np.zeros(shape + (2,))
+    weighted_colour = np.zeros(shape + (3,))
+    for d in stencil(radius):
+        centre_j, v_j, m_j, c_j = (neighbour(a, d, radius, shape) for a in pads)
+        fx, mx = box_overlap(centre_j[..., 0], -d[0], r)
+        fy, my = box_overlap(centre_j[..., 1], -d[1], r)
+        share = fx * fy * m_j
+        mass += share
+        weighted_offset += share[..., None] * np.stack([mx, my], axis=-1)
+        weighted_velocity += share[..., None] * v_j
+        weighted_colour += share[..., None] * c_j
+    filled = mass > 0
+    inv = np.where(filled, 1.0 / np.where(filled, mass, 1.0), 0.0)[..., None]
+    return State(
+        offset=np.clip(weighted_offset * inv, -0.5, 0.5),
+        velocity=weighted_velocity * inv,
+        mass=mass,
+        colour=weighted_colour * inv,
+        solid=state.solid.copy(),
+    )
+
+
+def step(state: State, p: Params) -> State:
+    """One step without sources: forces, then reintegration."""
+    return reintegrate(state, forces(state, p), p)

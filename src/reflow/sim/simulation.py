@@ -1,0 +1,562 @@
+"""The simulation: the state on the GPU, the step, sources and sinks, diagnostics, rendering.
+
+The host is thin: :meth:`Simulation.step` only binds buffers and dispatches the
+passes; nothing is read back inside it. Programs are compiled and buffers
+allocated when the simulation is built or its discrete options change.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from dataclasses import dataclass
+
+import moderngl
+import numpy as np
+
+from ..gpu import compute_program, get_context
+from . import reference
+from .params import SAFETY_MARGIN, Params, field_names
+
+WORKGROUP = 16  # local size of every 2D pass (include/grid.glsl)
+REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
+LARGEST_BUFFER_ELEMENT = 16  # bytes per cell of the largest single buffer (a vec4)
+#: GPU memory per cell: two motion and two matter vec4s, density, obstacle flag.
+BYTES_PER_CELL = 2 * 16 + 2 * 16 + 4 + 4
+RENDER_MODES = ("colour", "density", "speed")
+
+_SOURCE_RATE, _SOURCE_FILL, _SINK_RATE, _SINK_DRAIN = 0, 1, 2, 3
+_CIRCLE, _RECTANGLE = 0, 1
+_EMITTER_DTYPE = np.dtype([("shape", "<f4", 4), ("motion", "<f4", 4), ("colour", "<f4", 4), ("tiles", "<i4", 4)])
+
+
+class UnknownParameterError(TypeError, ValueError):
+    """A parameter name that :class:`Params` does not have."""
+
+
+@dataclass(frozen=True)
+class Emitter:
+    """A source or a sink, as added by :meth:`Simulation.add_source` / :meth:`Simulation.add_sink`."""
+
+    kind: str  # "source" or "sink"
+    centre: tuple[float, float]
+    radius: float | None
+    size: tuple[float, float] | None
+    velocity: tuple[float, float]
+    colour: tuple[float, float, float]
+    rate: float | None  # mass per step, spread evenly over the emitter's fluid cells
+    density: float | None  # sources only: fill every cell up to this mass
+
+    @property
+    def extent(self) -> tuple[float, float]:
+        if self.radius is not None:
+            return (self.radius, self.radius)
+        return (self.size[0] / 2.0, self.size[1] / 2.0)
+
+    def covers(self, width: int, height: int) -> np.ndarray:
+        """Boolean (H, W) mask of the cells whose centre lies in the shape (float32, as the shader)."""
+        ys, xs = np.mgrid[0:height, 0:width].astype(np.float32) + np.float32(0.5)
+        rx, ry = xs - np.float32(self.centre[0]), ys - np.float32(self.centre[1])
+        if self.radius is not None:
+            return rx * rx + ry * ry <= np.float32(self.radius) * np.float32(self.radius)
+        ex, ey = np.float32(self.extent[0]), np.float32(self.extent[1])
+        return (np.abs(rx) <= ex) & (np.abs(ry) <= ey)
+
+
+def _fail(name: str, value, allowed: str) -> ValueError:
+    return ValueError(f"{name} = {value!r} is not allowed: {allowed}")
+
+
+def _describe(value) -> str:
+    if isinstance(value, np.ndarray):
+        return f"array of shape {value.shape} and dtype {value.dtype}"
+    return repr(value)
+
+
+def _size(name: str, value, largest: int) -> int:
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        number = operator.index(value)
+    except TypeError:
+        raise _fail(name, value, "expected an integer number of cells") from None
+    if not 1 <= number <= largest:
+        raise _fail(name, value, f"must be an integer in [1, {largest}]")
+    return number
+
+
+def _finite(name: str, value) -> float:
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        number = float(value)
+    except (TypeError, ValueError):
+        raise _fail(name, value, "expected a real number") from None
+    if not math.isfinite(number):
+        raise _fail(name, value, "expected a finite number")
+    return number
+
+
+def _tuple(name: str, value, n: int, low=-math.inf, high=math.inf) -> tuple[float, ...]:
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise _fail(name, value, f"expected {n} numbers") from None
+    if len(items) != n:
+        raise _fail(name, value, f"expected {n} numbers")
+    numbers = tuple(_finite(f"{name}[{i}]", v) for i, v in enumerate(items))
+    for i, v in enumerate(numbers):
+        if not low <= v <= high:
+            raise _fail(f"{name}[{i}]", v, f"must lie in [{low:g}, {high:g}]")
+    return numbers
+
+
+def _array(name: str, value, shape: tuple[int, ...], low=-math.inf, high=math.inf) -> np.ndarray:
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf":
+        raise _fail(name, _describe(value), f"expected a real-valued (integer or float) array of shape {shape}")
+    if array.shape != shape:
+        raise _fail(name, _describe(value), f"expected shape {shape} (indexed [y, x])")
+    array = array.astype(np.float64)
+    bad = ~np.isfinite(array)
+    if bad.any():
+        where = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise _fail(name, _describe(value), f"every value must be finite; {int(bad.sum())} are not, first at {where}")
+    bad = (array < low) | (array > high)
+    if bad.any():
+        where = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise _fail(
+            name, _describe(value), f"values must lie in [{low:g}, {high:g}]; {array[where]!r} at {where} does not"
+        )
+    return array
+
+
+class Simulation:
+    """A 2D reintegration-tracking SPH fluid on a ``width`` x ``height`` grid.
+
+    ``Simulation(w, h, stiffness=0.3)`` or ``Simulation(w, h, Params(...))``; keyword
+    parameters override those of a given :class:`Params`. Arrays are indexed
+    ``[y, x]`` with row 0 at the bottom; vectors are ``(x, y)``; positions are
+    absolute grid coordinates (cell ``(i, j)`` spans ``[i, i+1] x [j, j+1]``).
+    """
+
+    def __init__(self, width: int, height: int, params: Params | None = None, *, ctx: moderngl.Context | None = None, **kwargs):
+        self.ctx = ctx or get_context()
+        info = self.ctx.info
+        largest_side = int(info["GL_MAX_COMPUTE_WORK_GROUP_COUNT"][0]) * WORKGROUP
+        self.width = _size("width", width, largest_side)
+        self.height = _size("height", height, largest_side)
+        cells = self.width * self.height
+        max_block = int(info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
+        if cells * LARGEST_BUFFER_ELEMENT > max_block:
+            raise ValueError(
+                f"width x height = {self.width} x {self.height} = {cells} cells is not allowed on "
+                f"{info['GL_RENDERER']}: its largest storage buffer ({max_block} bytes) holds at most "
+                f"{max_block // LARGEST_BUFFER_ELEMENT} cells"
+            )
+        self._params = self._make_params(params, kwargs)
+        self._programs: dict[str, moderngl.ComputeShader] = {}
+        self._emitters: list[Emitter] = []
+        self._emitter_slots: list[tuple[int, int]] = []  # (first ledger slot, tiles) per emitter
+        self._removed_by_obstacles = 0.0
+        self._solid = np.zeros((self.height, self.width), bool)
+        self.step_count = 0
+        self.time = 0.0
+
+        zero_vec4 = np.zeros(cells * 4, np.float32).tobytes()
+        self._motion = [self.ctx.buffer(zero_vec4), self.ctx.buffer(zero_vec4)]
+        self._matter = [self.ctx.buffer(zero_vec4), self.ctx.buffer(zero_vec4)]
+        self._current = 0  # index of the matter buffer holding the state; motion is always _motion[0]
+        self._solid_buffer = self.ctx.buffer(np.zeros(cells, np.uint32).tobytes())
+        self._density = self.ctx.buffer(reserve=cells * 4)
+        self._emitter_buffer: moderngl.Buffer | None = None
+        self._ledger: moderngl.Buffer | None = None
+        self._reduce_groups = min(REDUCE_GROUPS, -(-cells // (WORKGROUP * WORKGROUP)))
+        self._partials = self.ctx.buffer(reserve=self._reduce_groups * 6 * 8)
+        self._pixels: moderngl.Buffer | None = None
+        self._groups = (-(-self.width // WORKGROUP), -(-self.height // WORKGROUP), 1)
+        self._build_programs()
+
+    # --- parameters ---------------------------------------------------------------
+
+    @staticmethod
+    def _make_params(params: Params | None, changes: dict) -> Params:
+        known = set(field_names())
+        unknown = sorted(set(changes) - known)
+        if unknown:
+            raise UnknownParameterError(
+                f"unknown parameter(s) {', '.join(unknown)}: the parameters are {', '.join(sorted(known))}"
+            )
+        if params is not None and not isinstance(params, Params):
+            raise _fail("params", params, "expected a reflow.Params (or keyword parameters)")
+        if params is None:
+            return Params(**changes)
+        return params.replace(**changes) if changes else params
+
+    @property
+    def params(self) -> Params:
+        """The validated parameters (immutable; change them with :meth:`set_params`)."""
+        return self._params
+
+    def set_params(self, params: Params | None = None, **changes) -> Params:
+        """Validate and apply new parameters between steps; recompiles only if a discrete option changed."""
+        new = self._make_params(params or self._params, changes)
+        discrete = ("stencil_radius", "density_estimator", "equation_of_state")
+        rebuild = any(getattr(new, k) != getattr(self._params, k) for k in discrete)
+        self._params = new
+        if rebuild:
+            self._build_programs()
+        else:
+            self._upload_uniforms()
+        return new
+
+    def _defines(self) -> dict[str, object]:
+        p = self._params
+        return {
+            "STENCIL_RADIUS": p.stencil_radius,
+            "DENSITY_ESTIMATOR_KERNEL": int(p.density_estimator == "kernel"),
+            "EQUATION_OF_STATE_TAIT": int(p.equation_of_state == "tait"),
+            "SAFETY_MARGIN": repr(SAFETY_MARGIN),
+            "DENSITY_FLOOR": repr(reference.DENSITY_FLOOR),
+            "MAX_DENSITY_RATIO": repr(reference.MAX_DENSITY_RATIO),
+            "VISCOSITY_SOFTENING": repr(reference.VISCOSITY_SOFTENING),
+            "MIN_DISTANCE": repr(reference.MIN_DISTANCE),
+        }
+
+    def _build_programs(self):
+        defines = self._defines()
+        names = ["forces", "reintegrate", "emit", "reduce", "render"]
+        if self._params.density_estimator == "kernel":
+            names.append("density")
+        self._programs = {name: compute_program(self.ctx, f"{name}.glsl", defines) for name in names}
+        self._upload_uniforms()
+
+    def _upload_uniforms(self):
+        p = self._params
+        values = {
+            "grid_size": (self.width, self.height),
+            "dt": p.dt,
+            "diffusion_radius": p.diffusion_radius,
+            "kernel_radius": p.kernel_radius,
+            "rest_density": p.rest_density,
+            "stiffness": p.stiffness,
+            "exponent": p.exponent,
+            "viscosity": p.viscosity,
+            "gravity": p.gravity,
+            "max_reach": min(p.dt * p.max_speed, p.stencil_radius - p.diffusion_radius - SAFETY_MARGIN),
+            "speed_scale": p.max_speed,
+            "filled_threshold": 0.0,
+        }
+        for program in self._programs.values():
+            for name, value in values.items():
+                if name in program:
+                    program[name].value = value
+
+    # --- the step -----------------------------------------------------------------
+
+    def _bind_state(self, motion_out: moderngl.Buffer | None = None, matter_out: moderngl.Buffer | None = None):
+        self._motion[0].bind_to_storage_buffer(0)
+        self._matter[self._current].bind_to_storage_buffer(1)
+        if motion_out is not None:
+            motion_out.bind_to_storage_buffer(2)
+        if matter_out is not None:
+            matter_out.bind_to_storage_buffer(3)
+        self._solid_buffer.bind_to_storage_buffer(4)
+        self._density.bind_to_storage_buffer(5)
+
+    def _barrier(self):
+        self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` steps on the GPU (emit, density, forces, reintegration); nothing is read back."""
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise _fail("n", n, "expected an integer number of steps >= 0")
+        programs = self._programs
+        density = programs.get("density")
+        groups = self._groups
+        for _ in range(n):
+            if self._emitters:
+                self._run_emitters()
+            self._bind_state(motion_out=self._motion[1])
+            if density is not None:
+                density.run(*groups)
+                self._barrier()
+            programs["forces"].run(*groups)
+            self._barrier()
+            self._motion[1].bind_to_storage_buffer(0)
+            self._motion[0].bind_to_storage_buffer(2)
+            self._matter[1 - self._current].bind_to_storage_buffer(3)
+            programs["reintegrate"].run(*groups)
+            self._barrier()
+            self._current = 1 - self._current
+        self.step_count += n
+        self.time += n * self._params.dt
+
+    def _run_emitters(self):
+        emit = self._programs["emit"]
+        self._bind_state()
+        self._emitter_buffer.bind_to_storage_buffer(6)
+        self._ledger.bind_to_storage_buffer(7)
+        for index, (_, tiles) in enumerate(self._emitter_slots):
+            emit["emitter_index"].value = index
+            emit.run(tiles, 1, 1)
+            self._barrier()
+
+    # --- state in and out ---------------------------------------------------------
+
+    def _read_raw(self) -> tuple[np.ndarray, np.ndarray]:
+        shape = (self.height, self.width, 4)
+        motion = np.frombuffer(self._motion[0].read(), np.float32).reshape(shape)
+        matter = np.frombuffer(self._matter[self._current].read(), np.float32).reshape(shape)
+        return motion, matter
+
+    def _centres(self) -> np.ndarray:
+        ys, xs = np.mgrid[0 : self.height, 0 : self.width]
+        return np.stack([xs, ys], axis=-1) + 0.5
+
+    def read(self) -> dict[str, np.ndarray]:
+        """The state: ``position`` (H, W, 2) float64, ``velocity`` (H, W, 2), ``mass`` (H, W), ``colour`` (H, W, 3)."""
+        motion, matter = self._read_raw()
+        return {
+            "position": self._centres() + motion[..., 0:2].astype(np.float64),
+            "velocity": motion[..., 2:4].copy(),
+            "mass": matter[..., 0].copy(),
+            "colour": matter[..., 1:4].copy(),
+        }
+
+    def write(self, *, mass=None, velocity=None, colour=None, position=None) -> None:
+        """Replace any subset of the fields (same shapes as :meth:`read`); the others are kept.
+
+        Mass must be >= 0 and absent from obstacle cells, colour in [0, 1], and each
+        position inside its own cell."""
+        h, w = self.height, self.width
+        updates = {}
+        if mass is not None:
+            updates["mass"] = _array("mass", mass, (h, w), 0.0, 1e30)
+            inside = self._solid & (updates["mass"] > 0)
+            if inside.any():
+                where = tuple(int(i) for i in np.argwhere(inside)[0])
+                raise _fail("mass", _describe(mass), f"obstacle cells hold no mass; {int(inside.sum())} do, first at [y, x] = {where}")
+        if velocity is not None:
+            updates["velocity"] = _array("velocity", velocity, (h, w, 2), -1e6, 1e6)
+        if colour is not None:
+            updates["colour"] = _array("colour", colour, (h, w, 3), 0.0, 1.0)
+        if position is not None:
+            absolute = _array("position", position, (h, w, 2))
+            offset = absolute - self._centres()
+            outside = np.any(np.abs(offset) > 0.5, axis=-1)
+            if outside.any():
+                j, i = (int(k) for k in np.argwhere(outside)[0])
+                raise _fail(
+                    "position", _describe(position),
+                    f"each position must lie in its own cell [i, i+1] x [j, j+1]; {int(outside.sum())} do not, "
+                    f"first at [y, x] = ({j}, {i}): {tuple(absolute[j, i])}",
+                )
+            updates["offset"] = offset
+        motion, matter = (a.copy() for a in self._read_raw())
+        if "offset" in updates:
+            motion[..., 0:2] = updates["offset"]
+        if "velocity" in updates:
+            motion[..., 2:4] = updates["velocity"]
+        if "mass" in updates:
+            matter[..., 0] = updates["mass"]
+        if "colour" in updates:
+            matter[..., 1:4] = updates["colour"]
+        self._motion[0].write(motion.astype(np.float32).tobytes())
+        self._matter[self._current].write(matter.astype(np.float32).tobytes())
+
+    def set_obstacles(self, mask) -> None:
+        """Mark solid cells from a boolean (H, W) array. Fluid already there is removed and
+        counted in :meth:`removed_mass`."""
+        array = np.asarray(mask)
+        if array.dtype.kind not in "biu" or array.shape != (self.height, self.width):
+            raise _fail("mask", _describe(mask), f"expected a boolean array of shape {(self.height, self.width)} (indexed [y, x])")
+        if array.dtype.kind != "b" and not np.isin(array, (0, 1)).all():
+            raise _fail("mask", _describe(mask), "expected booleans (or 0/1)")
+        solid = array.astype(bool)
+        motion, matter = (a.copy() for a in self._read_raw())
+        self._removed_by_obstacles += float(matter[..., 0][solid].astype(np.float64).sum())
+        matter[solid] = 0.0
+        motion[solid] = 0.0
+        self._motion[0].write(motion.tobytes())
+        self._matter[self._current].write(matter.tobytes())
+        self._solid = solid
+        self._solid_buffer.write(solid.astype(np.uint32).tobytes())
+        if self._emitters:
+            self._upload_emitters()
+
+    @property
+    def obstacles(self) -> np.ndarray:
+        """Copy of the (H, W) boolean obstacle mask."""
+        return self._solid.copy()
+
+    # --- sources and sinks --------------------------------------------------------
+
+    def add_source(self, centre, radius=None, *, size=None, velocity=(0.0, 0.0), colour=(1.0, 1.0, 1.0), rate=None, density=None) -> Emitter:
+        """Add a circular (``radius``) or rectangular (``size=(w, h)``) source centred at ``centre``.
+
+        Give exactly one of ``rate`` (mass per step, spread evenly over its fluid cells)
+        or ``density`` (each cell is filled up to this mass every step). Its cells take
+        the source's ``velocity``; colour mixes by mass."""
+        if (rate is None) == (density is None):
+            raise _fail("rate", rate, "give exactly one of rate (mass per step) or density (fill to this mass)")
+        emitter = self._make_emitter("source", centre, radius, size, velocity, colour, rate, density)
+        return self._add_emitter(emitter)
+
+    def add_sink(self, centre, radius=None, *, size=None, rate=None) -> Emitter:
+        """Add a circular or rectangular sink: removes ``rate`` mass per step spread over its
+        cells (never more than they hold), or everything in them when ``rate`` is None."""
+        emitter = self._make_emitter("sink", centre, radius, size, (0.0, 0.0), (0.0, 0.0, 0.0), rate, None)
+        return self._add_emitter(emitter)
+
+    def _make_emitter(self, kind, centre, radius, size, velocity, colour, rate, density) -> Emitter:
+        centre = _tuple("centre", centre, 2, -1e6, 1e6)
+        if (radius is None) == (size is None):
+            raise _fail("radius", radius, "give exactly one of radius (a circle) or size=(w, h) (a rectangle)")
+        if radius is not None:
+            radius = _finite("radius", radius)
+            if radius <= 0:
+                raise _fail("radius", radius, "must be > 0")
+        else:
+            size = _tuple("size", size, 2, 0.0, 1e6)
+            if min(size) <= 0:
+                raise _fail("size", size, "both sides must be > 0")
+        velocity = _tuple("velocity", velocity, 2, -1e6, 1e6)
+        colour = _tuple("colour", colour, 3, 0.0, 1.0)
+        if rate is not None:
+            rate = _finite("rate", rate)
+            if not 0 < rate <= 1e9:
+                raise _fail("rate", rate, "must lie in (0, 1e9] (mass per step)")
+        if density is not None:
+            density = _finite("density", density)
+            if not 0 < density <= 1e6:
+                raise _fail("density", density, "must lie in (0, 1e6] (mass per cell)")
+        return Emitter(kind, centre, radius, size, velocity, colour, rate, density)
+
+    def _add_emitter(self, emitter: Emitter) -> Emitter:
+        if not (emitter.covers(self.width, self.height) & ~self._solid).any():
+            raise _fail("centre", emitter.centre, f"the {emitter.kind} covers no fluid cell of the {self.width} x {self.height} grid")
+        old = self._read_ledger()
+        self._emitters.append(emitter)
+        self._emitter_slots = []
+        slot = 0
+        for e in self._emitters:
+            (x0, y0), (x1, y1) = self._bounding_box(e)
+            tiles = -(-(x1 - x0) // WORKGROUP) * -(-(y1 - y0) // WORKGROUP)
+            self._emitter_slots.append((slot, tiles))
+            slot += tiles
+        ledger = np.zeros(slot, np.float64)
+        ledger[: old.size] = old
+        if self._ledger is not None:
+            self._ledger.release()
+        self._ledger = self.ctx.buffer(ledger.tobytes())
+        self._upload_emitters()
+        return emitter
+
+    def _bounding_box(self, e: Emitter) -> tuple[tuple[int, int], tuple[int, int]]:
+        (cx, cy), (ex, ey) = e.centre, e.extent
+        x0, y0 = max(0, math.floor(cx - ex) - 1), max(0, math.floor(cy - ey) - 1)
+        x1, y1 = min(self.width, math.ceil(cx + ex) + 1), min(self.height, math.ceil(cy + ey) + 1)
+        return (x0, y0), (x1, y1)
+
+    def _upload_emitters(self):
+        table = np.zeros(len(self._emitters), _EMITTER_DTYPE)
+        for row, e, (slot, _) in zip(table, self._emitters, self._emitter_slots):
+            cells = int((e.covers(self.width, self.height) & ~self._solid).sum())
+            if e.kind == "source":
+                kind, amount = (_SOURCE_RATE, e.rate / max(cells, 1)) if e.rate is not None else (_SOURCE_FILL, e.density)
+            else:
+                kind, amount = (_SINK_RATE, e.rate / max(cells, 1)) if e.rate is not None else (_SINK_DRAIN, 0.0)
+            (x0, y0), (x1, _) = self._bounding_box(e)
+            row["shape"] = (*e.centre, *e.extent)
+            row["motion"] = (*e.velocity, amount, kind)
+            row["colour"] = (*e.colour, _CIRCLE if e.radius is not None else _RECTANGLE)
+            row["tiles"] = (x0, y0, max(1, -(-(x1 - x0) // WORKGROUP)), slot)
+        if self._emitter_buffer is not None:
+            self._emitter_buffer.release()
+        self._emitter_buffer = self.ctx.buffer(table.tobytes())
+
+    @property
+    def emitters(self) -> tuple[Emitter, ...]:
+        return tuple(self._emitters)
+
+    def _read_ledger(self) -> np.ndarray:
+        if self._ledger is None:
+            return np.zeros(0, np.float64)
+        return np.frombuffer(self._ledger.read(), np.float64)
+
+    def _ledger_total(self, kind: str) -> float:
+        ledger = self._read_ledger()
+        return float(sum(ledger[s : s + n].sum() for e, (s, n) in zip(self._emitters, self._emitter_slots) if e.kind == kind))
+
+    # --- diagnostics --------------------------------------------------------------
+
+    def injected_mass(self) -> float:
+        """Mass added by all sources since they were added."""
+        return self._ledger_total("source")
+
+    def removed_mass(self) -> float:
+        """Mass removed by all sinks, and by obstacles placed over fluid."""
+        return -self._ledger_total("sink") + self._removed_by_obstacles
+
+    def diagnostics(self) -> dict[str, float]:
+        """Total mass, kinetic energy, momentum, max speed and filled fraction, reduced on the GPU."""
+        self._bind_state()
+        self._partials.bind_to_storage_buffer(6)
+        self._programs["reduce"].run(self._reduce_groups, 1, 1)
+        self._barrier()
+        rows = np.frombuffer(self._partials.read(), np.float64).reshape(self._reduce_groups, 6)
+        sums = rows.sum(axis=0)
+        return {
+            "step": self.step_count,
+            "time": self.time,
+            "mass": float(sums[0]),
+            "kinetic_energy": float(sums[1]),
+            "momentum": (float(sums[2]), float(sums[3])),
+            "max_speed": float(rows[:, 4].max()),
+            "filled_fraction": float(sums[5]) / (self.width * self.height),
+            "injected": self.injected_mass(),
+            "removed": self.removed_mass(),
+        }
+
+    def total_mass(self) -> float:
+        return self.diagnostics()["mass"]
+
+    def kinetic_energy(self) -> float:
+        """``sum 1/2 m |v|^2``."""
+        return self.diagnostics()["kinetic_energy"]
+
+    def momentum(self) -> tuple[float, float]:
+        """``sum m v`` as (x, y)."""
+        return self.diagnostics()["momentum"]
+
+    # --- rendering ----------------------------------------------------------------
+
+    def render(self, mode: str = "colour", *, origin: str = "lower") -> np.ndarray:
+        """An (H, W, 3) uint8 picture drawn by a shader: ``"colour"`` (dye, opacity by mass),
+        ``"density"`` or ``"speed"`` (inferno colour map). Row 0 is the bottom row like every
+        array of reflow; ``origin="upper"`` gives image order (row 0 at the top)."""
+        if mode not in RENDER_MODES:
+            raise _fail("mode", mode, "choose one of " + ", ".join(map(repr, RENDER_MODES)))
+        if origin not in ("lower", "upper"):
+            raise _fail("origin", origin, "choose 'lower' (row 0 at the bottom) or 'upper' (image order)")
+        if self._pixels is None:
+            self._pixels = self.ctx.buffer(reserve=self.width * self.height * 4)
+        render = self._programs["render"]
+        render["mode"].value = RENDER_MODES.index(mode)
+        self._bind_state()
+        self._pixels.bind_to_storage_buffer(6)
+        render.run(*self._groups)
+        self._barrier()
+        image = np.frombuffer(self._pixels.read(), np.uint8).reshape(self.height, self.width, 4)[..., :3]
+        return np.ascontiguousarray(image[::-1] if origin == "upper" else image)
+
+    def release(self) -> None:
+        """Free the GPU buffers now rather than when the object is collected."""
+        for buffer in (*self._motion, *self._matter, self._solid_buffer, self._density, self._partials,
+                       self._emitter_buffer, self._ledger, self._pixels):
+            if buffer is not None:
+                buffer.release()
+
+    def __repr__(self) -> str:
+        return f"Simulation({self.width}, {self.height}, step={self.step_count}, params={self._params})"
