@@ -1,2 +1,5 @@
-def main(argv=None):
-    return 0
+"""The ``reflow`` command line."""
+
+from .main import main
+
+__all__ = ["main"]

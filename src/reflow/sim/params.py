@@ -110,9 +110,9 @@ class Params:
     stencil_radius: int = 1
     kernel_radius: float | None = None
     rest_density: float = 1.0
-    stiffness: float = 0.2
-    exponent: float = 3.0
-    viscosity: float = 0.02
+    stiffness: float = 0.25
+    exponent: float = 1.0
+    viscosity: float = 0.1
     gravity: tuple[float, float] = (0.0, -0.004)
     density_estimator: str = "kernel"
     equation_of_state: str = "tait"

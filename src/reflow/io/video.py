@@ -1,0 +1,92 @@
+"""Frames to video (MP4 through imageio-ffmpeg, GIF through Pillow) or to a folder of PNGs.
+
+Video files are written to a temporary file beside the target and renamed into
+place only when complete: a failed or interrupted write never destroys the
+previous file.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import imageio.v2 as imageio
+import numpy as np
+
+VIDEO_SUFFIXES = (".mp4", ".gif")
+
+
+def upscale(frame: np.ndarray, scale: int) -> np.ndarray:
+    """Nearest-neighbour enlargement by an integer factor."""
+    if scale == 1:
+        return frame
+    return np.repeat(np.repeat(frame, scale, axis=0), scale, axis=1)
+
+
+def _even(frame: np.ndarray) -> np.ndarray:
+    """H.264 in yuv420p needs even sides: repeat the last row/column where needed."""
+    h, w = frame.shape[:2]
+    return np.pad(frame, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+
+
+class FrameWriter:
+    """Writes (H, W, 3) uint8 frames in image order to ``path``: ``.mp4``, ``.gif``, or a folder
+    (a path with no suffix, or ending in ``/``) that receives ``frame_00000.png``, ...
+
+    Use as a context manager; the file appears when the block exits without error."""
+
+    def __init__(self, path: str | os.PathLike, fps: float = 30.0):
+        self.path = Path(path)
+        self.fps = fps
+        self.frames = 0
+        suffix = self.path.suffix.lower()
+        if str(path).endswith(("/", os.sep)) or suffix == "":
+            self.kind = "png"
+        elif suffix in VIDEO_SUFFIXES:
+            self.kind = suffix[1:]
+        else:
+            raise ValueError(
+                f"out = {str(path)!r} is not allowed: expected a .mp4 or .gif file, or a folder for PNG frames"
+            )
+        if not fps > 0:
+            raise ValueError(f"fps = {fps!r} is not allowed: must be > 0")
+        self._writer = None
+        self._tmp: Path | None = None
+
+    def __enter__(self) -> "FrameWriter":
+        if self.kind == "png":
+            self.path.mkdir(parents=True, exist_ok=True)
+            return self
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        handle, name = tempfile.mkstemp(prefix=f".{self.path.stem}-", suffix=self.path.suffix, dir=self.path.parent)
+        os.close(handle)
+        self._tmp = Path(name)
+        if self.kind == "mp4":
+            self._writer = imageio.get_writer(
+                self._tmp, format="FFMPEG", fps=self.fps, codec="libx264", quality=8,
+                pixelformat="yuv420p", macro_block_size=1,
+            )
+        else:
+            self._writer = imageio.get_writer(self._tmp, format="GIF", mode="I", duration=1000.0 / self.fps, loop=0)
+        return self
+
+    def append(self, frame: np.ndarray) -> None:
+        if self.kind == "png":
+            imageio.imwrite(self.path / f"frame_{self.frames:05d}.png", frame)
+        else:
+            self._writer.append_data(_even(frame) if self.kind == "mp4" else frame)
+        self.frames += 1
+
+    def __exit__(self, kind, error, traceback) -> None:
+        if self._writer is None:
+            return
+        try:
+            self._writer.close()
+        finally:
+            if kind is None and self.frames > 0:
+                with open(self._tmp, "rb") as written:
+                    os.fsync(written.fileno())
+                os.replace(self._tmp, self.path)
+            else:
+                self._tmp.unlink(missing_ok=True)

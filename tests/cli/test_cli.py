@@ -1,0 +1,76 @@
+"""The command line: every command has --help, the demo writes playable video."""
+
+import subprocess
+import sys
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+from reflow.cli import main
+
+
+def test_demo_writes_a_playable_mp4(tmp_path, capsys):
+    out = tmp_path / "demo.mp4"
+    assert main(["demo", "--frames", "30", "--size", "128x128", "--out", str(out), "--quiet"]) == 0
+    frames = iio.imread(out, index=None)
+    assert frames.shape == (30, 128, 128, 3)
+    assert frames[-1].max() > 0  # fluid is drawn
+    assert "accounting error" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("out,count", [("demo.gif", 5), ("frames/", 5)])
+def test_demo_writes_gif_and_png_folders(tmp_path, out, count):
+    target = tmp_path / out
+    assert main(["demo", "--frames", str(count), "--size", "40x30", "--out", str(target), "--scale", "2", "--quiet"]) == 0
+    if out.endswith("/"):
+        files = sorted(target.glob("frame_*.png"))
+        assert len(files) == count and iio.imread(files[0]).shape == (60, 80, 3)
+    else:
+        frames = iio.imread(target, index=None)
+        assert frames.shape[0] == count and frames.shape[1:3] == (60, 80)
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["demo", "--size", "12"], "WIDTHxHEIGHT"),
+    (["demo", "--size", "0x10"], ">= 1"),
+    (["demo", "--frames", "-3"], "integer >= 1"),
+])
+def test_demo_bad_arguments(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_demo_bad_output(capsys, tmp_path):
+    assert main(["demo", "--out", str(tmp_path / "demo.avi"), "--quiet"]) == 2
+    assert ".mp4 or .gif" in capsys.readouterr().err
+
+
+def test_info_names_the_renderer(capsys):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    for field in ("renderer", "vendor", "OpenGL", "software", "largest grid"):
+        assert field in out
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["demo", "--help"], ["info", "--help"]])
+def test_every_command_has_help(argv):
+    result = subprocess.run([sys.executable, "-m", "reflow", *argv], capture_output=True, text=True)
+    assert result.returncode == 0 and "usage: reflow" in result.stdout
+
+
+def test_failed_write_keeps_the_previous_file(tmp_path):
+    from reflow.io import FrameWriter
+
+    target = tmp_path / "clip.gif"
+    frame = np.zeros((8, 8, 3), np.uint8)
+    with FrameWriter(target, fps=10) as writer:
+        writer.append(frame)
+    before = target.read_bytes()
+    with pytest.raises(RuntimeError):
+        with FrameWriter(target, fps=10) as writer:
+            writer.append(frame + 255)
+            raise RuntimeError("interrupted")
+    assert target.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["clip.gif"]  # no temporary file left behind

@@ -1,0 +1,38 @@
+"""The GPU context and shader loading."""
+
+import pytest
+
+from reflow.gpu import context, device_info, get_context
+from reflow.gpu.shaders import load_source
+
+
+def test_context_is_gl43_and_described():
+    ctx = get_context()
+    assert ctx.version_code >= 430
+    info = device_info(ctx)
+    assert info["renderer"] == ctx.info["GL_RENDERER"]
+    assert info["software"] == context.is_software(info["renderer"])
+    width, height = info["largest_grid"]
+    assert width * height <= info["largest_cells"] and width > 0
+
+
+def test_software_renderers_are_recognised():
+    assert context.is_software("llvmpipe (LLVM 15.0.6, 256 bits)")
+    assert not context.is_software("NVIDIA H100 80GB HBM3/PCIe/SSE2")
+
+
+def test_bad_device_index(monkeypatch):
+    monkeypatch.setenv("REFLOW_DEVICE", "gpu0")
+    with pytest.raises(ValueError, match="REFLOW_DEVICE"):
+        context.create_context()
+    monkeypatch.setenv("REFLOW_DEVICE", "99")
+    with pytest.raises(context.GLUnavailableError, match="EGL device 99.*OpenGL 4.3"):
+        context.create_context()
+
+
+def test_includes_are_expanded_once():
+    source = load_source("forces.glsl", {"STENCIL_RADIUS": 1})
+    assert source.startswith("#version 430")
+    assert "#include" not in source
+    assert source.count("uint cell_index(ivec2 cell)") == 1
+    assert "#define STENCIL_RADIUS 1" in source

@@ -1,0 +1,145 @@
+"""The public API: reading and writing the state, rendering, diagnostics, bad input."""
+
+import numpy as np
+import pytest
+
+import reflow
+from tests.conftest import random_state, sim_centres
+
+
+def test_read_write_round_trip(rng):
+    sim = reflow.Simulation(12, 9)
+    state = random_state(sim, rng)
+    s = sim.read()
+    assert s["position"].shape == (9, 12, 2) and s["velocity"].shape == (9, 12, 2)
+    assert s["mass"].shape == (9, 12) and s["colour"].shape == (9, 12, 3)
+    np.testing.assert_allclose(s["mass"], state.mass, rtol=1e-7)
+    np.testing.assert_allclose(s["position"], sim_centres(sim) + state.offset, atol=1e-6)
+    sim.write(mass=np.zeros((9, 12)))
+    after = sim.read()
+    assert after["mass"].sum() == 0
+    np.testing.assert_array_equal(after["velocity"], s["velocity"])  # the other fields are kept
+
+
+def test_row_zero_is_the_bottom():
+    sim = reflow.Simulation(8, 6, gravity=(0.0, -0.1))
+    mass = np.zeros((6, 8))
+    mass[4, 3] = 1.0  # y = 4, x = 3
+    sim.write(mass=mass)
+    sim.step(20)
+    s = sim.read()
+    y, x = np.unravel_index(np.argmax(s["mass"]), s["mass"].shape)
+    assert y == 0  # it fell to row 0
+    assert s["position"][y, x, 1] < 1.0
+
+
+BAD_WRITES = [
+    ({"mass": np.zeros((5, 4))}, "mass", "shape"),
+    ({"mass": -np.ones((4, 5))}, "mass", "[0,"),
+    ({"mass": np.full((4, 5), np.nan)}, "mass", "finite"),
+    ({"mass": np.zeros((4, 5), complex)}, "mass", "real-valued"),
+    ({"mass": np.array([["a"] * 5] * 4)}, "mass", "real-valued"),
+    ({"velocity": np.zeros((4, 5))}, "velocity", "shape"),
+    ({"velocity": np.full((4, 5, 2), np.inf)}, "velocity", "finite"),
+    ({"colour": np.full((4, 5, 3), 2.0)}, "colour", "[0, 1]"),
+    ({"position": np.zeros((4, 5, 2))}, "position", "own cell"),
+]
+
+
+@pytest.mark.parametrize("fields,name,allowed", BAD_WRITES, ids=[b[1] + ":" + b[2] for b in BAD_WRITES])
+def test_bad_write_is_refused_and_loses_nothing(fields, name, allowed):
+    sim = reflow.Simulation(5, 4)
+    sim.write(mass=np.ones((4, 5)))
+    with pytest.raises(ValueError) as error:
+        sim.write(**fields)
+    assert str(error.value).startswith(name) and allowed in str(error.value)
+    assert sim.total_mass() == pytest.approx(20.0)
+
+
+def test_mass_cannot_be_written_into_obstacles():
+    sim = reflow.Simulation(5, 4)
+    mask = np.zeros((4, 5), bool)
+    mask[1, 2] = True
+    sim.set_obstacles(mask)
+    with pytest.raises(ValueError, match=r"mass .*obstacle cells hold no mass.*\(1, 2\)"):
+        sim.write(mass=np.ones((4, 5)))
+    with pytest.raises(ValueError, match="mask"):
+        sim.set_obstacles(np.zeros((5, 4), bool))
+    with pytest.raises(ValueError, match="mask"):
+        sim.set_obstacles(np.full((4, 5), 0.5))
+
+
+@pytest.mark.parametrize("call,field", [
+    (lambda s: s.add_source((2, 2), 1.0), "rate"),
+    (lambda s: s.add_source((2, 2), rate=1.0), "radius"),
+    (lambda s: s.add_source((2, 2), -1.0, rate=1.0), "radius"),
+    (lambda s: s.add_source((2, 2), 1.0, rate=1.0, colour=(2, 0, 0)), "colour[0]"),
+    (lambda s: s.add_source((2, 2), 1.0, rate=1.0, velocity=(np.nan, 0)), "velocity[0]"),
+    (lambda s: s.add_source((500, 500), 1.0, rate=1.0), "centre"),
+    (lambda s: s.add_sink((2, 2), size=(0, 3)), "size"),
+    (lambda s: s.add_sink((2, 2), 1.0, rate=-2.0), "rate"),
+    (lambda s: s.step(-1), "n"),
+    (lambda s: s.step(2.5), "n"),
+    (lambda s: s.render("pressure"), "mode"),
+])
+def test_bad_calls_name_the_field(call, field):
+    sim = reflow.Simulation(10, 10)
+    with pytest.raises(ValueError) as error:
+        call(sim)
+    assert str(error.value).startswith(field)
+
+
+def test_diagnostics_match_the_state(rng):
+    sim = reflow.Simulation(20, 16)
+    random_state(sim, rng)
+    s = sim.read()
+    m = s["mass"].astype(np.float64)
+    v = s["velocity"].astype(np.float64)
+    d = sim.diagnostics()
+    assert d["mass"] == pytest.approx(m.sum(), rel=1e-12)
+    assert d["kinetic_energy"] == pytest.approx((0.5 * m * (v**2).sum(-1)).sum(), rel=1e-9)
+    np.testing.assert_allclose(d["momentum"], (m[..., None] * v).sum((0, 1)), rtol=1e-9)
+    assert d["max_speed"] == pytest.approx(np.linalg.norm(v, axis=-1)[m > 0].max(), rel=1e-6)
+    assert d["filled_fraction"] == pytest.approx((m > 0).mean())
+    assert sim.total_mass() == d["mass"] and sim.momentum() == d["momentum"]
+
+
+def test_render_draws_the_state():
+    sim = reflow.Simulation(16, 8)
+    mass = np.zeros((8, 16))
+    mass[1, 2] = 1.0
+    colour = np.zeros((8, 16, 3))
+    colour[1, 2] = (1.0, 0.0, 0.0)
+    mask = np.zeros((8, 16), bool)
+    mask[6, 12] = True
+    sim.set_obstacles(mask)
+    sim.write(mass=mass, colour=colour)
+    image = sim.render()
+    assert image.shape == (8, 16, 3) and image.dtype == np.uint8
+    assert tuple(image[1, 2]) == (255, 0, 0)
+    assert image[6, 12].min() > 50 and image[0, 0].max() == 0
+    assert np.array_equal(sim.render(origin="upper"), image[::-1])
+    for mode in ("density", "speed"):
+        picture = sim.render(mode)
+        assert picture[1, 2].max() > 0 and picture[0, 0].max() == 0
+
+
+def symmetric_set_up(rng, w, h):
+    mass = np.zeros((h, w))
+    mass[2:12, 4:16] = rng.uniform(0.5, 1.5, (10, 12))
+    mass = mass + mass[:, ::-1]
+    velocity = np.zeros((h, w, 2))
+    velocity[..., 0] = np.where(mass > 0, 0.2, 0.0) * np.sign(np.arange(w) + 0.5 - w / 2)[None, :]
+    return mass, velocity
+
+
+def test_mirror_symmetry(rng):
+    """A set-up symmetric under x -> W - x stays symmetric. The method is exactly symmetric
+    (tests/sim/test_reference.py); float32 rounding, which sums the stencil in a mirrored
+    order, grows about tenfold every 10 steps, so the GPU is checked over 20."""
+    sim = reflow.Simulation(40, 30)
+    mass, velocity = symmetric_set_up(rng, 40, 30)
+    sim.write(mass=mass, velocity=velocity)
+    sim.step(20)
+    m = sim.read()["mass"]
+    assert np.abs(m - m[:, ::-1]).max() < 1e-4 * m.max()

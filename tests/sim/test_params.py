@@ -1,0 +1,88 @@
+"""Validation of parameters and sizes: every bad value gives a ValueError naming the field,
+the value and what is allowed."""
+
+import math
+
+import pytest
+
+import reflow
+from reflow import Params
+
+BAD_PARAMS = [
+    ("dt", 0.0, "(0, 100]"),
+    ("dt", -1.0, "(0, 100]"),
+    ("dt", math.nan, "finite"),
+    ("dt", "fast", "real number"),
+    ("diffusion_radius", 0.0, "[0.01, 0.49]"),
+    ("diffusion_radius", 0.5, "[0.01, 0.49]"),
+    ("diffusion_radius", math.inf, "finite"),
+    ("stencil_radius", 3, "1 (3x3 stencil) or 2"),
+    ("stencil_radius", True, "1 (3x3 stencil) or 2"),
+    ("kernel_radius", 2.0, "[0.5, 1.5]"),
+    ("rest_density", 0.0, "(0, 1e+06]"),
+    ("stiffness", -1.0, "[0, 1e+06]"),
+    ("stiffness", 1e9, "[0, 1e+06]"),
+    ("exponent", 0.5, "[1, 10]"),
+    ("viscosity", -0.1, "[0,"),
+    ("viscosity", 10.0, "[0,"),
+    ("gravity", (0.0,), "2 numbers"),
+    ("gravity", (0.0, math.nan), "finite"),
+    ("gravity", 9.81, "2 numbers"),
+    ("density_estimator", "sph", "'kernel', 'cell'"),
+    ("equation_of_state", "ideal", "'tait', 'moroz'"),
+    ("max_speed", -1.0, "> 0"),
+]
+
+
+@pytest.mark.parametrize("name,value,allowed", BAD_PARAMS, ids=lambda x: repr(x))
+def test_bad_parameter_is_named(name, value, allowed):
+    with pytest.raises(ValueError) as error:
+        Params(**{name: value})
+    message = str(error.value)
+    assert message.startswith(name.split("[")[0]) and allowed in message
+    shown = [repr(v) for v in value] if isinstance(value, tuple) else [repr(value)]
+    assert any(text in message for text in shown)
+
+
+def test_max_speed_that_breaks_the_invariant():
+    with pytest.raises(ValueError, match=r"diffusion_radius .*invariant dt\*max_speed \+ diffusion_radius <= stencil_radius"):
+        Params(dt=1.0, diffusion_radius=0.4, max_speed=0.7)
+    assert Params(dt=1.0, diffusion_radius=0.4, max_speed=0.6).max_speed == 0.6
+    assert Params(dt=0.5, diffusion_radius=0.25).max_speed == pytest.approx(1.5)
+
+
+def test_defaults_satisfy_the_invariant():
+    for radius in (1, 2):
+        p = Params(stencil_radius=radius)
+        assert p.dt * p.max_speed + p.diffusion_radius <= p.stencil_radius
+        assert p.kernel_radius == radius + 0.5
+
+
+def test_simulation_rejects_unknown_parameter():
+    with pytest.raises(TypeError, match="unknown parameter.*viscosty"):
+        reflow.Simulation(8, 8, viscosty=0.1)
+    with pytest.raises(ValueError, match="viscosty"):
+        reflow.Simulation(8, 8, viscosty=0.1)
+
+
+@pytest.mark.parametrize("width,height,field", [(0, 8, "width"), (8, -3, "height"), (8.5, 8, "width"),
+                                                 ("8", 8, "width"), (10**7, 10**7, "width"), (True, 8, "width")])
+def test_bad_sizes(width, height, field):
+    with pytest.raises(ValueError, match=field):
+        reflow.Simulation(width, height)
+
+
+def test_grid_too_large_for_the_device():
+    with pytest.raises(ValueError, match="cells is not allowed"):
+        reflow.Simulation(60000, 60000)
+
+
+def test_params_object_and_keywords():
+    base = Params(stiffness=0.5)
+    sim = reflow.Simulation(8, 8, base, viscosity=0.05)
+    assert sim.params.stiffness == 0.5 and sim.params.viscosity == 0.05
+    sim.set_params(stencil_radius=2)
+    assert sim.params.stencil_radius == 2 and sim.params.max_speed == pytest.approx(1.6)
+    with pytest.raises(ValueError, match="dt"):
+        sim.set_params(dt=-1)
+    assert sim.params.stencil_radius == 2  # a rejected change keeps the old parameters
