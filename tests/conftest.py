@@ -18,7 +18,7 @@ def random_state(sim, rng, fill=0.7, solid_fraction=0.08, speed=0.8):
     colour = rng.random((h, w, 3))
     sim.set_obstacles(solid)
     sim.write(mass=mass, velocity=velocity, colour=colour, position=sim_centres(sim) + offset)
-    f32 = lambda a: a.astype(np.float32).astype(np.float64)  # noqa: E731
+    f32 = lambda a: a.astype(np.float32).astype(np.float64)
     return reference.State(f32(offset), f32(velocity), f32(mass), f32(colour), solid)
 
 

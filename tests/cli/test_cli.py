@@ -22,7 +22,9 @@ def test_demo_writes_a_playable_mp4(tmp_path, capsys):
 @pytest.mark.parametrize("out,count", [("demo.gif", 5), ("frames/", 5)])
 def test_demo_writes_gif_and_png_folders(tmp_path, out, count):
     target = tmp_path / out
-    assert main(["demo", "--frames", str(count), "--size", "40x30", "--out", str(target), "--scale", "2", "--quiet"]) == 0
+    assert (
+        main(["demo", "--frames", str(count), "--size", "40x30", "--out", str(target), "--scale", "2", "--quiet"]) == 0
+    )
     if out.endswith("/"):
         files = sorted(target.glob("frame_*.png"))
         assert len(files) == count and iio.imread(files[0]).shape == (60, 80, 3)
@@ -31,11 +33,14 @@ def test_demo_writes_gif_and_png_folders(tmp_path, out, count):
         assert frames.shape[0] == count and frames.shape[1:3] == (60, 80)
 
 
-@pytest.mark.parametrize("argv,message", [
-    (["demo", "--size", "12"], "WIDTHxHEIGHT"),
-    (["demo", "--size", "0x10"], ">= 1"),
-    (["demo", "--frames", "-3"], "integer >= 1"),
-])
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["demo", "--size", "12"], "WIDTHxHEIGHT"),
+        (["demo", "--size", "0x10"], ">= 1"),
+        (["demo", "--frames", "-3"], "integer >= 1"),
+    ],
+)
 def test_demo_bad_arguments(argv, message, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(argv)
@@ -56,7 +61,7 @@ def test_info_names_the_renderer(capsys):
 
 @pytest.mark.parametrize("argv", [["--help"], ["demo", "--help"], ["info", "--help"]])
 def test_every_command_has_help(argv):
-    result = subprocess.run([sys.executable, "-m", "reflow", *argv], capture_output=True, text=True)
+    result = subprocess.run([sys.executable, "-m", "reflow", *argv], check=False, capture_output=True, text=True)
     assert result.returncode == 0 and "usage: reflow" in result.stdout
 
 
@@ -68,9 +73,8 @@ def test_failed_write_keeps_the_previous_file(tmp_path):
     with FrameWriter(target, fps=10) as writer:
         writer.append(frame)
     before = target.read_bytes()
-    with pytest.raises(RuntimeError):
-        with FrameWriter(target, fps=10) as writer:
-            writer.append(frame + 255)
-            raise RuntimeError("interrupted")
+    with pytest.raises(RuntimeError), FrameWriter(target, fps=10) as writer:
+        writer.append(frame + 255)
+        raise RuntimeError("interrupted")
     assert target.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["clip.gif"]  # no temporary file left behind

@@ -69,19 +69,22 @@ def test_mass_cannot_be_written_into_obstacles():
         sim.set_obstacles(np.full((4, 5), 0.5))
 
 
-@pytest.mark.parametrize("call,field", [
-    (lambda s: s.add_source((2, 2), 1.0), "rate"),
-    (lambda s: s.add_source((2, 2), rate=1.0), "radius"),
-    (lambda s: s.add_source((2, 2), -1.0, rate=1.0), "radius"),
-    (lambda s: s.add_source((2, 2), 1.0, rate=1.0, colour=(2, 0, 0)), "colour[0]"),
-    (lambda s: s.add_source((2, 2), 1.0, rate=1.0, velocity=(np.nan, 0)), "velocity[0]"),
-    (lambda s: s.add_source((500, 500), 1.0, rate=1.0), "centre"),
-    (lambda s: s.add_sink((2, 2), size=(0, 3)), "size"),
-    (lambda s: s.add_sink((2, 2), 1.0, rate=-2.0), "rate"),
-    (lambda s: s.step(-1), "n"),
-    (lambda s: s.step(2.5), "n"),
-    (lambda s: s.render("pressure"), "mode"),
-])
+@pytest.mark.parametrize(
+    "call,field",
+    [
+        (lambda s: s.add_source((2, 2), 1.0), "rate"),
+        (lambda s: s.add_source((2, 2), rate=1.0), "radius"),
+        (lambda s: s.add_source((2, 2), -1.0, rate=1.0), "radius"),
+        (lambda s: s.add_source((2, 2), 1.0, rate=1.0, colour=(2, 0, 0)), "colour[0]"),
+        (lambda s: s.add_source((2, 2), 1.0, rate=1.0, velocity=(np.nan, 0)), "velocity[0]"),
+        (lambda s: s.add_source((500, 500), 1.0, rate=1.0), "centre"),
+        (lambda s: s.add_sink((2, 2), size=(0, 3)), "size"),
+        (lambda s: s.add_sink((2, 2), 1.0, rate=-2.0), "rate"),
+        (lambda s: s.step(-1), "n"),
+        (lambda s: s.step(2.5), "n"),
+        (lambda s: s.render("pressure"), "mode"),
+    ],
+)
 def test_bad_calls_name_the_field(call, field):
     sim = reflow.Simulation(10, 10)
     with pytest.raises(ValueError) as error:

@@ -90,8 +90,10 @@ def test_momentum_is_conserved_without_external_forces(rng):
     sim = reflow.Simulation(n, n, gravity=(0.0, 0.0), stiffness=0.02, rest_density=1.2)
     yy, xx = np.mgrid[0:n, 0:n] + 0.5
     blob = (xx - n / 2) ** 2 + (yy - n / 2) ** 2 < 8**2
-    sim.write(mass=np.where(blob, rng.uniform(0.8, 1.2, (n, n)), 0.0),
-              velocity=np.where(blob[..., None], rng.uniform(-0.05, 0.05, (n, n, 2)), 0.0))
+    sim.write(
+        mass=np.where(blob, rng.uniform(0.8, 1.2, (n, n)), 0.0),
+        velocity=np.where(blob[..., None], rng.uniform(-0.05, 0.05, (n, n, 2)), 0.0),
+    )
     scale = sim.total_mass() * 0.05
     p0 = np.array(sim.momentum())
     sim.step(100)

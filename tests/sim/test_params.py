@@ -45,7 +45,9 @@ def test_bad_parameter_is_named(name, value, allowed):
 
 
 def test_max_speed_that_breaks_the_invariant():
-    with pytest.raises(ValueError, match=r"diffusion_radius .*invariant dt\*max_speed \+ diffusion_radius <= stencil_radius"):
+    with pytest.raises(
+        ValueError, match=r"diffusion_radius .*invariant dt\*max_speed \+ diffusion_radius <= stencil_radius"
+    ):
         Params(dt=1.0, diffusion_radius=0.4, max_speed=0.7)
     assert Params(dt=1.0, diffusion_radius=0.4, max_speed=0.6).max_speed == 0.6
     assert Params(dt=0.5, diffusion_radius=0.25).max_speed == pytest.approx(1.5)
@@ -65,8 +67,17 @@ def test_simulation_rejects_unknown_parameter():
         reflow.Simulation(8, 8, viscosty=0.1)
 
 
-@pytest.mark.parametrize("width,height,field", [(0, 8, "width"), (8, -3, "height"), (8.5, 8, "width"),
-                                                 ("8", 8, "width"), (10**7, 10**7, "width"), (True, 8, "width")])
+@pytest.mark.parametrize(
+    "width,height,field",
+    [
+        (0, 8, "width"),
+        (8, -3, "height"),
+        (8.5, 8, "width"),
+        ("8", 8, "width"),
+        (10**7, 10**7, "width"),
+        (True, 8, "width"),
+    ],
+)
 def test_bad_sizes(width, height, field):
     with pytest.raises(ValueError, match=field):
         reflow.Simulation(width, height)

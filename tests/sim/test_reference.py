@@ -19,8 +19,15 @@ COMBINATIONS = list(itertools.product(("kernel", "cell"), ("tait", "moroz"), (1,
 @pytest.mark.parametrize("estimator,eos,radius", COMBINATIONS)
 def test_step_matches_reference(rng, estimator, eos, radius):
     sim = reflow.Simulation(
-        37, 29, density_estimator=estimator, equation_of_state=eos, stencil_radius=radius,
-        stiffness=0.3, exponent=2.0, viscosity=0.05, gravity=(0.01, -0.02),
+        37,
+        29,
+        density_estimator=estimator,
+        equation_of_state=eos,
+        stencil_radius=radius,
+        stiffness=0.3,
+        exponent=2.0,
+        viscosity=0.05,
+        gravity=(0.01, -0.02),
     )
     state = random_state(sim, rng)
     velocity = reference.forces(state, sim.params)
@@ -49,3 +56,33 @@ def test_reference_is_mirror_symmetric(rng):
     for _ in range(50):
         state = reference.step(state, params)
     assert np.abs(state.mass - state.mass[:, ::-1]).max() < 1e-9 * state.mass.max()
+
+
+def test_sources_and_sinks_match_reference(rng):
+    sim = reflow.Simulation(40, 32, stiffness=0.3, viscosity=0.05)
+    state = random_state(sim, rng, fill=0.5)
+    emitters = [
+        (
+            sim.add_source((8.0, 20.0), 3.5, velocity=(0.3, 0.1), colour=(0.0, 1.0, 0.0), density=1.2),
+            reference.SOURCE_FILL,
+        ),
+        (
+            sim.add_source((30.0, 20.0), size=(5.0, 3.0), velocity=(-0.2, 0.0), colour=(0.0, 0.0, 1.0), rate=4.0),
+            reference.SOURCE_RATE,
+        ),
+        (sim.add_sink((20.0, 5.0), 4.0, rate=3.0), reference.SINK_RATE),
+        (sim.add_sink((33.0, 28.0), size=(6.0, 4.0)), reference.SINK_DRAIN),
+    ]
+    change = 0.0
+    for e, kind in emitters:
+        covered = e.covers(sim.width, sim.height) & ~state.solid
+        amount = e.density if kind == reference.SOURCE_FILL else (e.rate / covered.sum() if e.rate else 0.0)
+        state, delta = reference.emit(state, kind, covered, amount, e.velocity, e.colour)
+        change += delta
+    expected = reference.step(state, sim.params)
+    sim.step()
+    got = sim.read()
+    assert sim.injected_mass() - sim.removed_mass() == pytest.approx(change, abs=1e-4)
+    np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=TOLERANCE * 2)
+    np.testing.assert_allclose(got["velocity"], expected.velocity, rtol=0, atol=TOLERANCE)
+    np.testing.assert_allclose(got["colour"], expected.colour, rtol=0, atol=TOLERANCE)

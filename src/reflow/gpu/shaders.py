@@ -38,7 +38,9 @@ def load_source(name: str, defines: dict[str, object] | None = None) -> str:
     return "\n".join(header) + "\n" + expand(name)
 
 
-def compute_program(ctx: moderngl.Context, name: str, defines: dict[str, object] | None = None) -> moderngl.ComputeShader:
+def compute_program(
+    ctx: moderngl.Context, name: str, defines: dict[str, object] | None = None
+) -> moderngl.ComputeShader:
     """The compiled compute shader ``name`` with ``defines``."""
     key = (id(ctx), name, tuple(sorted((defines or {}).items())))
     program = _cache.get(key)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
+from typing import Self
 
 import imageio.v2 as imageio
 import numpy as np
@@ -54,7 +55,7 @@ class FrameWriter:
         self._writer = None
         self._tmp: Path | None = None
 
-    def __enter__(self) -> "FrameWriter":
+    def __enter__(self) -> Self:
         if self.kind == "png":
             self.path.mkdir(parents=True, exist_ok=True)
             return self
@@ -64,8 +65,13 @@ class FrameWriter:
         self._tmp = Path(name)
         if self.kind == "mp4":
             self._writer = imageio.get_writer(
-                self._tmp, format="FFMPEG", fps=self.fps, codec="libx264", quality=8,
-                pixelformat="yuv420p", macro_block_size=1,
+                self._tmp,
+                format="FFMPEG",
+                fps=self.fps,
+                codec="libx264",
+                quality=8,
+                pixelformat="yuv420p",
+                macro_block_size=1,
             )
         else:
             self._writer = imageio.get_writer(self._tmp, format="GIF", mode="I", duration=1000.0 / self.fps, loop=0)

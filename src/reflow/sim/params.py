@@ -120,7 +120,7 @@ class Params:
     dim: int = field(default=2, repr=False)
 
     def __post_init__(self):
-        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731  (frozen dataclass)
+        set_ = lambda name, value: object.__setattr__(self, name, value)
         if self.dim != 2:
             raise _fail("dim", self.dim, "only 2 dimensions are supported")
         if isinstance(self.stencil_radius, bool) or self.stencil_radius not in STENCIL_RADII:
@@ -164,7 +164,7 @@ class Params:
         """Largest per-component speed that keeps every box inside the stencil."""
         return (self.stencil_radius - self.diffusion_radius) / self.dt
 
-    def replace(self, **changes) -> "Params":
+    def replace(self, **changes) -> Params:
         """A validated copy with ``changes`` applied (``max_speed`` follows unless given)."""
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
@@ -172,7 +172,11 @@ class Params:
         current = dataclasses.asdict(self)
         if "max_speed" not in changes and self.max_speed == self.largest_speed:
             current["max_speed"] = None
-        if "kernel_radius" not in changes and "stencil_radius" in changes and self.kernel_radius == self.stencil_radius + 0.5:
+        if (
+            "kernel_radius" not in changes
+            and "stencil_radius" in changes
+            and self.kernel_radius == self.stencil_radius + 0.5
+        ):
             current["kernel_radius"] = None
         current.update(changes)
         return Params(**current)

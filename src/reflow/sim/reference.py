@@ -40,8 +40,10 @@ class State:
     colour: np.ndarray
     solid: np.ndarray
 
-    def copy(self) -> "State":
-        return State(*(np.array(a, copy=True) for a in (self.offset, self.velocity, self.mass, self.colour, self.solid)))
+    def copy(self) -> State:
+        return State(
+            *(np.array(a, copy=True) for a in (self.offset, self.velocity, self.mass, self.colour, self.solid))
+        )
 
 
 def stencil(radius: int):
@@ -243,7 +245,9 @@ def reintegrate(state: State, velocity: np.ndarray, p: Params) -> State:
     shape = state.mass.shape
     r = p.diffusion_radius
     moved = state.offset.astype(np.float64) + p.dt * velocity
-    pads = [pad(a, radius, 0.0) for a in (moved, velocity, state.mass.astype(np.float64), state.colour.astype(np.float64))]
+    pads = [
+        pad(a, radius, 0.0) for a in (moved, velocity, state.mass.astype(np.float64), state.colour.astype(np.float64))
+    ]
     mass = np.zeros(shape)
     weighted_offset = np.zeros(shape + (2,))
     weighted_velocity = np.zeros(shape + (2,))
@@ -266,6 +270,38 @@ def reintegrate(state: State, velocity: np.ndarray, p: Params) -> State:
         colour=weighted_colour * inv,
         solid=state.solid.copy(),
     )
+
+
+# --- sources and sinks (emit.glsl) ---------------------------------------------------
+
+SOURCE_RATE, SOURCE_FILL, SINK_RATE, SINK_DRAIN = 0, 1, 2, 3
+
+
+def emit(state: State, kind: int, covered: np.ndarray, amount: float, velocity=(0.0, 0.0), colour=(0.0, 0.0, 0.0)):
+    """Apply one emitter to the fluid cells it ``covered``; returns (new state, change of total mass).
+
+    Sources add ``amount`` a cell (``SOURCE_RATE``) or fill up to ``amount`` (``SOURCE_FILL``), give their
+    cells the source's velocity and mix colour by mass; sinks remove up to ``amount`` a cell
+    (``SINK_RATE``) or everything (``SINK_DRAIN``)."""
+    new = state.copy()
+    cells = covered & ~state.solid
+    m = state.mass
+    if kind in (SOURCE_RATE, SOURCE_FILL):
+        added = np.full(m.shape, amount) if kind == SOURCE_RATE else np.maximum(amount - m, 0.0)
+        after = m + added
+        safe = np.where(after > 0, after, 1.0)[..., None]
+        mixed_colour = (m[..., None] * state.colour + added[..., None] * np.asarray(colour)) / safe
+        mixed_offset = m[..., None] * state.offset / safe
+        new.colour = np.where((cells & (after > 0))[..., None], mixed_colour, state.colour)
+        new.offset = np.where((cells & (after > 0))[..., None], mixed_offset, state.offset)
+        new.velocity = np.where(cells[..., None], np.asarray(velocity, float), state.velocity)
+    else:
+        after = np.maximum(m - amount, 0.0) if kind == SINK_RATE else np.zeros_like(m)
+    new.mass = np.where(cells, after, m)
+    emptied = cells & (new.mass <= 0)
+    for field in (new.offset, new.velocity, new.colour):
+        field[emptied] = 0.0
+    return new, float(new.mass.sum() - m.sum())
 
 
 def step(state: State, p: Params) -> State:

@@ -25,7 +25,6 @@ LARGEST_BUFFER_ELEMENT = 16  # bytes per cell of the largest single buffer (a ve
 BYTES_PER_CELL = 2 * 16 + 2 * 16 + 4 + 4
 RENDER_MODES = ("colour", "density", "speed")
 
-_SOURCE_RATE, _SOURCE_FILL, _SINK_RATE, _SINK_DRAIN = 0, 1, 2, 3
 _CIRCLE, _RECTANGLE = 0, 1
 _EMITTER_DTYPE = np.dtype([("shape", "<f4", 4), ("motion", "<f4", 4), ("colour", "<f4", 4), ("tiles", "<i4", 4)])
 
@@ -140,7 +139,9 @@ class Simulation:
     absolute grid coordinates (cell ``(i, j)`` spans ``[i, i+1] x [j, j+1]``).
     """
 
-    def __init__(self, width: int, height: int, params: Params | None = None, *, ctx: moderngl.Context | None = None, **kwargs):
+    def __init__(
+        self, width: int, height: int, params: Params | None = None, *, ctx: moderngl.Context | None = None, **kwargs
+    ):
         self.ctx = ctx or get_context()
         info = self.ctx.info
         largest_side = int(info["GL_MAX_COMPUTE_WORK_GROUP_COUNT"][0]) * WORKGROUP
@@ -336,7 +337,11 @@ class Simulation:
             inside = self._solid & (updates["mass"] > 0)
             if inside.any():
                 where = tuple(int(i) for i in np.argwhere(inside)[0])
-                raise _fail("mass", _describe(mass), f"obstacle cells hold no mass; {int(inside.sum())} do, first at [y, x] = {where}")
+                raise _fail(
+                    "mass",
+                    _describe(mass),
+                    f"obstacle cells hold no mass; {int(inside.sum())} do, first at [y, x] = {where}",
+                )
         if velocity is not None:
             updates["velocity"] = _array("velocity", velocity, (h, w, 2), -1e6, 1e6)
         if colour is not None:
@@ -348,7 +353,8 @@ class Simulation:
             if outside.any():
                 j, i = (int(k) for k in np.argwhere(outside)[0])
                 raise _fail(
-                    "position", _describe(position),
+                    "position",
+                    _describe(position),
                     f"each position must lie in its own cell [i, i+1] x [j, j+1]; {int(outside.sum())} do not, "
                     f"first at [y, x] = ({j}, {i}): {tuple(absolute[j, i])}",
                 )
@@ -370,7 +376,11 @@ class Simulation:
         counted in :meth:`removed_mass`."""
         array = np.asarray(mask)
         if array.dtype.kind not in "biu" or array.shape != (self.height, self.width):
-            raise _fail("mask", _describe(mask), f"expected a boolean array of shape {(self.height, self.width)} (indexed [y, x])")
+            raise _fail(
+                "mask",
+                _describe(mask),
+                f"expected a boolean array of shape {(self.height, self.width)} (indexed [y, x])",
+            )
         if array.dtype.kind != "b" and not np.isin(array, (0, 1)).all():
             raise _fail("mask", _describe(mask), "expected booleans (or 0/1)")
         solid = array.astype(bool)
@@ -392,7 +402,9 @@ class Simulation:
 
     # --- sources and sinks --------------------------------------------------------
 
-    def add_source(self, centre, radius=None, *, size=None, velocity=(0.0, 0.0), colour=(1.0, 1.0, 1.0), rate=None, density=None) -> Emitter:
+    def add_source(
+        self, centre, radius=None, *, size=None, velocity=(0.0, 0.0), colour=(1.0, 1.0, 1.0), rate=None, density=None
+    ) -> Emitter:
         """Add a circular (``radius``) or rectangular (``size=(w, h)``) source centred at ``centre``.
 
         Give exactly one of ``rate`` (mass per step, spread evenly over its fluid cells)
@@ -435,7 +447,11 @@ class Simulation:
 
     def _add_emitter(self, emitter: Emitter) -> Emitter:
         if not (emitter.covers(self.width, self.height) & ~self._solid).any():
-            raise _fail("centre", emitter.centre, f"the {emitter.kind} covers no fluid cell of the {self.width} x {self.height} grid")
+            raise _fail(
+                "centre",
+                emitter.centre,
+                f"the {emitter.kind} covers no fluid cell of the {self.width} x {self.height} grid",
+            )
         old = self._read_ledger()
         self._emitters.append(emitter)
         self._emitter_slots = []
@@ -464,9 +480,15 @@ class Simulation:
         for row, e, (slot, _) in zip(table, self._emitters, self._emitter_slots):
             cells = int((e.covers(self.width, self.height) & ~self._solid).sum())
             if e.kind == "source":
-                kind, amount = (_SOURCE_RATE, e.rate / max(cells, 1)) if e.rate is not None else (_SOURCE_FILL, e.density)
+                kind, amount = (
+                    (reference.SOURCE_RATE, e.rate / max(cells, 1))
+                    if e.rate is not None
+                    else (reference.SOURCE_FILL, e.density)
+                )
             else:
-                kind, amount = (_SINK_RATE, e.rate / max(cells, 1)) if e.rate is not None else (_SINK_DRAIN, 0.0)
+                kind, amount = (
+                    (reference.SINK_RATE, e.rate / max(cells, 1)) if e.rate is not None else (reference.SINK_DRAIN, 0.0)
+                )
             (x0, y0), (x1, _) = self._bounding_box(e)
             row["shape"] = (*e.centre, *e.extent)
             row["motion"] = (*e.velocity, amount, kind)
@@ -487,7 +509,9 @@ class Simulation:
 
     def _ledger_total(self, kind: str) -> float:
         ledger = self._read_ledger()
-        return float(sum(ledger[s : s + n].sum() for e, (s, n) in zip(self._emitters, self._emitter_slots) if e.kind == kind))
+        return float(
+            sum(ledger[s : s + n].sum() for e, (s, n) in zip(self._emitters, self._emitter_slots) if e.kind == kind)
+        )
 
     # --- diagnostics --------------------------------------------------------------
 
@@ -553,8 +577,16 @@ class Simulation:
 
     def release(self) -> None:
         """Free the GPU buffers now rather than when the object is collected."""
-        for buffer in (*self._motion, *self._matter, self._solid_buffer, self._density, self._partials,
-                       self._emitter_buffer, self._ledger, self._pixels):
+        for buffer in (
+            *self._motion,
+            *self._matter,
+            self._solid_buffer,
+            self._density,
+            self._partials,
+            self._emitter_buffer,
+            self._ledger,
+            self._pixels,
+        ):
             if buffer is not None:
                 buffer.release()
 
