@@ -72,12 +72,12 @@ def test_mass_cannot_be_written_into_obstacles():
 @pytest.mark.parametrize(
     "call,field",
     [
-        (lambda s: s.add_source((2, 2), 1.0), "rate"),
+        (lambda s: s.add_source((2, 2), 1.0, rate=1.0, density=1.0), "rate"),
         (lambda s: s.add_source((2, 2), rate=1.0), "radius"),
         (lambda s: s.add_source((2, 2), -1.0, rate=1.0), "radius"),
         (lambda s: s.add_source((2, 2), 1.0, rate=1.0, colour=(2, 0, 0)), "colour[0]"),
         (lambda s: s.add_source((2, 2), 1.0, rate=1.0, velocity=(np.nan, 0)), "velocity[0]"),
-        (lambda s: s.add_source((500, 500), 1.0, rate=1.0), "centre"),
+        (lambda s: s.add_source((500, 500), 1.0, rate=1.0), "position"),
         (lambda s: s.add_sink((2, 2), size=(0, 3)), "size"),
         (lambda s: s.add_sink((2, 2), 1.0, rate=-2.0), "rate"),
         (lambda s: s.step(-1), "n"),

@@ -128,10 +128,15 @@ class Params:
         set_("stencil_radius", int(self.stencil_radius))
         radius = self.stencil_radius
         set_("dt", _in_range("dt", self.dt, 0.0, 100.0, low_open=True))
-        set_(
-            "diffusion_radius",
-            _in_range("diffusion_radius", self.diffusion_radius, MIN_DIFFUSION_RADIUS, MAX_DIFFUSION_RADIUS),
-        )
+        r = _number("diffusion_radius", self.diffusion_radius)
+        if not MIN_DIFFUSION_RADIUS <= r <= MAX_DIFFUSION_RADIUS:
+            raise _fail(
+                "diffusion_radius",
+                self.diffusion_radius,
+                f"must lie in [{MIN_DIFFUSION_RADIUS:g}, {MAX_DIFFUSION_RADIUS:g}]: a box of half-width r beside a wall "
+                f"must fit inside its cell (2r < 1), and dt*max_speed + diffusion_radius <= stencil_radius",
+            )
+        set_("diffusion_radius", r)
         if self.kernel_radius is None:
             set_("kernel_radius", radius + 0.5)
         set_("kernel_radius", _in_range("kernel_radius", self.kernel_radius, 0.5, radius + 0.5))

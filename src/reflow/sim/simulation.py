@@ -38,7 +38,7 @@ class Emitter:
     """A source or a sink, as added by :meth:`Simulation.add_source` / :meth:`Simulation.add_sink`."""
 
     kind: str  # "source" or "sink"
-    centre: tuple[float, float]
+    position: tuple[float, float]  # centre of the shape
     radius: float | None
     size: tuple[float, float] | None
     velocity: tuple[float, float]
@@ -55,7 +55,7 @@ class Emitter:
     def covers(self, width: int, height: int) -> np.ndarray:
         """Boolean (H, W) mask of the cells whose centre lies in the shape (float32, as the shader)."""
         ys, xs = np.mgrid[0:height, 0:width].astype(np.float32) + np.float32(0.5)
-        rx, ry = xs - np.float32(self.centre[0]), ys - np.float32(self.centre[1])
+        rx, ry = xs - np.float32(self.position[0]), ys - np.float32(self.position[1])
         if self.radius is not None:
             return rx * rx + ry * ry <= np.float32(self.radius) * np.float32(self.radius)
         ex, ey = np.float32(self.extent[0]), np.float32(self.extent[1])
@@ -188,8 +188,10 @@ class Simulation:
             raise UnknownParameterError(
                 f"unknown parameter(s) {', '.join(unknown)}: the parameters are {', '.join(sorted(known))}"
             )
+        if isinstance(params, dict):
+            params, changes = None, {**params, **changes}
         if params is not None and not isinstance(params, Params):
-            raise _fail("params", params, "expected a reflow.Params (or keyword parameters)")
+            raise _fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
         if params is None:
             return Params(**changes)
         return params.replace(**changes) if changes else params
@@ -403,26 +405,29 @@ class Simulation:
     # --- sources and sinks --------------------------------------------------------
 
     def add_source(
-        self, centre, radius=None, *, size=None, velocity=(0.0, 0.0), colour=(1.0, 1.0, 1.0), rate=None, density=None
+        self, position, radius=None, *, size=None, velocity=(0.0, 0.0), colour=(1.0, 1.0, 1.0), rate=None, density=None
     ) -> Emitter:
-        """Add a circular (``radius``) or rectangular (``size=(w, h)``) source centred at ``centre``.
+        """Add a circular (``radius``) or rectangular (``size=(w, h)``) source centred at ``position``.
 
-        Give exactly one of ``rate`` (mass per step, spread evenly over its fluid cells)
-        or ``density`` (each cell is filled up to this mass every step). Its cells take
-        the source's ``velocity``; colour mixes by mass."""
-        if (rate is None) == (density is None):
-            raise _fail("rate", rate, "give exactly one of rate (mass per step) or density (fill to this mass)")
-        emitter = self._make_emitter("source", centre, radius, size, velocity, colour, rate, density)
+        Give at most one of ``rate`` (mass per step, spread evenly over its fluid cells)
+        or ``density`` (each cell is filled up to this mass every step); with neither, it
+        fills to the rest density. Its cells take the source's ``velocity``; colour mixes
+        by mass."""
+        if rate is not None and density is not None:
+            raise _fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
+        if rate is None and density is None:
+            density = self._params.rest_density
+        emitter = self._make_emitter("source", position, radius, size, velocity, colour, rate, density)
         return self._add_emitter(emitter)
 
-    def add_sink(self, centre, radius=None, *, size=None, rate=None) -> Emitter:
+    def add_sink(self, position, radius=None, *, size=None, rate=None) -> Emitter:
         """Add a circular or rectangular sink: removes ``rate`` mass per step spread over its
         cells (never more than they hold), or everything in them when ``rate`` is None."""
-        emitter = self._make_emitter("sink", centre, radius, size, (0.0, 0.0), (0.0, 0.0, 0.0), rate, None)
+        emitter = self._make_emitter("sink", position, radius, size, (0.0, 0.0), (0.0, 0.0, 0.0), rate, None)
         return self._add_emitter(emitter)
 
-    def _make_emitter(self, kind, centre, radius, size, velocity, colour, rate, density) -> Emitter:
-        centre = _tuple("centre", centre, 2, -1e6, 1e6)
+    def _make_emitter(self, kind, position, radius, size, velocity, colour, rate, density) -> Emitter:
+        position = _tuple("position", position, 2, -1e6, 1e6)
         if (radius is None) == (size is None):
             raise _fail("radius", radius, "give exactly one of radius (a circle) or size=(w, h) (a rectangle)")
         if radius is not None:
@@ -443,13 +448,13 @@ class Simulation:
             density = _finite("density", density)
             if not 0 < density <= 1e6:
                 raise _fail("density", density, "must lie in (0, 1e6] (mass per cell)")
-        return Emitter(kind, centre, radius, size, velocity, colour, rate, density)
+        return Emitter(kind, position, radius, size, velocity, colour, rate, density)
 
     def _add_emitter(self, emitter: Emitter) -> Emitter:
         if not (emitter.covers(self.width, self.height) & ~self._solid).any():
             raise _fail(
-                "centre",
-                emitter.centre,
+                "position",
+                emitter.position,
                 f"the {emitter.kind} covers no fluid cell of the {self.width} x {self.height} grid",
             )
         old = self._read_ledger()
@@ -470,7 +475,7 @@ class Simulation:
         return emitter
 
     def _bounding_box(self, e: Emitter) -> tuple[tuple[int, int], tuple[int, int]]:
-        (cx, cy), (ex, ey) = e.centre, e.extent
+        (cx, cy), (ex, ey) = e.position, e.extent
         x0, y0 = max(0, math.floor(cx - ex) - 1), max(0, math.floor(cy - ey) - 1)
         x1, y1 = min(self.width, math.ceil(cx + ex) + 1), min(self.height, math.ceil(cy + ey) + 1)
         return (x0, y0), (x1, y1)
@@ -490,7 +495,7 @@ class Simulation:
                     (reference.SINK_RATE, e.rate / max(cells, 1)) if e.rate is not None else (reference.SINK_DRAIN, 0.0)
                 )
             (x0, y0), (x1, _) = self._bounding_box(e)
-            row["shape"] = (*e.centre, *e.extent)
+            row["shape"] = (*e.position, *e.extent)
             row["motion"] = (*e.velocity, amount, kind)
             row["colour"] = (*e.colour, _CIRCLE if e.radius is not None else _RECTANGLE)
             row["tiles"] = (x0, y0, max(1, -(-(x1 - x0) // WORKGROUP)), slot)
