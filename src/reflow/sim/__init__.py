@@ -1,6 +1,7 @@
 """The simulation: parameters, the GPU state and step, and the numpy reference."""
 
 from .params import Params
-from .simulation import Emitter, Simulation, UnknownParameterError
+from .emitters import Emitter
+from .simulation import Simulation, UnknownParameterError
 
 __all__ = ["Emitter", "Params", "Simulation", "UnknownParameterError"]

@@ -7,8 +7,9 @@ Units are the grid's: lengths in cells, time in the unit that one step of
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
+
+from .validate import choice, fail, in_range, number, vector
 
 #: Distance, in cells, that every moved box keeps from a wall and from the edge
 #: of the stencil, so that float rounding of ``offset + dt * velocity`` can never
@@ -24,47 +25,6 @@ MAX_DIFFUSION_RADIUS = 0.49
 MAX_STIFFNESS = 1e6
 MAX_EXPONENT = 10.0
 MAX_MAGNITUDE = 1e6  # bound on gravity, densities and speeds: beyond it float32 physics is meaningless
-
-
-def _fail(name: str, value, allowed: str) -> ValueError:
-    return ValueError(f"{name} = {value!r} is not allowed: {allowed}")
-
-
-def _number(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
-        raise _fail(name, value, "expected a real number")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise _fail(name, value, "expected a real number") from None
-    if not math.isfinite(number):
-        raise _fail(name, value, "expected a finite number")
-    return number
-
-
-def _in_range(name: str, value, low: float, high: float, *, low_open: bool = False) -> float:
-    number = _number(name, value)
-    below = number <= low if low_open else number < low
-    if below or number > high:
-        bracket = "(" if low_open else "["
-        raise _fail(name, value, f"must lie in {bracket}{low:g}, {high:g}]")
-    return number
-
-
-def _choice(name: str, value, choices) -> str:
-    if value not in choices:
-        raise _fail(name, value, "choose one of " + ", ".join(repr(c) for c in choices))
-    return value
-
-
-def _vector(name: str, value, dim: int, bound: float) -> tuple[float, ...]:
-    try:
-        items = tuple(value)
-    except TypeError:
-        raise _fail(name, value, f"expected {dim} numbers (x, y)") from None
-    if len(items) != dim:
-        raise _fail(name, value, f"expected {dim} numbers (x, y)")
-    return tuple(_in_range(f"{name}[{i}]", v, -bound, bound) for i, v in enumerate(items))
 
 
 @dataclass(frozen=True)
@@ -122,15 +82,15 @@ class Params:
     def __post_init__(self):
         set_ = lambda name, value: object.__setattr__(self, name, value)
         if self.dim != 2:
-            raise _fail("dim", self.dim, "only 2 dimensions are supported")
+            raise fail("dim", self.dim, "only 2 dimensions are supported")
         if isinstance(self.stencil_radius, bool) or self.stencil_radius not in STENCIL_RADII:
-            raise _fail("stencil_radius", self.stencil_radius, "choose 1 (3x3 stencil) or 2 (5x5 stencil)")
+            raise fail("stencil_radius", self.stencil_radius, "choose 1 (3x3 stencil) or 2 (5x5 stencil)")
         set_("stencil_radius", int(self.stencil_radius))
         radius = self.stencil_radius
-        set_("dt", _in_range("dt", self.dt, 0.0, 100.0, low_open=True))
-        r = _number("diffusion_radius", self.diffusion_radius)
+        set_("dt", in_range("dt", self.dt, 0.0, 100.0, low_open=True))
+        r = number("diffusion_radius", self.diffusion_radius)
         if not MIN_DIFFUSION_RADIUS <= r <= MAX_DIFFUSION_RADIUS:
-            raise _fail(
+            raise fail(
                 "diffusion_radius",
                 self.diffusion_radius,
                 f"must lie in [{MIN_DIFFUSION_RADIUS:g}, {MAX_DIFFUSION_RADIUS:g}]: a box of half-width r beside a wall "
@@ -139,22 +99,22 @@ class Params:
         set_("diffusion_radius", r)
         if self.kernel_radius is None:
             set_("kernel_radius", radius + 0.5)
-        set_("kernel_radius", _in_range("kernel_radius", self.kernel_radius, 0.5, radius + 0.5))
-        set_("rest_density", _in_range("rest_density", self.rest_density, 0.0, MAX_MAGNITUDE, low_open=True))
-        set_("stiffness", _in_range("stiffness", self.stiffness, 0.0, MAX_STIFFNESS))
-        set_("exponent", _in_range("exponent", self.exponent, 1.0, MAX_EXPONENT))
+        set_("kernel_radius", in_range("kernel_radius", self.kernel_radius, 0.5, radius + 0.5))
+        set_("rest_density", in_range("rest_density", self.rest_density, 0.0, MAX_MAGNITUDE, low_open=True))
+        set_("stiffness", in_range("stiffness", self.stiffness, 0.0, MAX_STIFFNESS))
+        set_("exponent", in_range("exponent", self.exponent, 1.0, MAX_EXPONENT))
         viscosity_limit = self.kernel_radius**2 / 8.0 / self.dt
-        set_("viscosity", _in_range("viscosity", self.viscosity, 0.0, viscosity_limit))
-        set_("gravity", _vector("gravity", self.gravity, self.dim, MAX_MAGNITUDE))
-        _choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)
-        _choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
+        set_("viscosity", in_range("viscosity", self.viscosity, 0.0, viscosity_limit))
+        set_("gravity", vector("gravity", self.gravity, self.dim, -MAX_MAGNITUDE, MAX_MAGNITUDE))
+        choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)
+        choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
         largest = self.largest_speed
         if self.max_speed is None:
             set_("max_speed", largest)
         else:
-            speed = _number("max_speed", self.max_speed)
+            speed = number("max_speed", self.max_speed)
             if speed <= 0.0:
-                raise _fail("max_speed", self.max_speed, "must be > 0")
+                raise fail("max_speed", self.max_speed, "must be > 0")
             if speed > largest * (1 + 1e-12):
                 raise ValueError(
                     f"max_speed = {self.max_speed!r} with dt = {self.dt:g} and diffusion_radius = "

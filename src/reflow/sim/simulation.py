@@ -7,127 +7,25 @@ allocated when the simulation is built or its discrete options change.
 
 from __future__ import annotations
 
-import math
-import operator
-from dataclasses import dataclass
-
 import moderngl
 import numpy as np
 
 from ..gpu import compute_program, get_context
 from . import reference
+from .emitters import TILE, Emitter, ledger_slots, table
 from .params import SAFETY_MARGIN, Params, field_names
+from .validate import array, describe, fail, integer
 
-WORKGROUP = 16  # local size of every 2D pass (include/grid.glsl)
+WORKGROUP = TILE  # local size of every 2D pass (include/grid.glsl)
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
 LARGEST_BUFFER_ELEMENT = 16  # bytes per cell of the largest single buffer (a vec4)
 #: GPU memory per cell: two motion and two matter vec4s, density, obstacle flag.
 BYTES_PER_CELL = 2 * 16 + 2 * 16 + 4 + 4
 RENDER_MODES = ("colour", "density", "speed")
 
-_CIRCLE, _RECTANGLE = 0, 1
-_EMITTER_DTYPE = np.dtype([("shape", "<f4", 4), ("motion", "<f4", 4), ("colour", "<f4", 4), ("tiles", "<i4", 4)])
-
 
 class UnknownParameterError(TypeError, ValueError):
     """A parameter name that :class:`Params` does not have."""
-
-
-@dataclass(frozen=True)
-class Emitter:
-    """A source or a sink, as added by :meth:`Simulation.add_source` / :meth:`Simulation.add_sink`."""
-
-    kind: str  # "source" or "sink"
-    position: tuple[float, float]  # centre of the shape
-    radius: float | None
-    size: tuple[float, float] | None
-    velocity: tuple[float, float]
-    colour: tuple[float, float, float]
-    rate: float | None  # mass per step, spread evenly over the emitter's fluid cells
-    density: float | None  # sources only: fill every cell up to this mass
-
-    @property
-    def extent(self) -> tuple[float, float]:
-        if self.radius is not None:
-            return (self.radius, self.radius)
-        return (self.size[0] / 2.0, self.size[1] / 2.0)
-
-    def covers(self, width: int, height: int) -> np.ndarray:
-        """Boolean (H, W) mask of the cells whose centre lies in the shape (float32, as the shader)."""
-        ys, xs = np.mgrid[0:height, 0:width].astype(np.float32) + np.float32(0.5)
-        rx, ry = xs - np.float32(self.position[0]), ys - np.float32(self.position[1])
-        if self.radius is not None:
-            return rx * rx + ry * ry <= np.float32(self.radius) * np.float32(self.radius)
-        ex, ey = np.float32(self.extent[0]), np.float32(self.extent[1])
-        return (np.abs(rx) <= ex) & (np.abs(ry) <= ey)
-
-
-def _fail(name: str, value, allowed: str) -> ValueError:
-    return ValueError(f"{name} = {value!r} is not allowed: {allowed}")
-
-
-def _describe(value) -> str:
-    if isinstance(value, np.ndarray):
-        return f"array of shape {value.shape} and dtype {value.dtype}"
-    return repr(value)
-
-
-def _size(name: str, value, largest: int) -> int:
-    try:
-        if isinstance(value, bool):
-            raise TypeError
-        number = operator.index(value)
-    except TypeError:
-        raise _fail(name, value, "expected an integer number of cells") from None
-    if not 1 <= number <= largest:
-        raise _fail(name, value, f"must be an integer in [1, {largest}]")
-    return number
-
-
-def _finite(name: str, value) -> float:
-    try:
-        if isinstance(value, bool):
-            raise TypeError
-        number = float(value)
-    except (TypeError, ValueError):
-        raise _fail(name, value, "expected a real number") from None
-    if not math.isfinite(number):
-        raise _fail(name, value, "expected a finite number")
-    return number
-
-
-def _tuple(name: str, value, n: int, low=-math.inf, high=math.inf) -> tuple[float, ...]:
-    try:
-        items = tuple(value)
-    except TypeError:
-        raise _fail(name, value, f"expected {n} numbers") from None
-    if len(items) != n:
-        raise _fail(name, value, f"expected {n} numbers")
-    numbers = tuple(_finite(f"{name}[{i}]", v) for i, v in enumerate(items))
-    for i, v in enumerate(numbers):
-        if not low <= v <= high:
-            raise _fail(f"{name}[{i}]", v, f"must lie in [{low:g}, {high:g}]")
-    return numbers
-
-
-def _array(name: str, value, shape: tuple[int, ...], low=-math.inf, high=math.inf) -> np.ndarray:
-    array = np.asarray(value)
-    if array.dtype.kind not in "iuf":
-        raise _fail(name, _describe(value), f"expected a real-valued (integer or float) array of shape {shape}")
-    if array.shape != shape:
-        raise _fail(name, _describe(value), f"expected shape {shape} (indexed [y, x])")
-    array = array.astype(np.float64)
-    bad = ~np.isfinite(array)
-    if bad.any():
-        where = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise _fail(name, _describe(value), f"every value must be finite; {int(bad.sum())} are not, first at {where}")
-    bad = (array < low) | (array > high)
-    if bad.any():
-        where = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise _fail(
-            name, _describe(value), f"values must lie in [{low:g}, {high:g}]; {array[where]!r} at {where} does not"
-        )
-    return array
 
 
 class Simulation:
@@ -145,8 +43,8 @@ class Simulation:
         self.ctx = ctx or get_context()
         info = self.ctx.info
         largest_side = int(info["GL_MAX_COMPUTE_WORK_GROUP_COUNT"][0]) * WORKGROUP
-        self.width = _size("width", width, largest_side)
-        self.height = _size("height", height, largest_side)
+        self.width = integer("width", width, 1, largest_side)
+        self.height = integer("height", height, 1, largest_side)
         cells = self.width * self.height
         max_block = int(info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
         if cells * LARGEST_BUFFER_ELEMENT > max_block:
@@ -191,7 +89,7 @@ class Simulation:
         if isinstance(params, dict):
             params, changes = None, {**params, **changes}
         if params is not None and not isinstance(params, Params):
-            raise _fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
+            raise fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
         if params is None:
             return Params(**changes)
         return params.replace(**changes) if changes else params
@@ -273,7 +171,7 @@ class Simulation:
     def step(self, n: int = 1) -> None:
         """Advance ``n`` steps on the GPU (emit, density, forces, reintegration); nothing is read back."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise _fail("n", n, "expected an integer number of steps >= 0")
+            raise fail("n", n, "expected an integer number of steps >= 0")
         programs = self._programs
         density = programs.get("density")
         groups = self._groups
@@ -335,28 +233,28 @@ class Simulation:
         h, w = self.height, self.width
         updates = {}
         if mass is not None:
-            updates["mass"] = _array("mass", mass, (h, w), 0.0, 1e30)
+            updates["mass"] = array("mass", mass, (h, w), 0.0, 1e30)
             inside = self._solid & (updates["mass"] > 0)
             if inside.any():
                 where = tuple(int(i) for i in np.argwhere(inside)[0])
-                raise _fail(
+                raise fail(
                     "mass",
-                    _describe(mass),
+                    describe(mass),
                     f"obstacle cells hold no mass; {int(inside.sum())} do, first at [y, x] = {where}",
                 )
         if velocity is not None:
-            updates["velocity"] = _array("velocity", velocity, (h, w, 2), -1e6, 1e6)
+            updates["velocity"] = array("velocity", velocity, (h, w, 2), -1e6, 1e6)
         if colour is not None:
-            updates["colour"] = _array("colour", colour, (h, w, 3), 0.0, 1.0)
+            updates["colour"] = array("colour", colour, (h, w, 3), 0.0, 1.0)
         if position is not None:
-            absolute = _array("position", position, (h, w, 2))
+            absolute = array("position", position, (h, w, 2))
             offset = absolute - self._centres()
             outside = np.any(np.abs(offset) > 0.5, axis=-1)
             if outside.any():
                 j, i = (int(k) for k in np.argwhere(outside)[0])
-                raise _fail(
+                raise fail(
                     "position",
-                    _describe(position),
+                    describe(position),
                     f"each position must lie in its own cell [i, i+1] x [j, j+1]; {int(outside.sum())} do not, "
                     f"first at [y, x] = ({j}, {i}): {tuple(absolute[j, i])}",
                 )
@@ -378,13 +276,13 @@ class Simulation:
         counted in :meth:`removed_mass`."""
         array = np.asarray(mask)
         if array.dtype.kind not in "biu" or array.shape != (self.height, self.width):
-            raise _fail(
+            raise fail(
                 "mask",
-                _describe(mask),
+                describe(mask),
                 f"expected a boolean array of shape {(self.height, self.width)} (indexed [y, x])",
             )
         if array.dtype.kind != "b" and not np.isin(array, (0, 1)).all():
-            raise _fail("mask", _describe(mask), "expected booleans (or 0/1)")
+            raise fail("mask", describe(mask), "expected booleans (or 0/1)")
         solid = array.astype(bool)
         motion, matter = (a.copy() for a in self._read_raw())
         self._removed_by_obstacles += float(matter[..., 0][solid].astype(np.float64).sum())
@@ -414,59 +312,30 @@ class Simulation:
         fills to the rest density. Its cells take the source's ``velocity``; colour mixes
         by mass."""
         if rate is not None and density is not None:
-            raise _fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
+            raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
         if rate is None and density is None:
             density = self._params.rest_density
-        emitter = self._make_emitter("source", position, radius, size, velocity, colour, rate, density)
+        emitter = Emitter.make("source", position, radius, size, velocity, colour, rate, density)
         return self._add_emitter(emitter)
 
     def add_sink(self, position, radius=None, *, size=None, rate=None) -> Emitter:
         """Add a circular or rectangular sink: removes ``rate`` mass per step spread over its
         cells (never more than they hold), or everything in them when ``rate`` is None."""
-        emitter = self._make_emitter("sink", position, radius, size, (0.0, 0.0), (0.0, 0.0, 0.0), rate, None)
+        emitter = Emitter.make("sink", position, radius, size, rate=rate)
         return self._add_emitter(emitter)
-
-    def _make_emitter(self, kind, position, radius, size, velocity, colour, rate, density) -> Emitter:
-        position = _tuple("position", position, 2, -1e6, 1e6)
-        if (radius is None) == (size is None):
-            raise _fail("radius", radius, "give exactly one of radius (a circle) or size=(w, h) (a rectangle)")
-        if radius is not None:
-            radius = _finite("radius", radius)
-            if radius <= 0:
-                raise _fail("radius", radius, "must be > 0")
-        else:
-            size = _tuple("size", size, 2, 0.0, 1e6)
-            if min(size) <= 0:
-                raise _fail("size", size, "both sides must be > 0")
-        velocity = _tuple("velocity", velocity, 2, -1e6, 1e6)
-        colour = _tuple("colour", colour, 3, 0.0, 1.0)
-        if rate is not None:
-            rate = _finite("rate", rate)
-            if not 0 < rate <= 1e9:
-                raise _fail("rate", rate, "must lie in (0, 1e9] (mass per step)")
-        if density is not None:
-            density = _finite("density", density)
-            if not 0 < density <= 1e6:
-                raise _fail("density", density, "must lie in (0, 1e6] (mass per cell)")
-        return Emitter(kind, position, radius, size, velocity, colour, rate, density)
 
     def _add_emitter(self, emitter: Emitter) -> Emitter:
         if not (emitter.covers(self.width, self.height) & ~self._solid).any():
-            raise _fail(
+            raise fail(
                 "position",
                 emitter.position,
                 f"the {emitter.kind} covers no fluid cell of the {self.width} x {self.height} grid",
             )
         old = self._read_ledger()
         self._emitters.append(emitter)
-        self._emitter_slots = []
-        slot = 0
-        for e in self._emitters:
-            (x0, y0), (x1, y1) = self._bounding_box(e)
-            tiles = -(-(x1 - x0) // WORKGROUP) * -(-(y1 - y0) // WORKGROUP)
-            self._emitter_slots.append((slot, tiles))
-            slot += tiles
-        ledger = np.zeros(slot, np.float64)
+        self._emitter_slots = ledger_slots(self._emitters, self.width, self.height)
+        first, count = self._emitter_slots[-1]
+        ledger = np.zeros(first + count, np.float64)
         ledger[: old.size] = old
         if self._ledger is not None:
             self._ledger.release()
@@ -474,34 +343,10 @@ class Simulation:
         self._upload_emitters()
         return emitter
 
-    def _bounding_box(self, e: Emitter) -> tuple[tuple[int, int], tuple[int, int]]:
-        (cx, cy), (ex, ey) = e.position, e.extent
-        x0, y0 = max(0, math.floor(cx - ex) - 1), max(0, math.floor(cy - ey) - 1)
-        x1, y1 = min(self.width, math.ceil(cx + ex) + 1), min(self.height, math.ceil(cy + ey) + 1)
-        return (x0, y0), (x1, y1)
-
     def _upload_emitters(self):
-        table = np.zeros(len(self._emitters), _EMITTER_DTYPE)
-        for row, e, (slot, _) in zip(table, self._emitters, self._emitter_slots):
-            cells = int((e.covers(self.width, self.height) & ~self._solid).sum())
-            if e.kind == "source":
-                kind, amount = (
-                    (reference.SOURCE_RATE, e.rate / max(cells, 1))
-                    if e.rate is not None
-                    else (reference.SOURCE_FILL, e.density)
-                )
-            else:
-                kind, amount = (
-                    (reference.SINK_RATE, e.rate / max(cells, 1)) if e.rate is not None else (reference.SINK_DRAIN, 0.0)
-                )
-            (x0, y0), (x1, _) = self._bounding_box(e)
-            row["shape"] = (*e.position, *e.extent)
-            row["motion"] = (*e.velocity, amount, kind)
-            row["colour"] = (*e.colour, _CIRCLE if e.radius is not None else _RECTANGLE)
-            row["tiles"] = (x0, y0, max(1, -(-(x1 - x0) // WORKGROUP)), slot)
         if self._emitter_buffer is not None:
             self._emitter_buffer.release()
-        self._emitter_buffer = self.ctx.buffer(table.tobytes())
+        self._emitter_buffer = self.ctx.buffer(table(self._emitters, self._solid).tobytes())
 
     @property
     def emitters(self) -> tuple[Emitter, ...]:
@@ -566,9 +411,9 @@ class Simulation:
         ``"density"`` or ``"speed"`` (inferno colour map). Row 0 is the bottom row like every
         array of reflow; ``origin="upper"`` gives image order (row 0 at the top)."""
         if mode not in RENDER_MODES:
-            raise _fail("mode", mode, "choose one of " + ", ".join(map(repr, RENDER_MODES)))
+            raise fail("mode", mode, "choose one of " + ", ".join(map(repr, RENDER_MODES)))
         if origin not in ("lower", "upper"):
-            raise _fail("origin", origin, "choose 'lower' (row 0 at the bottom) or 'upper' (image order)")
+            raise fail("origin", origin, "choose 'lower' (row 0 at the bottom) or 'upper' (image order)")
         if self._pixels is None:
             self._pixels = self.ctx.buffer(reserve=self.width * self.height * 4)
         render = self._programs["render"]

@@ -1,0 +1,90 @@
+"""Input checks shared by the API: each failure is a ValueError that names the field,
+the value and what is allowed."""
+
+from __future__ import annotations
+
+import math
+import operator
+
+import numpy as np
+
+
+def fail(name: str, value, allowed: str) -> ValueError:
+    return ValueError(f"{name} = {value!r} is not allowed: {allowed}")
+
+
+def describe(value) -> str:
+    if isinstance(value, np.ndarray):
+        return f"array of shape {value.shape} and dtype {value.dtype}"
+    return repr(value)
+
+
+def number(name: str, value) -> float:
+    """A finite real number (not a bool, not a string)."""
+    if isinstance(value, (bool, str, bytes)):
+        raise fail(name, value, "expected a real number")
+    try:
+        result = float(value)
+    except (TypeError, ValueError):
+        raise fail(name, value, "expected a real number") from None
+    if not math.isfinite(result):
+        raise fail(name, value, "expected a finite number")
+    return result
+
+
+def in_range(name: str, value, low: float, high: float, *, low_open: bool = False) -> float:
+    result = number(name, value)
+    if (result <= low if low_open else result < low) or result > high:
+        raise fail(name, value, f"must lie in {'(' if low_open else '['}{low:g}, {high:g}]")
+    return result
+
+
+def integer(name: str, value, low: int, high: int) -> int:
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        result = operator.index(value)
+    except TypeError:
+        raise fail(name, value, f"expected an integer in [{low}, {high}]") from None
+    if not low <= result <= high:
+        raise fail(name, value, f"must be an integer in [{low}, {high}]")
+    return result
+
+
+def choice(name: str, value, choices) -> str:
+    if value not in choices:
+        raise fail(name, value, "choose one of " + ", ".join(repr(c) for c in choices))
+    return value
+
+
+def vector(name: str, value, n: int, low: float = -math.inf, high: float = math.inf) -> tuple[float, ...]:
+    """``n`` finite numbers, each in [low, high]; a bad element is named ``name[i]``."""
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise fail(name, value, f"expected {n} numbers") from None
+    if len(items) != n:
+        raise fail(name, value, f"expected {n} numbers")
+    return tuple(in_range(f"{name}[{i}]", v, low, high) for i, v in enumerate(items))
+
+
+def array(name: str, value, shape: tuple[int, ...], low: float = -math.inf, high: float = math.inf) -> np.ndarray:
+    """A finite real array of exactly ``shape``, as float64, every value in [low, high]."""
+    result = np.asarray(value)
+    if result.dtype.kind not in "iuf":
+        raise fail(name, describe(value), f"expected a real-valued (integer or float) array of shape {shape}")
+    if result.shape != shape:
+        raise fail(name, describe(value), f"expected shape {shape} (indexed [y, x])")
+    result = result.astype(np.float64)
+    for bad, what in (
+        (~np.isfinite(result), "must be finite"),
+        ((result < low) | (result > high), f"must lie in [{low:g}, {high:g}]"),
+    ):
+        if bad.any():
+            where = tuple(int(i) for i in np.argwhere(bad)[0])
+            raise fail(
+                name,
+                describe(value),
+                f"every value {what}; {int(bad.sum())} do not, first at {where}: {result[where]!r}",
+            )
+    return result
