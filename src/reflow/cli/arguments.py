@@ -1,0 +1,22 @@
+"""Argument types shared by the commands: each bad value names itself and what is allowed."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def grid_size(text: str) -> tuple[int, int]:
+    """Parse ``WxH``."""
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(f"size = {text!r} is not allowed: expected WIDTHxHEIGHT, e.g. 256x192")
+    width, height = (int(p) for p in parts)
+    if width < 1 or height < 1:
+        raise argparse.ArgumentTypeError(f"size = {text!r} is not allowed: both sides must be >= 1")
+    return width, height
+
+
+def positive_int(text: str) -> int:
+    if not text.strip().isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: expected an integer >= 1")
+    return int(text)
