@@ -86,3 +86,17 @@ def test_sources_and_sinks_match_reference(rng):
     np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=TOLERANCE * 2)
     np.testing.assert_allclose(got["velocity"], expected.velocity, rtol=0, atol=TOLERANCE)
     np.testing.assert_allclose(got["colour"], expected.colour, rtol=0, atol=TOLERANCE)
+
+
+def test_force_field_matches_reference(rng):
+    sim = reflow.Simulation(30, 24)
+    state = random_state(sim, rng)
+    field = rng.uniform(-0.05, 0.05, (24, 30, 2))
+    sim.set_force_field(field)
+    expected = reference.step(state, sim.params, field.astype(np.float32).astype(np.float64))
+    sim.step()
+    np.testing.assert_allclose(sim.read()["velocity"], expected.velocity, rtol=0, atol=TOLERANCE)
+    sim.set_force_field(None)
+    assert sim.force_field is None
+    with pytest.raises(ValueError, match="force_field"):
+        sim.set_force_field(np.zeros((24, 30)))

@@ -1,5 +1,6 @@
 // Forces pass (the thesis's "simulation"): SPH pressure and viscosity over the
-// stencil, gravity, then the speed clamp and the walls. Writes the new velocity.
+// stencil, gravity and the force field, then the speed clamp and the walls.
+// Writes the new velocity.
 #include "include/grid.glsl"
 #include "include/layout.glsl"
 #include "include/sph.glsl"
@@ -23,7 +24,7 @@ void main() {
     float rho = load_density(cell);
     float rho_i = max(rho, floor_rho);
     float p_i = equation_of_state(rho);
-    vec2 accel = gravity;
+    vec2 accel = gravity + load_force(cell);
     uint solid_bits = 0u;
     for (int dy = -STENCIL_RADIUS; dy <= STENCIL_RADIUS; dy++)
     for (int dx = -STENCIL_RADIUS; dx <= STENCIL_RADIUS; dx++) {

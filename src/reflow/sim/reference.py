@@ -119,8 +119,9 @@ def density(state: State, p: Params) -> np.ndarray:
     return np.where(m > 0, rho, 0.0)
 
 
-def forces(state: State, p: Params) -> np.ndarray:
-    """The forces pass: returns the new velocity of every cell (after walls and clamp)."""
+def forces(state: State, p: Params, force_field: np.ndarray | None = None) -> np.ndarray:
+    """The forces pass: returns the new velocity of every cell (after walls and clamp).
+    ``force_field`` (H, W, 2) is an acceleration added to gravity."""
     radius = p.stencil_radius
     shape = state.mass.shape
     h = p.kernel_radius
@@ -135,6 +136,8 @@ def forces(state: State, p: Params) -> np.ndarray:
     o_pad, v_pad = pad(o_i, radius, 0.0), pad(v_i, radius, 0.0)
     m_pad, rho_pad = pad(m_i, radius, 0.0), pad(rho, radius, 0.0)
     accel = np.broadcast_to(np.array(p.gravity, float), v_i.shape).copy()
+    if force_field is not None:
+        accel += force_field
     for d in stencil(radius):
         if d == (0, 0):
             continue
@@ -304,6 +307,6 @@ def emit(state: State, kind: int, covered: np.ndarray, amount: float, velocity=(
     return new, float(new.mass.sum() - m.sum())
 
 
-def step(state: State, p: Params) -> State:
+def step(state: State, p: Params, force_field: np.ndarray | None = None) -> State:
     """One step without sources: forces, then reintegration."""
-    return reintegrate(state, forces(state, p), p)
+    return reintegrate(state, forces(state, p, force_field), p)

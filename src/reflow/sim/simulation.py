@@ -59,6 +59,8 @@ class Simulation:
         self._emitter_slots: list[tuple[int, int]] = []  # (first ledger slot, tiles) per emitter
         self._removed_by_obstacles = 0.0
         self._solid = np.zeros((self.height, self.width), bool)
+        self._force_field: np.ndarray | None = None
+        self._force_buffer: moderngl.Buffer | None = None
         self.step_count = 0
         self.time = 0.0
 
@@ -122,6 +124,7 @@ class Simulation:
             "MAX_DENSITY_RATIO": repr(reference.MAX_DENSITY_RATIO),
             "VISCOSITY_SOFTENING": repr(reference.VISCOSITY_SOFTENING),
             "MIN_DISTANCE": repr(reference.MIN_DISTANCE),
+            "FORCE_FIELD": int(self._force_field is not None),
         }
 
     def _build_programs(self):
@@ -164,6 +167,8 @@ class Simulation:
             matter_out.bind_to_storage_buffer(3)
         self._solid_buffer.bind_to_storage_buffer(4)
         self._density.bind_to_storage_buffer(5)
+        if self._force_buffer is not None:
+            self._force_buffer.bind_to_storage_buffer(8)
 
     def _barrier(self):
         self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
@@ -294,6 +299,24 @@ class Simulation:
         self._solid_buffer.write(solid.astype(np.uint32).tobytes())
         if self._emitters:
             self._upload_emitters()
+
+    def set_force_field(self, field) -> None:
+        """An acceleration field (H, W, 2), added to gravity in every cell, or None to remove it."""
+        if self._force_buffer is not None:
+            self._force_buffer.release()
+            self._force_buffer = None
+        if field is None:
+            self._force_field = None
+        else:
+            shape = (self.height, self.width, 2)
+            self._force_field = array("force_field", field, shape, -1e6, 1e6).astype(np.float32)
+            self._force_buffer = self.ctx.buffer(self._force_field.tobytes())
+        self._build_programs()
+
+    @property
+    def force_field(self) -> np.ndarray | None:
+        """Copy of the (H, W, 2) acceleration field, or None."""
+        return None if self._force_field is None else self._force_field.copy()
 
     @property
     def obstacles(self) -> np.ndarray:
@@ -428,6 +451,7 @@ class Simulation:
     def release(self) -> None:
         """Free the GPU buffers now rather than when the object is collected."""
         for buffer in (
+            self._force_buffer,
             *self._motion,
             *self._matter,
             self._solid_buffer,

@@ -24,6 +24,10 @@ layout(std430, binding = 3) restrict writeonly buffer MatterOut { vec4 matter_ou
 layout(std430, binding = 4) restrict readonly buffer Solid { uint solid[]; };
 // SPH density of every cell with mass (the "kernel" estimator's own pass).
 layout(std430, binding = 5) restrict buffer Density { float density[]; };
+#if FORCE_FIELD
+// A user's acceleration field, one vec2 a cell, added to gravity.
+layout(std430, binding = 8) restrict readonly buffer ForceField { vec2 force_field[]; };
+#endif
 
 // Outside the domain counts as solid: the border is a wall.
 bool is_solid(ivec2 cell) {
@@ -59,4 +63,12 @@ float load_density(ivec2 cell) {
 
 void store_density(ivec2 cell, float rho) {
     density[cell_index(cell)] = rho;
+}
+
+vec2 load_force(ivec2 cell) {
+#if FORCE_FIELD
+    return force_field[cell_index(cell)];
+#else
+    return vec2(0.0);
+#endif
 }
