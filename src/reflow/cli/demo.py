@@ -30,10 +30,10 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from ..io import FrameWriter, upscale
-    from ..scene import two_sources
+    from ..scene import build, resolve
 
     width, height = args.size
-    sim = two_sources(width, height)
+    sim = build(resolve("two-sources"), size=args.size)
     mass0 = sim.total_mass()
     with FrameWriter(args.out, fps=args.fps) as writer:
         for _ in tqdm(range(args.frames), desc="reflow demo", unit="frame", disable=True if args.quiet else None):

@@ -6,9 +6,9 @@ import argparse
 import sys
 
 from .. import __version__
-from . import demo, info
+from . import animate, demo, info, run, scenes
 
-COMMANDS = (demo, info)
+COMMANDS = (demo, run, scenes, animate, info)
 
 
 def build_parser() -> argparse.ArgumentParser:

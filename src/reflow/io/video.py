@@ -7,13 +7,15 @@ previous file.
 
 from __future__ import annotations
 
+import contextlib
 import os
-import tempfile
 from pathlib import Path
 from typing import Self
 
 import imageio.v2 as imageio
 import numpy as np
+
+from .atomic import atomic_path
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -53,19 +55,17 @@ class FrameWriter:
         if not fps > 0:
             raise ValueError(f"fps = {fps!r} is not allowed: must be > 0")
         self._writer = None
-        self._tmp: Path | None = None
+        self._atomic: contextlib.AbstractContextManager | None = None
 
     def __enter__(self) -> Self:
         if self.kind == "png":
             self.path.mkdir(parents=True, exist_ok=True)
             return self
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        handle, name = tempfile.mkstemp(prefix=f".{self.path.stem}-", suffix=self.path.suffix, dir=self.path.parent)
-        os.close(handle)
-        self._tmp = Path(name)
+        self._atomic = atomic_path(self.path)
+        temporary = self._atomic.__enter__()
         if self.kind == "mp4":
             self._writer = imageio.get_writer(
-                self._tmp,
+                temporary,
                 format="FFMPEG",
                 fps=self.fps,
                 codec="libx264",
@@ -74,7 +74,7 @@ class FrameWriter:
                 macro_block_size=1,
             )
         else:
-            self._writer = imageio.get_writer(self._tmp, format="GIF", mode="I", duration=1000.0 / self.fps, loop=0)
+            self._writer = imageio.get_writer(temporary, format="GIF", mode="I", duration=1000.0 / self.fps, loop=0)
         return self
 
     def append(self, frame: np.ndarray) -> None:
@@ -89,10 +89,9 @@ class FrameWriter:
             return
         try:
             self._writer.close()
-        finally:
-            if kind is None and self.frames > 0:
-                with open(self._tmp, "rb") as written:
-                    os.fsync(written.fileno())
-                os.replace(self._tmp, self.path)
-            else:
-                self._tmp.unlink(missing_ok=True)
+        except BaseException as close_error:
+            self._atomic.__exit__(type(close_error), close_error, close_error.__traceback__)
+            raise
+        if kind is None and self.frames == 0:
+            kind, error = RuntimeError, RuntimeError("no frames were written")  # keep the previous file
+        self._atomic.__exit__(kind, error, traceback)

@@ -7,6 +7,8 @@ allocated when the simulation is built or its discrete options change.
 
 from __future__ import annotations
 
+import dataclasses
+
 import moderngl
 import numpy as np
 
@@ -63,6 +65,7 @@ class Simulation:
         self._force_buffer: moderngl.Buffer | None = None
         self.step_count = 0
         self.time = 0.0
+        self.scene = None  # the Scene it was built from, if any: kept in checkpoints
 
         zero_vec4 = np.zeros(cells * 4, np.float32).tobytes()
         self._motion = [self.ctx.buffer(zero_vec4), self.ctx.buffer(zero_vec4)]
@@ -447,6 +450,58 @@ class Simulation:
         self._barrier()
         image = np.frombuffer(self._pixels.read(), np.uint8).reshape(self.height, self.width, 4)[..., :3]
         return np.ascontiguousarray(image[::-1] if origin == "upper" else image)
+
+    # --- restart ------------------------------------------------------------------
+
+    def snapshot(self) -> dict:
+        """Everything an exact restart needs: the raw state buffers and the host's records."""
+        motion, matter = self._read_raw()
+        return {
+            "motion": motion.copy(),
+            "matter": matter.copy(),
+            "solid": self._solid.copy(),
+            "force_field": self.force_field,
+            "ledger": self._read_ledger().copy(),
+            "emitters": [dataclasses.asdict(e) for e in self._emitters],
+            "params": dataclasses.asdict(self._params),
+            "step_count": self.step_count,
+            "time": self.time,
+            "removed_by_obstacles": self._removed_by_obstacles,
+        }
+
+    @classmethod
+    def from_snapshot(cls, snapshot: dict, *, ctx: moderngl.Context | None = None) -> Simulation:
+        """The simulation of a :meth:`snapshot`: stepping it gives bit for bit what the original would."""
+        height, width = snapshot["solid"].shape
+        sim = cls(width, height, Params(**snapshot["params"]), ctx=ctx)
+        sim._solid = snapshot["solid"].astype(bool)
+        sim._solid_buffer.write(sim._solid.astype(np.uint32).tobytes())
+        sim._motion[0].write(np.ascontiguousarray(snapshot["motion"], np.float32).tobytes())
+        sim._matter[0].write(np.ascontiguousarray(snapshot["matter"], np.float32).tobytes())
+        if snapshot["force_field"] is not None:
+            sim.set_force_field(snapshot["force_field"])
+        if snapshot["emitters"]:
+            sim._emitters = [Emitter.make(**e) for e in snapshot["emitters"]]
+            sim._emitter_slots = ledger_slots(sim._emitters, width, height)
+            sim._ledger = sim.ctx.buffer(np.ascontiguousarray(snapshot["ledger"], np.float64).tobytes())
+            sim._upload_emitters()
+        sim.step_count = int(snapshot["step_count"])
+        sim.time = float(snapshot["time"])
+        sim._removed_by_obstacles = float(snapshot["removed_by_obstacles"])
+        return sim
+
+    def save(self, path) -> None:
+        """Write a checkpoint (``.npz``) atomically; see :mod:`reflow.io.checkpoint`."""
+        from ..io.checkpoint import save
+
+        save(self, path)
+
+    @classmethod
+    def load(cls, path, *, ctx: moderngl.Context | None = None) -> Simulation:
+        """The simulation saved in a checkpoint."""
+        from ..io.checkpoint import load
+
+        return load(path, ctx=ctx)
 
     def release(self) -> None:
         """Free the GPU buffers now rather than when the object is collected."""

@@ -1,0 +1,60 @@
+"""``reflow animate``: a picture becomes coloured fluid and flows."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .arguments import grid_size, positive_int
+
+
+def register(commands) -> None:
+    parser = commands.add_parser(
+        "animate",
+        help="turn an image into coloured fluid and render it flowing",
+        description="Turn a picture into coloured fluid (the thesis's Figure 6) and render it to a video. "
+        "Defaults: no gravity and a gentle stir.",
+    )
+    parser.add_argument("image", help="the picture (any format Pillow reads)")
+    parser.add_argument("-o", "--out", default=None, help="output .mp4, .gif or folder/ (default: IMAGE.mp4)")
+    parser.add_argument("--width", type=positive_int, default=256, help="grid width; the height follows the picture")
+    parser.add_argument("--size", type=grid_size, metavar="WxH", help="grid size (instead of --width)")
+    parser.add_argument("--frames", type=positive_int, default=200, help="frames (default 200)")
+    parser.add_argument("--steps-per-frame", type=positive_int, default=5, help="steps between frames (default 5)")
+    parser.add_argument("--stir", type=float, default=0.002, help="peak acceleration of the stir (0: none)")
+    parser.add_argument("--gravity", type=float, default=0.0, help="downward gravity (default 0)")
+    parser.add_argument("--mass", choices=("uniform", "alpha", "brightness"), default="uniform", help="mass from")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the stir pattern")
+    parser.add_argument("--fps", type=positive_int, default=30, help="frames per second")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..io.images import image_size
+    from ..scene import build
+    from ..scene.run import run as run_scene
+    from ..scene.schema import FluidRegion, Force, Outputs, Picture, Scene, VideoOutput
+    from ..sim import Params
+
+    image = Path(args.image)
+    if args.size:
+        width, height = args.size
+    else:
+        w, h = image_size(image)
+        width, height = args.width, max(1, round(args.width * h / w))
+    out = args.out or str(image.with_suffix(".mp4").name)
+    scene = Scene(
+        width=width,
+        height=height,
+        units="fraction",
+        params=Params(gravity=(0.0, -args.gravity)),
+        steps=args.frames * args.steps_per_frame,
+        fluid=(FluidRegion("image", None, Picture(image), None, (0.0, 0.0), (1.0, 1.0, 1.0), args.mass),),
+        force=Force("stir", args.stir, 0.6, args.seed) if args.stir > 0 else Force(),
+        outputs=Outputs(video=VideoOutput(out, every=args.steps_per_frame, fps=args.fps)),
+        name=image.name,
+    )
+    sim = build(scene)
+    run_scene(sim, scene, progress=not args.quiet)
+    print(f"wrote {out}: {args.frames} frames of {width}x{height} from {image}")
+    return 0

@@ -1,0 +1,46 @@
+"""``reflow run``: a scene file (or a built-in scene) headless, with its outputs."""
+
+from __future__ import annotations
+
+from .arguments import grid_size, positive_int
+
+
+def register(commands) -> None:
+    parser = commands.add_parser(
+        "run",
+        help="run a scene file or a built-in scene headless, writing its outputs",
+        description="Run a scene (a TOML file, or a built-in name from `reflow scenes`) headless. "
+        "Outputs (video, frames, diagnostics, checkpoints) are those the scene's [output] names.",
+    )
+    parser.add_argument("scene", nargs="?", help="scene file or built-in name (optional with --resume)")
+    parser.add_argument("--resume", metavar="CHECKPOINT", help="continue from a checkpoint (.npz)")
+    parser.add_argument("--steps", type=positive_int, help="total steps to reach (default: the scene's [run] steps)")
+    parser.add_argument("--size", type=grid_size, metavar="WxH", help="override the grid size")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..io.checkpoint import load
+    from ..scene import build, resolve
+    from ..scene.run import run as run_scene
+
+    if args.scene is None and args.resume is None:
+        raise ValueError("scene = None is not allowed: give a scene file or built-in name, or --resume CHECKPOINT")
+    if args.resume is not None:
+        sim = load(args.resume)
+        scene = resolve(args.scene) if args.scene else sim.scene
+        if scene is None:
+            raise ValueError(f"checkpoint = {args.resume!r} is not allowed without a scene: its scene did not load")
+        sim.scene = scene
+    else:
+        scene = resolve(args.scene)
+        sim = build(scene, size=args.size)
+    mass0 = sim.total_mass() - sim.injected_mass() + sim.removed_mass()
+    d = run_scene(sim, scene, args.steps, progress=not args.quiet)
+    error = d["mass"] - (mass0 + d["injected"] - d["removed"])
+    print(
+        f"{scene.name}: {sim.step_count} steps on {sim.width}x{sim.height} ({sim.ctx.info['GL_RENDERER']}); "
+        f"mass {d['mass']:.6g}, injected {d['injected']:.6g}, removed {d['removed']:.6g}, accounting error {error:.2e}"
+    )
+    return 0

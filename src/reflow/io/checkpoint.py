@@ -1,0 +1,119 @@
+"""Checkpoints: the whole simulation in one ``.npz``, for exact restarts.
+
+The file holds the raw state buffers (so a resumed run is bit-identical to an
+uninterrupted one on the same device), the obstacles, the force field, the
+sources and sinks with their ledgers, the step, time, parameters, scene, the
+reflow version and a format version. It is read with ``allow_pickle=False``, and
+written atomically: an interrupted write leaves the previous checkpoint intact.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..sim import Simulation
+from .atomic import atomic_path
+
+FORMAT = "reflow-checkpoint"
+FORMAT_VERSION = 1
+ARRAYS = ("motion", "matter", "solid", "ledger")
+
+
+def save(sim: Simulation, path) -> None:
+    snapshot = sim.snapshot()
+    scene = sim.scene
+    meta = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "reflow_version": __version__,
+        "width": sim.width,
+        "height": sim.height,
+        **{key: snapshot[key] for key in ("params", "emitters", "step_count", "time", "removed_by_obstacles")},
+        "scene": None if scene is None else {"text": scene.text, "name": scene.name, "base": str(scene.base)},
+    }
+    arrays = {key: snapshot[key] for key in ARRAYS}
+    if snapshot["force_field"] is not None:
+        arrays["force_field"] = snapshot["force_field"]
+    with atomic_path(Path(path)) as temporary, open(temporary, "wb") as file:
+        np.savez(file, meta=np.array(json.dumps(meta)), **arrays)
+
+
+def _corrupt(path, why: str) -> ValueError:
+    return ValueError(f"checkpoint = {str(path)!r} is not allowed: {why}")
+
+
+def read(path) -> tuple[dict, dict]:
+    """(metadata, arrays) of a checkpoint file, checked."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {key: data[key] for key in data.files}
+    except FileNotFoundError:
+        raise _corrupt(path, "no such file") from None
+    except ValueError as error:
+        if "pickle" in str(error):
+            raise _corrupt(path, "it holds pickled objects, which reflow never loads") from None
+        raise _corrupt(path, f"truncated or corrupted ({error})") from None
+    except (OSError, EOFError, zipfile.BadZipFile, KeyError) as error:
+        raise _corrupt(path, f"truncated or corrupted ({type(error).__name__}: {error})") from None
+    if "meta" not in arrays or any(key not in arrays for key in ARRAYS):
+        raise _corrupt(path, "not a reflow checkpoint (fields missing)")
+    try:
+        meta = json.loads(str(arrays.pop("meta")))
+    except json.JSONDecodeError:
+        raise _corrupt(path, "its metadata is corrupted") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise _corrupt(path, "not a reflow checkpoint")
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise _corrupt(
+            path,
+            f"format version {meta.get('format_version')!r} (written by reflow {meta.get('reflow_version')}); "
+            f"this reflow {__version__} reads version {FORMAT_VERSION}",
+        )
+    shape = (meta["height"], meta["width"])
+    expected = {"motion": (*shape, 4), "matter": (*shape, 4), "solid": shape, "force_field": (*shape, 2)}
+    for key, want in expected.items():
+        if key in arrays and arrays[key].shape != want:
+            raise _corrupt(path, f"{key} has shape {arrays[key].shape}, expected {want}")
+    return meta, arrays
+
+
+def load(path, *, ctx=None) -> Simulation:
+    """The simulation saved at ``path``, ready to continue; its scene (if any) as ``sim.scene``."""
+    from ..scene import SceneError, parse_scene
+
+    meta, arrays = read(path)
+    snapshot = {key: meta[key] for key in ("params", "emitters", "step_count", "time", "removed_by_obstacles")}
+    snapshot.update(arrays)
+    snapshot.setdefault("force_field", None)
+    try:
+        sim = Simulation.from_snapshot(snapshot, ctx=ctx)
+    except (TypeError, KeyError, ValueError) as error:
+        raise _corrupt(path, f"its contents are inconsistent ({error})") from None
+    if meta["scene"] is not None:
+        try:
+            sim.scene = parse_scene(meta["scene"]["text"], meta["scene"]["name"], Path(meta["scene"]["base"]))
+        except SceneError:
+            sim.scene = None  # its images have moved: the state is all a restart needs
+    return sim
+
+
+class CheckpointSeries:
+    """Periodic checkpoints ``checkpoint_<step>.npz`` in ``folder``, keeping the newest ``keep``."""
+
+    def __init__(self, folder, every: int, keep: int = 3):
+        self.folder, self.every, self.keep = Path(folder), every, keep
+
+    def due(self, sim: Simulation) -> bool:
+        return sim.step_count % self.every == 0
+
+    def save(self, sim: Simulation) -> Path:
+        path = self.folder / f"checkpoint_{sim.step_count:010d}.npz"
+        save(sim, path)
+        for old in sorted(self.folder.glob("checkpoint_*.npz"))[: -self.keep]:
+            old.unlink()
+        return path

@@ -1,0 +1,89 @@
+"""Images in: pictures as obstacles or as fluid, resampled to the grid.
+
+Images load through Pillow with its decompression-bomb guard turned into an
+error; every failure is a ValueError that names the file and what is wrong.
+Returned arrays follow reflow's convention: [y, x] with row 0 at the bottom.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, UnidentifiedImageError
+
+from ..sim.validate import choice, fail, in_range, vector
+
+OBSTACLE_SELECTIONS = ("dark", "alpha", "colour")
+MASS_SOURCES = ("alpha", "brightness", "uniform")
+# Rec. 709 luma weights: brightness as people see it.
+LUMA = np.array([0.2126, 0.7152, 0.0722])
+
+
+def _open(path: Path) -> Image.Image:
+    """The decoded RGBA image, or a ValueError that says why not."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(path) as image:
+                image.load()
+                return image.convert("RGBA")
+    except FileNotFoundError:
+        raise fail("image", str(path), "no such file") from None
+    except IsADirectoryError:
+        raise fail("image", str(path), "is a folder, expected an image file") from None
+    except UnidentifiedImageError:
+        raise fail("image", str(path), "not an image Pillow can read (PNG, JPEG, GIF, BMP, TIFF, WebP, ...)") from None
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as error:
+        raise fail("image", str(path), f"too large to load safely ({error})") from None
+    except (OSError, SyntaxError, ValueError) as error:  # truncated or corrupt data
+        raise fail("image", str(path), f"could not be decoded ({error})") from None
+
+
+def image_size(path: str | os.PathLike) -> tuple[int, int]:
+    """(width, height) in pixels."""
+    return _open(Path(path)).size
+
+
+def load_image(path: str | os.PathLike, size: tuple[int, int]) -> np.ndarray:
+    """RGBA in [0, 1] as (H, W, 4) float64, resampled to ``size = (width, height)``, row 0 at the bottom."""
+    resized = _open(Path(path)).resize(tuple(size), Image.Resampling.LANCZOS)
+    return np.asarray(resized, dtype=np.float64)[::-1] / 255.0
+
+
+def luminance(rgba: np.ndarray) -> np.ndarray:
+    return rgba[..., :3] @ LUMA
+
+
+def obstacle_mask(rgba: np.ndarray, select: str = "dark", threshold: float = 0.5, colour=None, invert: bool = False):
+    """Solid cells from an image: ``"dark"`` pixels (luminance below ``threshold``), opaque ones
+    (``"alpha"`` above ``threshold``), or those within ``threshold`` (RGB distance) of ``colour``."""
+    choice("select", select, OBSTACLE_SELECTIONS)
+    threshold = in_range("threshold", threshold, 0.0, 1.0 if select != "colour" else 2.0)
+    if select == "dark":
+        solid = (luminance(rgba) < threshold) & (rgba[..., 3] > 0.5)
+    elif select == "alpha":
+        solid = rgba[..., 3] > threshold
+    else:
+        if colour is None:
+            raise fail("colour", colour, 'select = "colour" needs the colour of the obstacles, as [r, g, b] in [0, 1]')
+        target = np.array(vector("colour", colour, 3, 0.0, 1.0))
+        solid = np.linalg.norm(rgba[..., :3] - target, axis=-1) < threshold
+    return ~solid if invert else solid
+
+
+def fluid_from_image(rgba: np.ndarray, mass: str = "alpha", density: float = 1.0):
+    """(mass (H, W), colour (H, W, 3)): the picture as coloured fluid. Mass is ``density`` times the
+    pixel's alpha, its brightness, or 1 wherever it is not transparent (``"uniform"``)."""
+    choice("mass", mass, MASS_SOURCES)
+    density = in_range("density", density, 0.0, 1e6, low_open=True)
+    alpha = rgba[..., 3]
+    if mass == "alpha":
+        amount = alpha
+    elif mass == "brightness":
+        amount = luminance(rgba) * alpha
+    else:
+        amount = (alpha > 0).astype(np.float64)
+    return density * amount, np.clip(rgba[..., :3], 0.0, 1.0)

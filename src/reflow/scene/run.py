@@ -1,0 +1,47 @@
+"""Running a scene headless: step in chunks between outputs, never reading back inside a chunk."""
+
+from __future__ import annotations
+
+import contextlib
+
+from tqdm import tqdm
+
+from ..io import FrameWriter, upscale
+from ..io.checkpoint import CheckpointSeries
+from ..sim import Simulation
+from .schema import Scene
+
+
+def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bool = True) -> dict:
+    """Advance ``sim`` to ``steps`` (default: the scene's run length) in total, writing the
+    scene's outputs on their schedules. Returns the final diagnostics."""
+    target = scene.steps if steps is None else steps
+    outputs = scene.outputs
+    with contextlib.ExitStack() as stack:
+        every: list[tuple[int, callable]] = []
+        if outputs.video is not None:
+            video = outputs.video
+            writer = stack.enter_context(FrameWriter(video.file, fps=video.fps))
+            every.append(
+                (video.every, lambda: writer.append(upscale(sim.render(video.mode, origin="upper"), video.scale)))
+            )
+        if outputs.checkpoints is not None:
+            series = CheckpointSeries(outputs.checkpoints.folder, outputs.checkpoints.every, outputs.checkpoints.keep)
+            every.append((outputs.checkpoints.every, lambda: series.save(sim)))
+        bar = stack.enter_context(
+            tqdm(
+                total=target,
+                initial=min(sim.step_count, target),
+                desc=scene.name,
+                unit="step",
+                disable=not progress or None,
+            )
+        )
+        while sim.step_count < target:
+            chunk = min([target - sim.step_count] + [n - sim.step_count % n for n, _ in every])
+            sim.step(chunk)
+            bar.update(chunk)
+            for n, write in every:
+                if sim.step_count % n == 0:
+                    write()
+    return sim.diagnostics()

@@ -1,0 +1,166 @@
+"""Scene files: every built-in runs, every kind of error names the file and the key,
+and no malformed file crashes or hangs the parser."""
+
+import random
+import textwrap
+
+import numpy as np
+import pytest
+
+from reflow.scene import SceneError, build, builtin_scenes, parse_scene, resolve
+
+MINIMAL = "[grid]\nwidth = 32\nheight = 24\n"
+
+
+@pytest.mark.parametrize("name", sorted(builtin_scenes()))
+def test_builtin_scene_parses_and_runs(name):
+    scene = resolve(name)
+    assert scene.steps > 0 and scene.outputs.video is not None
+    sim = build(scene, size=(64, 48))
+    mass0 = sim.total_mass()
+    sim.step(20)
+    d = sim.diagnostics()
+    assert np.isfinite(d["mass"]) and d["mass"] > 0
+    assert abs(d["mass"] - (mass0 + d["injected"] - d["removed"])) <= 1e-5 * max(d["mass"], 1.0)
+
+
+BAD_SCENES = [
+    ("", "a scene needs a [grid] table"),
+    ("[grid]\nwidth = 32\n", "grid.height = None is not allowed: this key is required"),
+    ("[grid]\nwidth = 0\nheight = 8\n", "grid.width = 0 is not allowed: must be an integer in [1,"),
+    ("[grid]\nwidth = 32.5\nheight = 8\n", "grid.width = 32.5 is not allowed"),
+    ("[grid]\nwidht = 32\nheight = 8\n", "did you mean 'width'?"),
+    (MINIMAL + "[grid2]\n", "unknown key at the top level; did you mean 'grid'?"),
+    (
+        MINIMAL + "[params]\nviscosty = 0.1\n",
+        "params.viscosty = 0.1 is not allowed: unknown key in [params]; did you mean 'viscosity'?",
+    ),
+    (MINIMAL + "[params]\nviscosity = 10.0\n", "params.viscosity = 10.0 is not allowed: must lie in [0,"),
+    (
+        MINIMAL + "[params]\ngravity = [0, 'down']\n",
+        "params.gravity[1] = 'down' is not allowed: expected a real number",
+    ),
+    (
+        MINIMAL + "[[sources]]\nposition = [4, 4]\nradius = 2\n[[sources]]\nposition = [8, 8]\nradius = -1\n",
+        "sources[1].radius = -1 is not allowed: must lie in (0,",
+    ),
+    (
+        MINIMAL + "[[sources]]\nposition = [4, 4]\nradius = 2\nradious = 3\n",
+        "sources[0].radious = 3 is not allowed: unknown key in [sources[0]]; did you mean 'radius'?",
+    ),
+    (
+        MINIMAL + "[[sources]]\nposition = [4, 4]\nradius = 2\nsize = [1, 1]\n",
+        "sources[0].radius = 2.0 is not allowed: give exactly one of",
+    ),
+    (
+        MINIMAL + "[[sources]]\nposition = [4, 4]\nradius = 2\nrate = 1\ndensity = 1\n",
+        "sources[0].rate = 1.0 is not allowed: give either",
+    ),
+    (
+        MINIMAL + "[[sources]]\nposition = [4]\nradius = 2\n",
+        "sources[0].position = [4] is not allowed: expected 2 numbers",
+    ),
+    (MINIMAL + "[[sinks]]\nradius = 2\n", "sinks[0].position = None is not allowed: this key is required"),
+    ("sources = 3\n" + MINIMAL, "sources = 3 is not allowed: expected an array of tables, written [[sources]]"),
+    (MINIMAL + "[[fluid]]\nshape = 'blob'\n", "fluid[0].shape = 'blob' is not allowed: choose one of"),
+    (
+        MINIMAL + "[[fluid]]\nshape = 'circle'\nposition = [4, 4]\nsize = [2, 2]\n",
+        "fluid[0].shape = 'circle' is not allowed: a circle takes radius",
+    ),
+    (MINIMAL + "[[fluid]]\nshape = 'image'\nfile = 'missing.png'\n", "fluid[0].file"),
+    (MINIMAL + "[[obstacles]]\nshape = 'image'\nfile = 'x.png'\n", "no such image file"),
+    (MINIMAL + "[force]\nkind = 'stir'\nstrength = -1\n", "force.strength = -1 is not allowed"),
+    (
+        MINIMAL + "[output.video]\nfile = 'a.mp4'\nmode = 'xray'\n",
+        "output.video.mode = 'xray' is not allowed: choose one of",
+    ),
+    (MINIMAL + "[output.checkpoints]\nfolder = 'c'\nevery = 0\n", "output.checkpoints.every = 0 is not allowed"),
+    (
+        MINIMAL + "[[output.frames]]\nformat = 'npz'\nfolder = 'f'\nfields = ['mass', 'heat']\n",
+        "output.frames[0].fields[1] = 'heat'",
+    ),
+    (MINIMAL + "[run]\nsteps = -5\n", "run.steps = -5 is not allowed"),
+    (MINIMAL + "[grid\n", "not valid TOML"),
+    ("[grid]\nwidth = 32\nwidth = 33\n", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("text,message", BAD_SCENES, ids=[m for _, m in BAD_SCENES])
+def test_scene_errors_name_the_file_and_the_key(text, message, tmp_path):
+    with pytest.raises(SceneError) as error:
+        parse_scene(text, "my.toml", tmp_path)
+    assert str(error.value).startswith("my.toml: ")
+    assert message in str(error.value)
+
+
+def test_unknown_scene_name():
+    with pytest.raises(SceneError, match="neither a scene file nor a built-in scene"):
+        resolve("no-such-scene")
+
+
+def test_build_errors_name_the_emitter(tmp_path):
+    text = MINIMAL + "[[sinks]]\nposition = [500, 500]\nradius = 2\n"
+    with pytest.raises(SceneError, match=r"my.toml: sinks\[0\]\.position .*covers no fluid cell"):
+        build(parse_scene(text, "my.toml", tmp_path))
+
+
+def _mutate(text: str, rng: random.Random) -> str:
+    chars = list(text)
+    for _ in range(rng.randint(1, 6)):
+        op = rng.random()
+        i = rng.randrange(len(chars) + 1)
+        if op < 0.3 and chars:
+            del chars[min(i, len(chars) - 1)]
+        elif op < 0.6:
+            chars.insert(i, rng.choice("[]{}=\",.#\n -0123456789e_abcxyz'\\\x00é"))
+        elif op < 0.8 and chars:
+            j = min(i, len(chars) - 1)
+            chars[j] = rng.choice("0123456789-.e[]")
+        else:
+            chars[i:i] = list(
+                rng.choice(
+                    [
+                        "\n[[sources]]\n",
+                        "\nradius = 1e400\n",
+                        "\nwidth = -1\n",
+                        " = [[]]",
+                        "\n[params]\ndt = nan\n",
+                        "\nsize = [0, 0]\n",
+                    ]
+                )
+            )
+    return "".join(chars)
+
+
+def test_fuzzed_scene_files_never_crash(tmp_path):
+    rng = random.Random(7)
+    texts = [resolve(name).text for name in builtin_scenes()]
+    outcomes = {"ok": 0, "error": 0}
+    for case in range(400):
+        text = _mutate(rng.choice(texts), rng)
+        try:
+            scene = parse_scene(text, "fuzz.toml", tmp_path)
+        except SceneError as error:
+            assert str(error).startswith("fuzz.toml: ")
+            outcomes["error"] += 1
+        else:
+            assert scene.width >= 1 and scene.height >= 1
+            outcomes["ok"] += 1
+    assert outcomes["error"] > 100  # the mutations do break files
+
+
+def test_fraction_units_scale_with_the_grid(tmp_path):
+    text = textwrap.dedent("""
+        [grid]
+        width = 40
+        height = 20
+        units = "fraction"
+        [[fluid]]
+        position = [0.25, 0.5]
+        size = [0.5, 1.0]
+    """)
+    scene = parse_scene(text, "f.toml", tmp_path)
+    for size in ((40, 20), (80, 40)):
+        sim = build(scene, size=size)
+        mass = sim.read()["mass"]
+        assert mass[:, : size[0] // 2].min() == 1.0 and mass[:, size[0] // 2 :].max() == 0.0
