@@ -97,10 +97,10 @@ def build(scene: Scene, size: tuple[int, int] | None = None, ctx=None) -> Simula
 
         for group, emitters in (("sources", scene.sources), ("sinks", scene.sinks)):
             for i, e in enumerate(emitters):
-                kwargs = dict(
-                    radius=None if e.area.radius is None else units.length(e.area.radius),
-                    size=None if e.area.size is None else units.size(e.area.size),
-                )
+                kwargs = {
+                    "radius": None if e.area.radius is None else units.length(e.area.radius),
+                    "size": None if e.area.size is None else units.size(e.area.size),
+                }
                 try:
                     if e.kind == "source":
                         sim.add_source(
