@@ -1,0 +1,47 @@
+"""Atomic file writes: a temporary file in the target's folder, fsync, then ``os.replace``,
+so a failed or interrupted write never destroys the previous file."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO
+
+
+def temporary_beside(path: Path) -> tuple[int, Path]:
+    """Create a hidden temporary file in ``path``'s folder (the same file system, so the
+    rename is atomic); returns its open descriptor and its path."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, name = tempfile.mkstemp(prefix=f".{path.name}-", suffix=".partial", dir=path.parent)
+    os.chmod(name, 0o666 & ~_umask())  # mkstemp makes it private; give the mode open() would
+    return handle, Path(name)
+
+
+def _umask() -> int:
+    mask = os.umask(0)  # the only way to read it is to set it
+    os.umask(mask)
+    return mask
+
+
+def commit(file: IO, temporary: Path, path: Path) -> None:
+    """Flush ``file`` (open on ``temporary``) to disk, close it and rename it over ``path``."""
+    file.flush()
+    os.fsync(file.fileno())
+    file.close()
+    os.replace(temporary, path)
+
+
+@contextmanager
+def atomic_write(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
+    """A file that replaces ``path`` only when the block exits without error."""
+    path = Path(path)
+    handle, temporary = temporary_beside(path)
+    try:
+        with os.fdopen(handle, mode) as file:
+            yield file
+            commit(file, temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)  # gone already once committed

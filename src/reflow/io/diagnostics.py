@@ -1,0 +1,186 @@
+"""A CSV log of a simulation's diagnostics that checks the mass ledger at every record.
+
+Each record costs a GPU reduction and a small read-back, so callers record every N
+steps, between calls to :meth:`Simulation.step`, never inside it.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import sys
+import warnings
+from pathlib import Path
+from typing import Self
+
+import numpy as np
+
+from ..sim.validate import fail, number
+from .atomic import commit, temporary_beside
+
+COLUMNS = (
+    "step",
+    "time",
+    "mass",
+    "injected",
+    "removed",
+    "accounting_error",
+    "kinetic_energy",
+    "momentum_x",
+    "momentum_y",
+    "max_speed",
+    "filled_fraction",
+)
+#: Floor of the mass scale, so that an empty box still has a (tiny) tolerance.
+TINY_MASS = sys.float_info.min
+
+
+class MassDriftWarning(UserWarning):
+    """The mass no longer equals ``mass0 + injected - removed`` within the log's tolerance."""
+
+
+class DiagnosticsLog:
+    """Appends one CSV row of ``sim.diagnostics()`` per :meth:`record` to ``path`` (columns
+    :data:`COLUMNS`, header first) and checks the mass ledger.
+
+    The first record fixes the baseline: ``accounting_error = mass - (mass0 + injected - removed)``
+    with ``injected`` and ``removed`` counted from their values at that record. The first time
+    ``|accounting_error| > tolerance * max(|mass|, |mass0|)``, one :class:`MassDriftWarning`
+    names the step, and :attr:`drift_started_at` keeps it.
+
+    Use as a context manager. Rows go to a hidden temporary file beside ``path``, flushed one
+    by one, which replaces ``path`` when the block exits, also by an exception, so that a
+    crashed run keeps what it recorded; a log with no record, or whose write failed, leaves
+    the previous file in place. After a hard crash (the process killed) the rows are in
+    ``.<name>-*.partial`` beside ``path``."""
+
+    def __init__(self, path: str | os.PathLike, *, tolerance: float = 1e-5):
+        self.path = Path(path)
+        self.tolerance = number("tolerance", tolerance)
+        if self.tolerance <= 0:
+            raise fail("tolerance", tolerance, "must be > 0 (the accounting error allowed, relative to the mass)")
+        #: Rows written so far.
+        self.records = 0
+        #: Step of the first record whose accounting error exceeded the tolerance, or None.
+        self.drift_started_at: int | None = None
+        self._baseline: tuple[float, float, float] | None = None  # mass, injected, removed at the first record
+        self._last_balanced_at: int | None = None
+        self._file = None
+        self._writer = None
+        self._temporary: Path | None = None
+        self._write_failed = False
+
+    def __enter__(self) -> Self:
+        handle, self._temporary = temporary_beside(self.path)
+        self._file = os.fdopen(handle, "w", newline="", encoding="utf-8")
+        self._writer = csv.writer(self._file, lineterminator="\n")
+        self._write(COLUMNS)
+        return self
+
+    def _write(self, row) -> None:
+        try:
+            self._writer.writerow(row)
+            self._file.flush()  # a crash keeps every row recorded so far
+        except OSError:
+            self._write_failed = True
+            raise
+
+    def record(self, sim) -> dict[str, float]:
+        """Append a row from ``sim.diagnostics()``, check the mass ledger, and return the row."""
+        if self._file is None:
+            raise RuntimeError("DiagnosticsLog.record() needs an open log: use `with DiagnosticsLog(path) as log:`")
+        d = sim.diagnostics()
+        mass, injected, removed = d["mass"], d["injected"], d["removed"]
+        if self._baseline is None:
+            self._baseline = (mass, injected, removed)
+        mass0, injected0, removed0 = self._baseline
+        expected = mass0 + (injected - injected0) - (removed - removed0)
+        error = mass - expected
+        row = {
+            "step": int(d["step"]),
+            "time": float(d["time"]),
+            "mass": mass,
+            "injected": injected,
+            "removed": removed,
+            "accounting_error": error,
+            "kinetic_energy": d["kinetic_energy"],
+            "momentum_x": d["momentum"][0],
+            "momentum_y": d["momentum"][1],
+            "max_speed": d["max_speed"],
+            "filled_fraction": d["filled_fraction"],
+        }
+        # Written before the check, so the row is on disk even where warnings are made errors.
+        self._write([row[column] for column in COLUMNS])
+        self.records += 1
+        scale = max(abs(mass), abs(mass0), TINY_MASS)
+        if abs(error) <= self.tolerance * scale:  # false for NaN too, which is drift
+            if self.drift_started_at is None:
+                self._last_balanced_at = row["step"]
+        elif self.drift_started_at is None:
+            self.drift_started_at = row["step"]
+            balanced = "" if self._last_balanced_at is None else f" (balanced at step {self._last_balanced_at})"
+            warnings.warn(
+                MassDriftWarning(
+                    f"mass drift started at step {row['step']}{balanced}: mass {mass:.9g} differs from "
+                    f"mass0 + injected - removed = {expected:.9g} by {error:.3e}, {abs(error) / scale:.2e} "
+                    f"of the mass, beyond the tolerance {self.tolerance:g}"
+                ),
+                stacklevel=2,
+            )
+        return row
+
+    def __exit__(self, kind, error, traceback) -> None:
+        file, temporary = self._file, self._temporary
+        if file is None:
+            return
+        self._file = self._writer = None
+        committed = False
+        try:
+            if self.records and not self._write_failed:
+                commit(file, temporary, self.path)
+                committed = True
+        finally:
+            file.close()
+            if not committed:
+                temporary.unlink(missing_ok=True)
+
+    @staticmethod
+    def read(path: str | os.PathLike) -> dict[str, np.ndarray]:
+        """The columns of a log written by :class:`DiagnosticsLog`, as numpy arrays (``step``
+        int64, the others float64). A file that is not such a log raises ValueError naming the
+        file, the line and what is wrong; a missing file raises OSError."""
+        path = Path(path)
+        values: dict[str, list] = {column: [] for column in COLUMNS}
+        try:
+            with open(path, newline="", encoding="utf-8") as file:
+                reader = csv.reader(file)
+                header = next(reader, None)
+                if header is None:
+                    raise ValueError(f"{path} is empty: expected a diagnostics log with the header {','.join(COLUMNS)}")
+                if header != list(COLUMNS):
+                    shown = ",".join(header)
+                    shown = shown if len(shown) <= 80 else shown[:77] + "..."
+                    raise ValueError(
+                        f"{path} is not a diagnostics log: its header is {shown!r}, expected {','.join(COLUMNS)!r}"
+                    )
+                for fields in reader:
+                    if not fields:
+                        continue
+                    where = f"{path}, line {reader.line_num}"
+                    if len(fields) != len(COLUMNS):
+                        raise ValueError(
+                            f"{where}: {len(fields)} fields, expected {len(COLUMNS)} ({','.join(COLUMNS)})"
+                        )
+                    for column, text in zip(COLUMNS, fields):
+                        try:
+                            values[column].append(int(text) if column == "step" else float(text))
+                        except ValueError:
+                            kind = "an integer" if column == "step" else "a number"
+                            raise ValueError(f"{where}, column {column}: {text!r} is not {kind}") from None
+        except UnicodeDecodeError:
+            raise ValueError(f"{path} is not a diagnostics log: it is not UTF-8 text") from None
+        except csv.Error as problem:
+            raise ValueError(f"{path} is not a diagnostics log: {problem}") from None
+        if not values["step"]:
+            raise ValueError(f"{path} holds no records: only the header")
+        return {column: np.array(v, np.int64 if column == "step" else np.float64) for column, v in values.items()}
