@@ -59,7 +59,7 @@ def test_info_names_the_renderer(capsys):
         assert field in out
 
 
-@pytest.mark.parametrize("argv", [["--help"], ["demo", "--help"], ["info", "--help"]])
+@pytest.mark.parametrize("argv", [["--help"], ["demo", "--help"], ["info", "--help"], ["plot", "--help"]])
 def test_every_command_has_help(argv):
     result = subprocess.run([sys.executable, "-m", "reflow", *argv], check=False, capture_output=True, text=True)
     assert result.returncode == 0 and "usage: reflow" in result.stdout

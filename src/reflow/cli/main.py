@@ -6,9 +6,9 @@ import argparse
 import sys
 
 from .. import __version__
-from . import demo, info
+from . import demo, info, plot
 
-COMMANDS = (demo, info)
+COMMANDS = (demo, info, plot)
 
 
 def build_parser() -> argparse.ArgumentParser:
