@@ -6,9 +6,9 @@ import argparse
 import sys
 
 from .. import __version__
-from . import animate, demo, info, run, scenes
+from . import animate, demo, info, plot, run, scenes
 
-COMMANDS = (demo, run, scenes, animate, info)
+COMMANDS = (demo, run, scenes, animate, plot, info)
 
 
 def build_parser() -> argparse.ArgumentParser:

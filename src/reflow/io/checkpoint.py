@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import __version__
 from ..sim import Simulation
-from .atomic import atomic_path
+from .atomic import atomic_write
 
 FORMAT = "reflow-checkpoint"
 FORMAT_VERSION = 1

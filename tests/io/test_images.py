@@ -1,0 +1,141 @@
+"""Images as obstacles and as fluid, and images that cannot be used."""
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import reflow
+from reflow.io.images import fluid_from_image, load_image, obstacle_mask
+from reflow.scene import build, parse_scene
+
+
+def save(tmp_path, name, pixels, mode=None):
+    path = tmp_path / name
+    Image.fromarray(pixels, mode).save(path)
+    return path
+
+
+def test_image_is_resampled_with_row_zero_at_the_bottom(tmp_path):
+    pixels = np.zeros((20, 10, 3), np.uint8)
+    pixels[:10] = 255  # white top half, in image order
+    rgba = load_image(save(tmp_path, "half.png", pixels), (5, 8))
+    assert rgba.shape == (8, 5, 4)
+    assert rgba[-1, :, 0].min() > 0.95 and rgba[0, :, 0].max() < 0.05  # the white half is up
+
+
+def test_obstacle_selections(tmp_path):
+    rgba = np.zeros((4, 4, 4))
+    rgba[..., 3] = 1.0
+    rgba[0, 0, :3] = 1.0  # one white pixel
+    rgba[1, 1] = (1.0, 0.0, 0.0, 1.0)
+    rgba[2, 2, 3] = 0.0  # one transparent pixel
+    dark = obstacle_mask(rgba, "dark")
+    assert not dark[0, 0] and not dark[2, 2] and dark[3, 3]
+    assert obstacle_mask(rgba, "colour", 0.2, colour=(1, 0, 0)).sum() == 1
+    assert obstacle_mask(rgba, "alpha").sum() == 15
+    assert obstacle_mask(rgba, "dark", invert=True)[0, 0]
+    with pytest.raises(ValueError, match="select = 'bright'"):
+        obstacle_mask(rgba, "bright")
+
+
+def test_image_obstacles_hold_fluid(tmp_path):
+    # a cup: dark walls and floor in an image; fluid poured in stays inside and off the walls
+    pixels = np.full((40, 40), 255, np.uint8)
+    pixels[10:36, 8:11] = 0
+    pixels[10:36, 29:32] = 0
+    pixels[33:36, 8:32] = 0
+    cup = save(tmp_path, "cup.png", pixels)
+    text = f"""
+        [grid]
+        width = 40
+        height = 40
+        [params]
+        gravity = [0.0, -0.02]
+        [[obstacles]]
+        shape = "image"
+        file = "{cup.name}"
+        [[fluid]]
+        position = [20, 20]
+        size = [16, 10]
+    """
+    sim = build(parse_scene(text, "cup.toml", tmp_path))
+    solid = sim.obstacles
+    inside = np.zeros((40, 40), bool)
+    inside[4:30, 11:29] = True  # rows are y up: the cup's inside above its floor
+    mass0 = sim.total_mass()
+    sim.step(600)
+    mass = sim.read()["mass"]
+    assert mass[solid].max() == 0.0
+    assert mass[inside].sum() > 0.99 * mass0
+    assert sim.total_mass() == pytest.approx(mass0, rel=1e-5)
+
+
+def test_animated_image_conserves_mass_and_dye(tmp_path):
+    rng = np.random.default_rng(3)
+    picture = save(tmp_path, "p.png", rng.integers(0, 256, (24, 32, 3), dtype=np.uint8))
+    text = f"""
+        [grid]
+        width = 32
+        height = 24
+        units = "fraction"
+        [params]
+        gravity = [0.0, 0.0]
+        [[fluid]]
+        shape = "image"
+        file = "{picture.name}"
+        mass = "brightness"
+        [force]
+        strength = 0.01
+        wavelength = 0.5
+    """
+    sim = build(parse_scene(text, "p.toml", tmp_path))
+    s = sim.read()
+    mass0 = s["mass"].astype(float).sum()
+    dye0 = (s["mass"][..., None] * s["colour"]).astype(float).sum((0, 1))
+    sim.step(300)
+    s = sim.read()
+    assert s["mass"].astype(float).sum() == pytest.approx(mass0, rel=1e-5)
+    # colour is carried mass-weighted, so the total of mass x colour is conserved too
+    np.testing.assert_allclose((s["mass"][..., None] * s["colour"]).astype(float).sum((0, 1)), dye0, rtol=1e-5)
+    assert s["colour"].min() >= 0.0 and s["colour"].max() <= 1.0
+
+
+def test_fluid_from_image_mass_sources():
+    rgba = np.zeros((2, 2, 4))
+    rgba[0, 0] = (1, 1, 1, 1)
+    rgba[0, 1] = (1, 1, 1, 0.5)
+    rgba[1, 0] = (0, 0, 0, 1)
+    mass, colour = fluid_from_image(rgba, "alpha", 2.0)
+    np.testing.assert_allclose(mass, [[2.0, 1.0], [2.0, 0.0]])
+    mass, _ = fluid_from_image(rgba, "brightness")
+    np.testing.assert_allclose(mass, [[1.0, 0.5], [0.0, 0.0]])
+    mass, _ = fluid_from_image(rgba, "uniform")
+    np.testing.assert_allclose(mass, [[1.0, 1.0], [1.0, 0.0]])
+    assert colour.shape == (2, 2, 3)
+
+
+def test_unusable_images_give_clear_errors(tmp_path, monkeypatch):
+    garbage = tmp_path / "garbage.png"
+    garbage.write_bytes(b"\x89PNG not really")
+    with pytest.raises(ValueError, match="image = .*garbage.png.* not an image Pillow can read"):
+        load_image(garbage, (4, 4))
+    truncated = tmp_path / "truncated.png"
+    good = save(tmp_path, "good.png", np.zeros((64, 64, 3), np.uint8) + 100)
+    truncated.write_bytes(good.read_bytes()[:60])
+    with pytest.raises(ValueError, match="truncated.png"):
+        load_image(truncated, (4, 4))
+    with pytest.raises(ValueError, match="no such file"):
+        load_image(tmp_path / "missing.png", (4, 4))
+    with pytest.raises(ValueError, match="is a folder"):
+        load_image(tmp_path, (4, 4))
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 1000)  # a 64x64 image is now a decompression bomb
+    with pytest.raises(ValueError, match="too large to load safely"):
+        load_image(good, (4, 4))
+
+
+def test_image_errors_in_a_scene_name_the_key(tmp_path):
+    (tmp_path / "bad.png").write_bytes(b"nope")
+    text = '[grid]\nwidth = 8\nheight = 8\n[[obstacles]]\nshape = "image"\nfile = "bad.png"\n'
+    with pytest.raises(ValueError, match=r"s.toml: obstacles\[0\]\.image = .*bad.png"):
+        build(parse_scene(text, "s.toml", tmp_path))
+    assert reflow.Simulation(4, 4).total_mass() == 0.0  # the GPU context is fine
