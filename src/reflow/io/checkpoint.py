@@ -39,7 +39,7 @@ def save(sim: Simulation, path) -> None:
     arrays = {key: snapshot[key] for key in ARRAYS}
     if snapshot["force_field"] is not None:
         arrays["force_field"] = snapshot["force_field"]
-    with atomic_path(Path(path)) as temporary, open(temporary, "wb") as file:
+    with atomic_write(path) as file:
         np.savez(file, meta=np.array(json.dumps(meta)), **arrays)
 
 
@@ -49,6 +49,17 @@ def _corrupt(path, why: str) -> ValueError:
 
 def read(path) -> tuple[dict, dict]:
     """(metadata, arrays) of a checkpoint file, checked."""
+    try:
+        with open(path, "rb") as file:
+            magic = file.read(4)
+    except FileNotFoundError:
+        raise _corrupt(path, "no such file") from None
+    except OSError as error:
+        raise _corrupt(path, f"cannot be read ({error})") from None
+    if magic != b"PK\x03\x04":
+        if magic[:1] == b"\x80":
+            raise _corrupt(path, "it is a pickle, which reflow never loads")
+        raise _corrupt(path, "truncated or corrupted (not an .npz archive)")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}

@@ -8,6 +8,7 @@ from tqdm import tqdm
 
 from ..io import FrameWriter, upscale
 from ..io.checkpoint import CheckpointSeries
+from ..io.diagnostics import DiagnosticsLog
 from ..sim import Simulation
 from .schema import Scene
 
@@ -25,6 +26,10 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             every.append(
                 (video.every, lambda: writer.append(upscale(sim.render(video.mode, origin="upper"), video.scale)))
             )
+        if outputs.diagnostics is not None:
+            log = stack.enter_context(DiagnosticsLog(outputs.diagnostics.file, tolerance=outputs.diagnostics.tolerance))
+            log.record(sim)
+            every.append((outputs.diagnostics.every, lambda: log.record(sim)))
         if outputs.checkpoints is not None:
             series = CheckpointSeries(outputs.checkpoints.folder, outputs.checkpoints.every, outputs.checkpoints.keep)
             every.append((outputs.checkpoints.every, lambda: series.save(sim)))

@@ -1,0 +1,100 @@
+"""reflow run, reflow scenes and reflow animate."""
+
+import imageio.v3 as iio
+import numpy as np
+from PIL import Image
+
+from reflow.cli import main
+from reflow.io.checkpoint import read
+from reflow.io.diagnostics import DiagnosticsLog
+
+SCENE = """
+[grid]
+width = 48
+height = 32
+[run]
+steps = 120
+[[sources]]
+position = [8, 20]
+radius = 3
+velocity = [0.4, 0.0]
+colour = [0.1, 0.9, 0.2]
+[[sinks]]
+position = [44, 3]
+size = [6, 4]
+[output.video]
+file = "out/run.mp4"
+every = 10
+[output.diagnostics]
+file = "out/run.csv"
+every = 20
+[output.checkpoints]
+folder = "out/ckpt"
+every = 60
+keep = 5
+"""
+
+
+def test_run_writes_every_output_and_resumes_exactly(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.toml").write_text(SCENE)
+    assert main(["run", "s.toml", "--quiet"]) == 0
+    assert iio.imread("out/run.mp4", index=None).shape == (12, 32, 48, 3)
+    log = DiagnosticsLog.read("out/run.csv")
+    assert list(log["step"]) == [0, 20, 40, 60, 80, 100, 120]
+    assert np.abs(log["accounting_error"]).max() < 1e-5 * log["mass"].max()
+    _, final = read("out/ckpt/checkpoint_0000000120.npz")
+    # resume from the middle checkpoint into other outputs: the end state is the same, bit for bit
+    (tmp_path / "s.toml").write_text(SCENE.replace("out/", "again/"))
+    assert main(["run", "s.toml", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--quiet"]) == 0
+    _, again = read("again/ckpt/checkpoint_0000000120.npz")
+    for name in ("motion", "matter", "ledger"):
+        assert np.array_equal(final[name], again[name]), name
+
+
+def test_resume_without_a_scene_file_uses_the_saved_scene(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.toml").write_text(SCENE)
+    assert main(["run", "s.toml", "--steps", "60", "--quiet"]) == 0
+    assert main(["run", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--quiet"]) == 0
+    assert (tmp_path / "out/ckpt/checkpoint_0000000120.npz").exists()
+
+
+def test_run_errors(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.toml").write_text("[grid]\nwidth = -1\nheight = 4\n")
+    assert main(["run", "bad.toml"]) == 2
+    assert "bad.toml: grid.width = -1 is not allowed" in capsys.readouterr().err
+    assert main(["run"]) == 2
+    assert main(["run", "--resume", "missing.npz"]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_scenes_lists_the_builtins(capsys):
+    assert main(["scenes"]) == 0
+    out = capsys.readouterr().out
+    for name in ("two-sources", "dam-break", "image", "obstacles", "mixing"):
+        assert name in out
+    assert main(["scenes", "--show", "dam-break"]) == 0
+    assert "[grid]" in capsys.readouterr().out
+
+
+def test_animate_first_frame_resembles_the_image(tmp_path):
+    ys, xs = np.mgrid[0:60, 0:80]
+    picture = np.stack([xs * 3, ys * 4, np.full_like(xs, 128)], axis=-1).astype(np.uint8)
+    picture[20:40, 30:50] = (250, 250, 20)
+    Image.fromarray(picture).save(tmp_path / "photo.png")
+    out = tmp_path / "photo.mp4"
+    assert (
+        main(["animate", str(tmp_path / "photo.png"), "-o", str(out), "--frames", "4", "--width", "80", "--quiet"]) == 0
+    )
+    first = iio.imread(out, index=0).astype(float)
+    assert first.shape == (60, 80, 3)
+    correlation = np.corrcoef(first.ravel(), picture.astype(float).ravel())[0, 1]
+    assert correlation > 0.9
+
+
+def test_animate_refuses_a_bad_image(tmp_path, capsys):
+    (tmp_path / "x.jpg").write_bytes(b"JFIF? no")
+    assert main(["animate", str(tmp_path / "x.jpg"), "--quiet"]) == 2
+    assert "not an image Pillow can read" in capsys.readouterr().err

@@ -1,0 +1,110 @@
+"""Checkpoints: exact restart, atomic writes, refused files."""
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+import reflow
+from reflow.io import checkpoint
+from reflow.io.checkpoint import CheckpointSeries
+from tests.conftest import random_state
+
+
+def busy_simulation(rng):
+    sim = reflow.Simulation(40, 32, stencil_radius=2, diffusion_radius=0.3)
+    random_state(sim, rng, fill=0.4)
+    sim.add_source((8.0, 20.0), 3.0, velocity=(0.5, 0.0), colour=(0, 1, 0), rate=2.0)
+    sim.add_sink((35.0, 5.0), size=(6.0, 4.0))
+    sim.set_force_field(rng.uniform(-0.01, 0.01, (32, 40, 2)))
+    return sim
+
+
+def test_resumed_run_is_bit_identical(rng, tmp_path):
+    sim = busy_simulation(rng)
+    sim.step(37)
+    sim.save(tmp_path / "mid.npz")
+    sim.step(150)
+    resumed = reflow.Simulation.load(tmp_path / "mid.npz")
+    assert resumed.step_count == 37 and resumed.params == sim.params
+    resumed.step(150)
+    a, b = sim.read(), resumed.read()
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+    assert resumed.injected_mass() == sim.injected_mass() and resumed.removed_mass() == sim.removed_mass()
+    assert resumed.time == sim.time and np.array_equal(resumed.obstacles, sim.obstacles)
+
+
+def test_interrupted_write_keeps_the_previous_checkpoint(rng, tmp_path, monkeypatch):
+    sim = busy_simulation(rng)
+    path = tmp_path / "run.npz"
+    sim.save(path)
+    before = path.read_bytes()
+    sim.step(10)
+
+    def savez_then_crash(file, **arrays):
+        file.write(b"PK\x03\x04 half a zip")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez", savez_then_crash)
+    with pytest.raises(OSError, match="No space left"):
+        sim.save(path)
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["run.npz"]
+    assert reflow.Simulation.load(path).step_count == 0
+
+
+@pytest.mark.parametrize(
+    "damage,message",
+    [
+        (lambda raw: raw[: len(raw) // 2], "truncated or corrupted"),
+        (lambda raw: raw[:100] + bytes(200) + raw[300:], "truncated or corrupted"),
+        (lambda raw: b"not a checkpoint at all", "truncated or corrupted"),
+    ],
+)
+def test_damaged_checkpoints_are_refused(rng, tmp_path, damage, message):
+    path = tmp_path / "c.npz"
+    busy_simulation(rng).save(path)
+    path.write_bytes(damage(path.read_bytes()))
+    with pytest.raises(ValueError, match=f"checkpoint = .*c.npz.* is not allowed: {message}"):
+        checkpoint.load(path)
+
+
+def test_pickled_files_are_refused(tmp_path):
+    path = tmp_path / "evil.npz"
+    np.savez(path, meta=np.array([{"format": "reflow-checkpoint"}], dtype=object), motion=np.zeros(1))
+    with pytest.raises(ValueError, match="pickled objects"):
+        checkpoint.load(path)
+    raw = tmp_path / "evil.pkl"
+    raw.write_bytes(pickle.dumps({"motion": 1}))
+    with pytest.raises(ValueError, match="a pickle, which reflow never loads"):
+        checkpoint.load(raw)
+
+
+def test_wrong_version_and_foreign_files_are_refused(rng, tmp_path):
+    path = tmp_path / "c.npz"
+    busy_simulation(rng).save(path)
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(str(arrays["meta"]))
+    meta["format_version"] = 99
+    np.savez(path, **{**arrays, "meta": np.array(json.dumps(meta))})
+    with pytest.raises(ValueError, match="format version 99"):
+        checkpoint.load(path)
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))
+    with pytest.raises(ValueError, match="not a reflow checkpoint"):
+        checkpoint.load(tmp_path / "other.npz")
+
+
+def test_periodic_checkpoints_keep_the_newest(rng, tmp_path):
+    sim = reflow.Simulation(16, 16)
+    series = CheckpointSeries(tmp_path / "ckpt", every=10, keep=2)
+    for _ in range(5):
+        sim.step(10)
+        series.save(sim)
+    assert sorted(p.name for p in (tmp_path / "ckpt").iterdir()) == [
+        "checkpoint_0000000040.npz",
+        "checkpoint_0000000050.npz",
+    ]
