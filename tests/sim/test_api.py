@@ -146,3 +146,39 @@ def test_mirror_symmetry(rng):
     sim.step(20)
     m = sim.read()["mass"]
     assert np.abs(m - m[:, ::-1]).max() < 1e-4 * m.max()
+
+
+def test_paint_and_removed_emitters_stay_counted():
+    sim = reflow.Simulation(32, 32, gravity=(0.0, 0.0))
+    added = sim.paint((16.0, 16.0), 4.0, colour=(1.0, 0.0, 0.0), density=2.0)
+    assert added == pytest.approx(sim.total_mass(), rel=1e-7) and added > 0
+    assert sim.injected_mass() == pytest.approx(added) and sim.emitters == ()
+    sink = sim.add_sink((16.0, 16.0), 2.0)
+    sim.step(3)
+    removed = sim.removed_mass()
+    sim.remove_emitter(sink)
+    sim.step(3)
+    assert sim.removed_mass() == pytest.approx(removed) and removed > 0
+    assert sim.total_mass() == pytest.approx(added - removed, rel=1e-6)
+    with pytest.raises(ValueError, match="emitter"):
+        sim.remove_emitter(sink)
+
+
+def test_brush_pushes_fluid_along_the_drag():
+    sim = reflow.Simulation(48, 32, gravity=(0.0, 0.0))
+    sim.write(mass=np.ones((32, 48)))
+    sim.set_brush((24.0, 16.0), radius=8.0, velocity=(0.5, 0.0), strength=0.5)
+    sim.step(10)
+    px, py = sim.momentum()
+    assert px > 10 * abs(py) and px > 0
+    sim.set_brush(None)
+    with pytest.raises(ValueError, match="strength"):
+        sim.set_brush((1.0, 1.0), strength=-1.0)
+
+
+def test_timed_step_names_every_pass():
+    sim = reflow.Simulation(16, 16)
+    sim.add_source((8.0, 8.0), 2.0)
+    times = sim.timed_step()
+    assert list(times) == ["emit", "density", "forces", "reintegrate"]
+    assert all(t >= 0 for t in times.values()) and sim.step_count == 1

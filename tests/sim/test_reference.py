@@ -100,3 +100,13 @@ def test_force_field_matches_reference(rng):
     assert sim.force_field is None
     with pytest.raises(ValueError, match="force_field"):
         sim.set_force_field(np.zeros((24, 30)))
+
+
+def test_brush_matches_reference(rng):
+    sim = reflow.Simulation(30, 24)
+    state = random_state(sim, rng, solid_fraction=0.0)
+    brush = ((12.0, 10.0, 6.0, 0.3), (0.4, -0.2))
+    sim.set_brush(brush[0][:2], radius=brush[0][2], strength=brush[0][3], velocity=brush[1])
+    expected = reference.step(state, sim.params, brush=brush)
+    sim.step()
+    np.testing.assert_allclose(sim.read()["velocity"], expected.velocity, rtol=0, atol=TOLERANCE)

@@ -22,6 +22,7 @@ from .atomic import atomic_write
 FORMAT = "reflow-checkpoint"
 FORMAT_VERSION = 1
 ARRAYS = ("motion", "matter", "solid", "ledger")
+RECORDS = ("params", "emitters", "step_count", "time", "removed_by_obstacles", "retired")
 
 
 def save(sim: Simulation, path) -> None:
@@ -33,7 +34,7 @@ def save(sim: Simulation, path) -> None:
         "reflow_version": __version__,
         "width": sim.width,
         "height": sim.height,
-        **{key: snapshot[key] for key in ("params", "emitters", "step_count", "time", "removed_by_obstacles")},
+        **{key: snapshot[key] for key in RECORDS},
         "scene": None if scene is None else {"text": scene.text, "name": scene.name, "base": str(scene.base)},
     }
     arrays = {key: snapshot[key] for key in ARRAYS}
@@ -98,7 +99,7 @@ def load(path, *, ctx=None) -> Simulation:
     from ..scene import SceneError, parse_scene
 
     meta, arrays = read(path)
-    snapshot = {key: meta[key] for key in ("params", "emitters", "step_count", "time", "removed_by_obstacles")}
+    snapshot = {key: meta[key] for key in RECORDS}
     snapshot.update(arrays)
     snapshot.setdefault("force_field", None)
     try:

@@ -10,6 +10,8 @@ uniform float dt;
 uniform float kernel_radius;
 uniform float viscosity;
 uniform vec2 gravity;
+uniform vec4 brush;           // centre.xy, radius, strength (0: no brush)
+uniform vec2 brush_velocity;
 
 void main() {
     ivec2 cell = this_cell();
@@ -24,7 +26,8 @@ void main() {
     float rho = load_density(cell);
     float rho_i = max(rho, floor_rho);
     float p_i = equation_of_state(rho);
-    vec2 accel = gravity + load_force(cell);
+    vec2 accel = gravity + load_force(cell)
+               + brush_force(vec2(cell) + 0.5 + me.offset, me.velocity, brush, brush_velocity);
     uint solid_bits = 0u;
     for (int dy = -STENCIL_RADIUS; dy <= STENCIL_RADIUS; dy++)
     for (int dx = -STENCIL_RADIUS; dx <= STENCIL_RADIUS; dx++) {

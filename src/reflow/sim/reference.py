@@ -101,6 +101,17 @@ def viscosity_term(nu, rho_i, rho_j, m_j, x_ij, grad, v_ij, h):
 # --- passes ---------------------------------------------------------------------------
 
 
+def brush_force(position, velocity, brush, brush_velocity):
+    """The mouse brush: relaxes the velocity towards the drag's at ``strength`` per unit time,
+    with a smooth ``(1 - q^2)^2`` falloff over ``radius``. ``brush = (x, y, radius, strength)``."""
+    cx, cy, radius, strength = brush
+    if strength <= 0:
+        return np.zeros_like(velocity)
+    q2 = ((position[..., 0] - cx) ** 2 + (position[..., 1] - cy) ** 2) / (radius * radius)
+    w = np.where(q2 < 1.0, (1.0 - q2) ** 2, 0.0)
+    return (strength * w)[..., None] * (np.asarray(brush_velocity, float) - velocity)
+
+
 def density(state: State, p: Params) -> np.ndarray:
     """SPH density of every cell with mass (the ``"kernel"`` estimator), or its mass (``"cell"``)."""
     m = state.mass.astype(np.float64)
@@ -119,9 +130,10 @@ def density(state: State, p: Params) -> np.ndarray:
     return np.where(m > 0, rho, 0.0)
 
 
-def forces(state: State, p: Params, force_field: np.ndarray | None = None) -> np.ndarray:
+def forces(state: State, p: Params, force_field: np.ndarray | None = None, brush=None) -> np.ndarray:
     """The forces pass: returns the new velocity of every cell (after walls and clamp).
-    ``force_field`` (H, W, 2) is an acceleration added to gravity."""
+    ``force_field`` (H, W, 2) is an acceleration added to gravity; ``brush`` is
+    ``((x, y, radius, strength), (vx, vy))``, see :func:`brush_force`."""
     radius = p.stencil_radius
     shape = state.mass.shape
     h = p.kernel_radius
@@ -138,6 +150,9 @@ def forces(state: State, p: Params, force_field: np.ndarray | None = None) -> np
     accel = np.broadcast_to(np.array(p.gravity, float), v_i.shape).copy()
     if force_field is not None:
         accel += force_field
+    if brush is not None:
+        ys, xs = np.mgrid[0 : shape[0], 0 : shape[1]] + 0.5
+        accel += brush_force(np.stack([xs, ys], axis=-1) + o_i, v_i, *brush)
     for d in stencil(radius):
         if d == (0, 0):
             continue
@@ -307,6 +322,6 @@ def emit(state: State, kind: int, covered: np.ndarray, amount: float, velocity=(
     return new, float(new.mass.sum() - m.sum())
 
 
-def step(state: State, p: Params, force_field: np.ndarray | None = None) -> State:
+def step(state: State, p: Params, force_field: np.ndarray | None = None, brush=None) -> State:
     """One step without sources: forces, then reintegration."""
-    return reintegrate(state, forces(state, p, force_field), p)
+    return reintegrate(state, forces(state, p, force_field, brush), p)

@@ -16,7 +16,7 @@ from ..gpu import compute_program, get_context
 from . import reference
 from .emitters import TILE, Emitter, ledger_slots, table
 from .params import SAFETY_MARGIN, Params, field_names
-from .validate import array, describe, fail, integer
+from .validate import array, describe, fail, in_range, integer, vector
 
 WORKGROUP = TILE  # local size of every 2D pass (include/grid.glsl)
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
@@ -62,6 +62,8 @@ class Simulation:
         self._removed_by_obstacles = 0.0
         self._solid = np.zeros((self.height, self.width), bool)
         self._force_field: np.ndarray | None = None
+        self._brush = ((0.0, 0.0, 1.0, 0.0), (0.0, 0.0))  # (x, y, radius, strength), velocity
+        self._retired = {"source": 0.0, "sink": 0.0}  # ledger totals of removed emitters
         self._force_buffer: moderngl.Buffer | None = None
         self.step_count = 0
         self.time = 0.0
@@ -152,6 +154,8 @@ class Simulation:
             "gravity": p.gravity,
             "max_reach": min(p.dt * p.max_speed, p.stencil_radius - p.diffusion_radius - SAFETY_MARGIN),
             "speed_scale": p.max_speed,
+            "brush": self._brush[0],
+            "brush_velocity": self._brush[1],
             "filled_threshold": 0.0,
         }
         for program in self._programs.values():
@@ -176,40 +180,66 @@ class Simulation:
     def _barrier(self):
         self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
 
-    def step(self, n: int = 1) -> None:
-        """Advance ``n`` steps on the GPU (emit, density, forces, reintegration); nothing is read back."""
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise fail("n", n, "expected an integer number of steps >= 0")
-        programs = self._programs
-        density = programs.get("density")
-        groups = self._groups
-        for _ in range(n):
-            if self._emitters:
-                self._run_emitters()
-            self._bind_state(motion_out=self._motion[1])
-            if density is not None:
-                density.run(*groups)
-                self._barrier()
-            programs["forces"].run(*groups)
-            self._barrier()
-            self._motion[1].bind_to_storage_buffer(0)
-            self._motion[0].bind_to_storage_buffer(2)
-            self._matter[1 - self._current].bind_to_storage_buffer(3)
-            programs["reintegrate"].run(*groups)
-            self._barrier()
-            self._current = 1 - self._current
-        self.step_count += n
-        self.time += n * self._params.dt
-
-    def _run_emitters(self):
+    def _emit(self, only: int | None = None):
         emit = self._programs["emit"]
         self._bind_state()
         self._emitter_buffer.bind_to_storage_buffer(6)
         self._ledger.bind_to_storage_buffer(7)
         for index, (_, tiles) in enumerate(self._emitter_slots):
+            if only is not None and index != only:
+                continue
             emit["emitter_index"].value = index
             emit.run(tiles, 1, 1)
             self._barrier()
+
+    def _density_pass(self):
+        self._bind_state()
+        self._programs["density"].run(*self._groups)
+        self._barrier()
+
+    def _forces(self):
+        self._bind_state(motion_out=self._motion[1])
+        self._programs["forces"].run(*self._groups)
+        self._barrier()
+
+    def _reintegrate(self):
+        self._motion[1].bind_to_storage_buffer(0)
+        self._matter[self._current].bind_to_storage_buffer(1)
+        self._motion[0].bind_to_storage_buffer(2)
+        self._matter[1 - self._current].bind_to_storage_buffer(3)
+        self._programs["reintegrate"].run(*self._groups)
+        self._barrier()
+        self._current = 1 - self._current
+
+    def passes(self) -> list[tuple[str, callable]]:
+        """The passes of one step, in order, as (name, run) pairs."""
+        passes = [("emit", self._emit)] if self._emitters else []
+        if "density" in self._programs:
+            passes.append(("density", self._density_pass))
+        return passes + [("forces", self._forces), ("reintegrate", self._reintegrate)]
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` steps on the GPU (emit, density, forces, reintegration); nothing is read back."""
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise fail("n", n, "expected an integer number of steps >= 0")
+        passes = [run for _, run in self.passes()]
+        for _ in range(n):
+            for run in passes:
+                run()
+        self.step_count += n
+        self.time += n * self._params.dt
+
+    def timed_step(self) -> dict[str, float]:
+        """One step, with the GPU time of each pass in milliseconds (GL timer queries)."""
+        times = {}
+        for name, run in self.passes():
+            query = self.ctx.query(time=True)
+            with query:
+                run()
+            times[name] = query.elapsed / 1e6
+        self.step_count += 1
+        self.time += self._params.dt
+        return times
 
     # --- state in and out ---------------------------------------------------------
 
@@ -316,6 +346,19 @@ class Simulation:
             self._force_buffer = self.ctx.buffer(self._force_field.tobytes())
         self._build_programs()
 
+    def set_brush(self, position=None, radius: float = 8.0, velocity=(0.0, 0.0), strength: float = 0.2) -> None:
+        """The mouse brush: within ``radius`` of ``position`` the velocity relaxes towards
+        ``velocity`` at ``strength`` per unit time (smooth falloff); ``position=None`` lifts it."""
+        if position is None:
+            self._brush = ((0.0, 0.0, 1.0, 0.0), (0.0, 0.0))
+        else:
+            x, y = vector("position", position, 2, -1e6, 1e6)
+            radius = in_range("radius", radius, 0.0, 1e6, low_open=True)
+            strength = in_range("strength", strength, 0.0, 1.0 / self._params.dt)
+            self._brush = ((x, y, radius, strength), vector("velocity", velocity, 2, -1e6, 1e6))
+        forces = self._programs["forces"]
+        forces["brush"].value, forces["brush_velocity"].value = self._brush
+
     @property
     def force_field(self) -> np.ndarray | None:
         """Copy of the (H, W, 2) acceleration field, or None."""
@@ -383,6 +426,31 @@ class Simulation:
             return np.zeros(0, np.float64)
         return np.frombuffer(self._ledger.read(), np.float64)
 
+    def remove_emitter(self, emitter: Emitter) -> None:
+        """Stop a source or sink; what it added or removed stays counted."""
+        index = next((i for i, e in enumerate(self._emitters) if e is emitter), None)
+        if index is None:
+            raise fail("emitter", emitter, "not an emitter of this simulation")
+        ledger = self._read_ledger()
+        first, count = self._emitter_slots[index]
+        self._retired[emitter.kind] += float(ledger[first : first + count].sum())
+        self._emitters.pop(index)
+        self._emitter_slots = ledger_slots(self._emitters, self.width, self.height)
+        self._ledger.release()
+        kept = np.concatenate([ledger[:first], ledger[first + count :]])
+        self._ledger = self.ctx.buffer(kept.tobytes()) if kept.size else None
+        if self._emitters:
+            self._upload_emitters()
+
+    def paint(self, position, radius: float, *, colour=(1.0, 1.0, 1.0), density=None, velocity=(0.0, 0.0)) -> float:
+        """Fill a disc with fluid up to ``density`` (default: the rest density) now; returns the
+        mass added, which :meth:`injected_mass` counts."""
+        emitter = self.add_source(position, radius, velocity=velocity, colour=colour, density=density)
+        before = self._retired["source"]
+        self._emit(only=len(self._emitters) - 1)
+        self.remove_emitter(emitter)
+        return self._retired["source"] - before
+
     def _ledger_total(self, kind: str) -> float:
         ledger = self._read_ledger()
         return float(
@@ -393,11 +461,11 @@ class Simulation:
 
     def injected_mass(self) -> float:
         """Mass added by all sources since they were added."""
-        return self._ledger_total("source")
+        return self._ledger_total("source") + self._retired["source"]
 
     def removed_mass(self) -> float:
         """Mass removed by all sinks, and by obstacles placed over fluid."""
-        return -self._ledger_total("sink") + self._removed_by_obstacles
+        return -(self._ledger_total("sink") + self._retired["sink"]) + self._removed_by_obstacles
 
     def diagnostics(self) -> dict[str, float]:
         """Total mass, kinetic energy, momentum, max speed and filled fraction, reduced on the GPU."""
@@ -467,6 +535,7 @@ class Simulation:
             "step_count": self.step_count,
             "time": self.time,
             "removed_by_obstacles": self._removed_by_obstacles,
+            "retired": dict(self._retired),
         }
 
     @classmethod
@@ -488,6 +557,7 @@ class Simulation:
         sim.step_count = int(snapshot["step_count"])
         sim.time = float(snapshot["time"])
         sim._removed_by_obstacles = float(snapshot["removed_by_obstacles"])
+        sim._retired = {kind: float(value) for kind, value in snapshot["retired"].items()}
         return sim
 
     def save(self, path) -> None:

@@ -42,3 +42,14 @@ vec2 viscosity_term(float nu, float rho_i, float rho_j, float m_j, vec2 x_ij, ve
                  / (dot(x_ij, x_ij) + VISCOSITY_SOFTENING * h * h);
     return weight * v_ij;
 }
+
+// The mouse brush: relaxes the velocity towards the drag's at `strength` per unit time,
+// with a smooth (1 - q^2)^2 falloff over `radius`.
+vec2 brush_force(vec2 position, vec2 velocity, vec4 brush, vec2 brush_velocity) {
+    if (brush.w <= 0.0) return vec2(0.0);
+    vec2 d = position - brush.xy;
+    float q2 = dot(d, d) / (brush.z * brush.z);
+    if (q2 >= 1.0) return vec2(0.0);
+    float w = (1.0 - q2) * (1.0 - q2);
+    return brush.w * w * (brush_velocity - velocity);
+}
