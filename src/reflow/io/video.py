@@ -8,12 +8,13 @@ previous file.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from typing import Self
 
 import imageio.v2 as imageio
 import numpy as np
+
+from .atomic import commit, temporary_beside
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -60,9 +61,7 @@ class FrameWriter:
             self.path.mkdir(parents=True, exist_ok=True)
             return self
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        handle, name = tempfile.mkstemp(prefix=f".{self.path.stem}-", suffix=self.path.suffix, dir=self.path.parent)
-        os.close(handle)
-        self._tmp = Path(name)
+        self._tmp = temporary_beside(self.path)
         if self.kind == "mp4":
             self._writer = imageio.get_writer(
                 self._tmp,
@@ -91,8 +90,6 @@ class FrameWriter:
             self._writer.close()
         finally:
             if kind is None and self.frames > 0:
-                with open(self._tmp, "rb") as written:
-                    os.fsync(written.fileno())
-                os.replace(self._tmp, self.path)
+                commit(self._tmp, self.path)
             else:
                 self._tmp.unlink(missing_ok=True)
