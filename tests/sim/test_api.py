@@ -82,7 +82,14 @@ def test_mass_cannot_be_written_into_obstacles():
         (lambda s: s.add_sink((2, 2), 1.0, rate=-2.0), "rate"),
         (lambda s: s.step(-1), "n"),
         (lambda s: s.step(2.5), "n"),
-        (lambda s: s.render("pressure"), "mode"),
+        (lambda s: s.render("curl"), "mode"),
+        (lambda s: s.render("density", colormap="jet"), "colormap"),
+        (lambda s: s.render("colour", colormap="inferno"), "colormap"),
+        (lambda s: s.render("colour", scale=1.0), "scale"),
+        (lambda s: s.render("speed", scale=0.0), "scale"),
+        (lambda s: s.render("pressure", scale=float("nan")), "scale"),
+        (lambda s: s.render("vorticity", scale="big"), "scale"),
+        (lambda s: s.default_render_scale("colour"), "mode"),
     ],
 )
 def test_bad_calls_name_the_field(call, field):
@@ -122,9 +129,10 @@ def test_render_draws_the_state():
     assert tuple(image[1, 2]) == (255, 0, 0)
     assert image[6, 12].min() > 50 and image[0, 0].max() == 0
     assert np.array_equal(sim.render(origin="upper"), image[::-1])
-    for mode in ("density", "speed"):
+    for mode in ("density", "speed", "vorticity"):
         picture = sim.render(mode)
         assert picture[1, 2].max() > 0 and picture[0, 0].max() == 0
+    assert sim.render("pressure")[0, 0].max() == 0  # empty cells are black in every mode but colour
 
 
 def symmetric_set_up(rng, w, h):

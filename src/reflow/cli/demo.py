@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..sim.simulation import RENDER_MODES
 from .arguments import grid_size, positive_int
 
 
@@ -19,7 +20,7 @@ def register(commands) -> None:
         default="reflow-demo.mp4",
         help="output: .mp4, .gif, or a folder for PNG frames (default reflow-demo.mp4)",
     )
-    parser.add_argument("--mode", choices=("colour", "density", "speed"), default="colour", help="what to draw")
+    parser.add_argument("--mode", choices=RENDER_MODES, default="colour", help="what to draw")
     parser.add_argument("--scale", type=positive_int, default=1, help="integer upscaling of each frame (default 1)")
     parser.add_argument("--fps", type=positive_int, default=30, help="frames per second of the video (default 30)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -11,17 +11,20 @@ import moderngl
 import numpy as np
 
 from ..gpu import compute_program, get_context
+from ..render.colormap import COLORMAP_NAMES, glsl_samples
 from . import reference
 from .emitters import TILE, Emitter, ledger_slots, table
 from .params import SAFETY_MARGIN, Params, field_names
-from .validate import array, describe, fail, integer
+from .validate import array, choice, describe, fail, in_range, integer
 
 WORKGROUP = TILE  # local size of every 2D pass (include/grid.glsl)
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
 LARGEST_BUFFER_ELEMENT = 16  # bytes per cell of the largest single buffer (a vec4)
 #: GPU memory per cell: two motion and two matter vec4s, density, obstacle flag.
 BYTES_PER_CELL = 2 * 16 + 2 * 16 + 4 + 4
-RENDER_MODES = ("colour", "density", "speed")
+RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
+#: The colour map of each mode but "colour" (which draws the dye) unless one is given.
+DEFAULT_COLORMAPS = {"density": "inferno", "speed": "inferno", "vorticity": "coolwarm", "pressure": "inferno"}
 
 
 class UnknownParameterError(TypeError, ValueError):
@@ -126,10 +129,13 @@ class Simulation:
 
     def _build_programs(self):
         defines = self._defines()
-        names = ["forces", "reintegrate", "emit", "reduce", "render"]
+        names = ["forces", "reintegrate", "emit", "reduce"]
         if self._params.density_estimator == "kernel":
             names.append("density")
         self._programs = {name: compute_program(self.ctx, f"{name}.glsl", defines) for name in names}
+        self._programs["render"] = compute_program(
+            self.ctx, "render.glsl", {**defines, "COLORMAP_SAMPLES": glsl_samples()}
+        )
         self._upload_uniforms()
 
     def _upload_uniforms(self):
@@ -145,7 +151,6 @@ class Simulation:
             "viscosity": p.viscosity,
             "gravity": p.gravity,
             "max_reach": min(p.dt * p.max_speed, p.stencil_radius - p.diffusion_radius - SAFETY_MARGIN),
-            "speed_scale": p.max_speed,
             "filled_threshold": 0.0,
         }
         for program in self._programs.values():
@@ -406,17 +411,40 @@ class Simulation:
 
     # --- rendering ----------------------------------------------------------------
 
-    def render(self, mode: str = "colour", *, origin: str = "lower") -> np.ndarray:
-        """An (H, W, 3) uint8 picture drawn by a shader: ``"colour"`` (dye, opacity by mass),
-        ``"density"`` or ``"speed"`` (inferno colour map). Row 0 is the bottom row like every
-        array of reflow; ``origin="upper"`` gives image order (row 0 at the top)."""
-        if mode not in RENDER_MODES:
-            raise fail("mode", mode, "choose one of " + ", ".join(map(repr, RENDER_MODES)))
+    def render(
+        self, mode: str = "colour", *, origin: str = "lower", colormap: str | None = None, scale: float | None = None
+    ) -> np.ndarray:
+        """An (H, W, 3) uint8 picture drawn by a shader. Row 0 is the bottom row like every
+        array of reflow; ``origin="upper"`` gives image order (row 0 at the top).
+
+        Modes: ``"colour"`` (the dye, opacity by mass); through a colour map, ``"density"``
+        (the cell's mass), ``"speed"`` (dimmed where the cell is less than full),
+        ``"vorticity"`` (the curl ``dvy/dx - dvx/dy``: ``-scale`` at the bottom of the map,
+        0 in the middle, ``+scale`` at the top) and ``"pressure"`` (the equation of state of
+        the density that the params' estimator gives now; tension draws as the bottom of the
+        map). :mod:`reflow.render.fields` computes the same fields in numpy. Empty cells are
+        black, obstacles grey.
+
+        ``colormap`` is one of :data:`reflow.render.colormap.COLORMAP_NAMES` (default: coolwarm
+        for vorticity, inferno otherwise); ``scale`` is the value at the top of the map
+        (default: :meth:`default_render_scale`)."""
+        choice("mode", mode, RENDER_MODES)
         if origin not in ("lower", "upper"):
             raise fail("origin", origin, "choose 'lower' (row 0 at the bottom) or 'upper' (image order)")
+        render = self._programs["render"]
+        if mode == "colour":
+            for name, value in (("colormap", colormap), ("scale", scale)):
+                if value is not None:
+                    raise fail(name, value, "the 'colour' mode draws the dye and takes no colour map or scale")
+        else:
+            colormap = DEFAULT_COLORMAPS[mode] if colormap is None else choice("colormap", colormap, COLORMAP_NAMES)
+            scale = (
+                self.default_render_scale(mode) if scale is None else in_range("scale", scale, 0.0, 1e30, low_open=True)
+            )
+            render["colormap_index"].value = COLORMAP_NAMES.index(colormap)
+            render["scale"].value = scale
         if self._pixels is None:
             self._pixels = self.ctx.buffer(reserve=self.width * self.height * 4)
-        render = self._programs["render"]
         render["mode"].value = RENDER_MODES.index(mode)
         self._bind_state()
         self._pixels.bind_to_storage_buffer(6)
@@ -424,6 +452,21 @@ class Simulation:
         self._barrier()
         image = np.frombuffer(self._pixels.read(), np.uint8).reshape(self.height, self.width, 4)[..., :3]
         return np.ascontiguousarray(image[::-1] if origin == "upper" else image)
+
+    def default_render_scale(self, mode: str) -> float:
+        """The value :meth:`render` puts at the top of the map unless told: twice the rest density
+        (density), ``max_speed`` (speed), ``max_speed / 8``, a difference of ``max_speed`` over 8
+        cells (vorticity), and the pressure at twice the rest density (pressure)."""
+        choice("mode", mode, tuple(DEFAULT_COLORMAPS))
+        p = self._params
+        if mode == "density":
+            return 2.0 * p.rest_density
+        if mode == "speed":
+            return p.max_speed
+        if mode == "vorticity":
+            return p.max_speed / 8.0
+        pressure = float(reference.equation_of_state(2.0 * p.rest_density, p))
+        return pressure if pressure > 0.0 else 1.0  # stiffness 0: every pressure is 0, any scale draws it
 
     def release(self) -> None:
         """Free the GPU buffers now rather than when the object is collected."""
