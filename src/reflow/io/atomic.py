@@ -16,6 +16,9 @@ def temporary_beside(path: Path) -> Path:
     add the suffix themselves find it there)."""
     handle, name = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix, dir=path.parent)
     os.close(handle)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(name, 0o666 & ~umask)  # mkstemp's file is private; the result gets a new file's usual mode
     return Path(name)
 
 

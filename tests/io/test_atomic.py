@@ -1,0 +1,30 @@
+"""Atomic writes: the target is replaced whole or not at all."""
+
+import os
+
+import pytest
+
+from reflow.io.atomic import replacing
+
+
+def test_a_written_file_replaces_the_target_with_the_usual_mode(tmp_path):
+    target = tmp_path / "data.bin"
+    target.write_bytes(b"old")
+    with replacing(target) as temporary:
+        assert temporary.parent == tmp_path and temporary.suffix == ".bin"
+        temporary.write_bytes(b"new")
+    assert target.read_bytes() == b"new"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask
+    assert [p.name for p in tmp_path.iterdir()] == ["data.bin"]
+
+
+def test_a_failed_write_keeps_the_target_and_leaves_no_temporary(tmp_path):
+    target = tmp_path / "data.bin"
+    target.write_bytes(b"old")
+    with pytest.raises(RuntimeError), replacing(target) as temporary:
+        temporary.write_bytes(b"half")
+        raise RuntimeError("disk full")
+    assert target.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["data.bin"]
