@@ -1,5 +1,6 @@
 """Getting pictures and data out of a simulation."""
 
+from .export import NpzFrames, VtkFrames
 from .video import FrameWriter, upscale
 
-__all__ = ["FrameWriter", "upscale"]
+__all__ = ["FrameWriter", "NpzFrames", "VtkFrames", "upscale"]

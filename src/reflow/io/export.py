@@ -1,0 +1,109 @@
+"""Frames of simulation data for analysis: numpy ``.npz`` files, or VTK ``.vti`` images with a
+``.pvd`` time series that ParaView opens.
+
+Each frame holds the chosen fields of :data:`reflow.render.fields.FIELDS`: the state as
+:meth:`Simulation.read` gives it, and fields derived from it by :mod:`reflow.render.fields`.
+Every file is written atomically: a failed write never destroys the file it would have
+replaced.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Self
+
+import numpy as np
+from pyevtk.hl import imageToVTK
+from pyevtk.vtk import VtkGroup
+
+from ..render.fields import compute, field_names
+from .atomic import replacing
+
+DEFAULT_FIELDS = ("mass", "velocity", "colour")
+PVD_NAME = "reflow.pvd"
+
+
+class _Frames:
+    """``frame_00000<suffix>``, ``frame_00001<suffix>``, ... in ``folder``; a context manager."""
+
+    suffix = ""
+
+    def __init__(self, folder: str | os.PathLike, fields=DEFAULT_FIELDS):
+        self.folder = Path(folder)
+        self.fields = field_names(fields)
+        self.frames = 0
+
+    def __enter__(self) -> Self:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        return self
+
+    def __exit__(self, kind, error, traceback) -> None:
+        return None
+
+    def write(self, sim) -> Path:
+        """Write the next frame of ``sim`` (a :class:`reflow.Simulation`) and return its path.
+        A frame whose write fails is written again by the next call."""
+        data = compute(sim.read(), self.fields, sim.params, sim.obstacles)
+        path = self.folder / f"frame_{self.frames:05d}{self.suffix}"
+        self._write(path, data, sim.step_count, sim.time)
+        self.frames += 1
+        return path
+
+    def _write(self, path: Path, data: dict[str, np.ndarray], step: int, time: float) -> None:
+        raise NotImplementedError
+
+
+class NpzFrames(_Frames):
+    """Compressed numpy frames: ``np.load(path)`` gives each field as :meth:`Simulation.read`
+    and :mod:`reflow.render.fields` give it (``[y, x]`` arrays, vectors ``(x, y)``), plus the
+    scalars ``step`` and ``time``."""
+
+    suffix = ".npz"
+
+    def _write(self, path, data, step, time):
+        with replacing(path) as temporary, open(temporary, "wb") as file:
+            np.savez_compressed(file, step=np.int64(step), time=np.float64(time), **data)
+
+
+def _vtk_cells(field: np.ndarray):
+    """A [y, x] field as pyevtk cell data: (W, H, 1) arrays, which it writes x fastest as VTK
+    wants; a vector field as a tuple of 3 components, z = 0 for (x, y) vectors."""
+    if field.dtype == bool:
+        field = field.astype(np.uint8)  # VTK has no boolean arrays
+    if field.ndim == 2:
+        return np.ascontiguousarray(field.T)[..., None]
+    components = [field[..., i] for i in range(field.shape[-1])]
+    if len(components) == 2:
+        components.append(np.zeros_like(components[0]))
+    return tuple(np.ascontiguousarray(c.T)[..., None] for c in components)
+
+
+class VtkFrames(_Frames):
+    """VTK ImageData frames, ``frame_00000.vti``, ..., with one cell a grid cell (origin 0,
+    spacing 1 in x and y, so lengths are in cells; z collapsed, so filters see a 2D image)
+    holding the fields as cell data (vectors with z = 0); and ``reflow.pvd``, the time series
+    of every frame written so far with its ``time``, rewritten after each frame so that
+    ParaView can open it at any time."""
+
+    suffix = ".vti"
+
+    def __init__(self, folder: str | os.PathLike, fields=DEFAULT_FIELDS):
+        super().__init__(folder, fields)
+        self._listed: list[tuple[str, float]] = []  # (file name, time) of each frame in the .pvd
+
+    def _write(self, path, data, step, time):
+        with replacing(path) as temporary:
+            imageToVTK(
+                str(temporary.with_suffix("")),  # pyevtk adds the suffix
+                origin=(0.0, 0.0, 0.0),
+                spacing=(1.0, 1.0, 0.0),  # a zero spacing tells pyevtk the image is flat in z
+                cellData={name: _vtk_cells(field) for name, field in data.items()},
+            )
+        listed = [*self._listed, (path.name, time)]
+        with replacing(self.folder / PVD_NAME) as temporary:
+            group = VtkGroup(str(temporary.with_suffix("")))
+            for name, frame_time in listed:
+                group.addFile(str(self.folder / name), sim_time=frame_time)
+            group.save()
+        self._listed = listed

@@ -1,0 +1,182 @@
+"""Data frames: .npz round trips, .vti read back by VTK itself, the .pvd series, failed writes."""
+
+from xml.etree import ElementTree
+
+import numpy as np
+import pytest
+import vtk
+from vtk.util.numpy_support import vtk_to_numpy
+
+import reflow
+from reflow.io import NpzFrames, VtkFrames, export
+from reflow.render import fields
+from reflow.render.fields import FIELDS
+from tests.conftest import random_state
+
+W, H = 9, 6  # not square, so that a swapped axis shows
+
+
+@pytest.fixture
+def sim(rng):
+    sim = reflow.Simulation(W, H)
+    random_state(sim, rng, fill=0.8, solid_fraction=0.1)
+    return sim
+
+
+def expected_fields(sim):
+    return fields.compute(sim.read(), FIELDS, sim.params, sim.obstacles)
+
+
+def leftovers(folder):
+    """Temporary files an atomic write left behind."""
+    return [p.name for p in folder.iterdir() if p.name.startswith(".")]
+
+
+def test_npz_frames_round_trip(sim, tmp_path):
+    folder = tmp_path / "frames"
+    expected = []
+    with NpzFrames(folder, fields=FIELDS) as frames:
+        for _ in range(3):
+            expected.append((sim.step_count, sim.time, sim.read(), expected_fields(sim)))
+            frames.write(sim)
+            sim.step(2)
+    assert sorted(p.name for p in folder.iterdir()) == ["frame_00000.npz", "frame_00001.npz", "frame_00002.npz"]
+    for index, (step, time, state, derived) in enumerate(expected):
+        with np.load(folder / f"frame_{index:05d}.npz") as frame:
+            assert sorted(frame.files) == sorted([*FIELDS, "step", "time"])
+            assert frame["step"] == step and frame["time"] == time
+            for name in fields.STATE_FIELDS:
+                assert frame[name].dtype == state[name].dtype
+                np.testing.assert_array_equal(frame[name], state[name])
+            for name in fields.DERIVED_FIELDS:
+                np.testing.assert_array_equal(frame[name], derived[name])
+
+
+def test_npz_default_fields(sim, tmp_path):
+    with NpzFrames(tmp_path) as frames:
+        path = frames.write(sim)
+    assert path == tmp_path / "frame_00000.npz"
+    with np.load(path) as frame:
+        assert sorted(frame.files) == ["colour", "mass", "step", "time", "velocity"]
+
+
+def read_vti(path):
+    reader = vtk.vtkXMLImageDataReader()
+    reader.SetFileName(str(path))
+    reader.Update()
+    return reader.GetOutput()
+
+
+def cell_array(image, name):
+    """A cell array of a .vti back in reflow's [y, x] order (VTK stores x fastest)."""
+    values = vtk_to_numpy(image.GetCellData().GetArray(name))
+    return values.reshape(H, W, -1) if values.ndim == 2 else values.reshape(H, W)
+
+
+def read_pvd(folder):
+    root = ElementTree.parse(folder / "reflow.pvd").getroot()
+    assert root.get("type") == "Collection"
+    return [(d.get("file"), float(d.get("timestep"))) for d in root.iter("DataSet")]
+
+
+def test_vti_frames_read_back_with_vtk(sim, tmp_path):
+    solid = sim.obstacles
+    solid[4, 7] = False
+    sim.set_obstacles(solid)
+    mass = np.where(solid, 0.0, 0.5)
+    mass[4, 7] = 3.0  # [y, x]: one cell to find
+    sim.write(mass=mass)
+    folder = tmp_path / "vtk"
+    written = []
+    with VtkFrames(folder, fields=FIELDS) as frames:
+        for index in range(3):
+            expected = expected_fields(sim)
+            frames.write(sim)
+            written.append((f"frame_{index:05d}.vti", sim.time))
+            assert read_pvd(folder) == written  # valid after every frame
+            image = read_vti(folder / written[-1][0])
+            assert image.GetDimensions() == (W + 1, H + 1, 1)  # points; one cell a grid cell
+            assert image.GetNumberOfCells() == W * H
+            assert image.GetOrigin() == (0.0, 0.0, 0.0) and image.GetSpacing()[:2] == (1.0, 1.0)
+            for name, field in expected.items():
+                got = cell_array(image, name)
+                if field.ndim == 3 and field.shape[-1] == 2:  # (x, y) vectors: z = 0
+                    np.testing.assert_array_equal(got[..., 2], 0.0)
+                    got = got[..., :2]
+                np.testing.assert_array_equal(got, field.astype(got.dtype), err_msg=name)
+            if index == 0:
+                masses = image.GetCellData().GetArray("mass")
+                assert masses.GetValue(image.ComputeCellId([7, 4, 0])) == 3.0  # VTK's (i, j) is reflow's [y, x]
+                cell = image.GetCell(image.ComputeCellId([7, 4, 0]))
+                assert cell.GetBounds()[:4] == (7.0, 8.0, 4.0, 5.0)  # in grid coordinates
+            sim.step(3)
+    assert [t for _, t in written] == [0.0, 3.0, 6.0]
+
+
+@pytest.mark.parametrize("writer", [NpzFrames, VtkFrames])
+@pytest.mark.parametrize("names", [("mass", "curl"), "Mass", ()])
+def test_bad_field_names_are_refused_before_anything_is_written(tmp_path, writer, names):
+    previous = tmp_path / f"frame_00000{writer.suffix}"
+    previous.write_bytes(b"an earlier run")
+    with pytest.raises(ValueError) as error:
+        writer(tmp_path, fields=names)
+    message = str(error.value)
+    assert message.startswith("fields = ") and ", ".join(FIELDS) in message
+    assert previous.read_bytes() == b"an earlier run"
+
+
+def test_failed_npz_write_keeps_the_previous_file(sim, tmp_path, monkeypatch):
+    previous = tmp_path / "frame_00001.npz"
+    previous.write_bytes(b"an earlier run")
+    real = np.savez_compressed
+
+    def half_then_fail(file, **arrays):
+        file.write(b"PK half a zip")
+        raise OSError("no space left on device")
+
+    with NpzFrames(tmp_path) as frames:
+        frames.write(sim)
+        monkeypatch.setattr(np, "savez_compressed", half_then_fail)
+        with pytest.raises(OSError, match="no space"):
+            frames.write(sim)
+        assert previous.read_bytes() == b"an earlier run" and not leftovers(tmp_path)
+        monkeypatch.setattr(np, "savez_compressed", real)
+        sim.step()
+        assert frames.write(sim) == previous  # the failed frame is written again
+    with np.load(previous) as frame:
+        assert frame["step"] == 1
+
+
+def test_failed_vti_or_pvd_write_keeps_the_previous_files(sim, tmp_path, monkeypatch):
+    with VtkFrames(tmp_path, fields=("mass", "velocity")) as frames:
+        frames.write(sim)
+        sim.step()
+        frames.write(sim)
+        before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+
+        def half_then_fail(path, **options):
+            with open(path + ".vti", "wb") as file:
+                file.write(b'<?xml version="1.0"?><VTKFile')
+            raise OSError("no space left on device")
+
+        with monkeypatch.context() as patch:
+            patch.setattr(export, "imageToVTK", half_then_fail)
+            with pytest.raises(OSError, match="no space"):
+                frames.write(sim)
+        assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+        class FailingGroup(export.VtkGroup):
+            def save(self):
+                self.xml.stream.write(b"<Collection")
+                self.xml.stream.close()
+                raise OSError("no space left on device")
+
+        with monkeypatch.context() as patch:
+            patch.setattr(export, "VtkGroup", FailingGroup)
+            with pytest.raises(OSError, match="no space"):
+                frames.write(sim)
+        assert read_pvd(tmp_path) == [("frame_00000.vti", 0.0), ("frame_00001.vti", 1.0)] and not leftovers(tmp_path)
+        sim.step()
+        frames.write(sim)
+    assert read_pvd(tmp_path) == [("frame_00000.vti", 0.0), ("frame_00001.vti", 1.0), ("frame_00002.vti", 2.0)]
+    assert cell_array(read_vti(tmp_path / "frame_00002.vti"), "mass").shape == (H, W)
