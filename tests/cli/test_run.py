@@ -28,6 +28,15 @@ every = 10
 [output.diagnostics]
 file = "out/run.csv"
 every = 20
+[[output.frames]]
+format = "vti"
+folder = "out/vti"
+every = 60
+fields = ["mass", "velocity", "vorticity"]
+[[output.frames]]
+format = "npz"
+folder = "out/npz"
+every = 40
 [output.checkpoints]
 folder = "out/ckpt"
 every = 60
@@ -43,6 +52,8 @@ def test_run_writes_every_output_and_resumes_exactly(tmp_path, monkeypatch):
     log = DiagnosticsLog.read("out/run.csv")
     assert list(log["step"]) == [0, 20, 40, 60, 80, 100, 120]
     assert np.abs(log["accounting_error"]).max() < 1e-5 * log["mass"].max()
+    assert len(list((tmp_path / "out/vti").glob("*.vti"))) == 2 and (tmp_path / "out/vti/reflow.pvd").exists()
+    assert len(list((tmp_path / "out/npz").glob("*.npz"))) == 3
     _, final = read("out/ckpt/checkpoint_0000000120.npz")
     # resume from the middle checkpoint into other outputs: the end state is the same, bit for bit
     (tmp_path / "s.toml").write_text(SCENE.replace("out/", "again/"))

@@ -9,6 +9,7 @@ from tqdm import tqdm
 from ..io import FrameWriter, upscale
 from ..io.checkpoint import CheckpointSeries
 from ..io.diagnostics import DiagnosticsLog
+from ..io.export import NpzFrames, VtkFrames
 from ..sim import Simulation
 from .schema import Scene
 
@@ -26,6 +27,10 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             every.append(
                 (video.every, lambda: writer.append(upscale(sim.render(video.mode, origin="upper"), video.scale)))
             )
+        for frames in outputs.frames:
+            kind = NpzFrames if frames.format == "npz" else VtkFrames
+            writer_of_frames = stack.enter_context(kind(frames.folder, frames.fields))
+            every.append((frames.every, lambda w=writer_of_frames: w.write(sim)))
         if outputs.diagnostics is not None:
             log = stack.enter_context(DiagnosticsLog(outputs.diagnostics.file, tolerance=outputs.diagnostics.tolerance))
             log.record(sim)

@@ -13,6 +13,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..render.fields import FIELDS
 from ..sim.params import Params, field_names
 from ..sim.simulation import RENDER_MODES
 from ..sim.validate import choice, fail, in_range, integer, vector
@@ -294,9 +295,6 @@ class CheckpointOutput:
     keep: int = 3
 
 
-FRAME_FIELDS = ("mass", "velocity", "colour", "position", "density", "pressure", "vorticity", "speed", "solid")
-
-
 @dataclass(frozen=True)
 class Outputs:
     video: VideoOutput | None = None
@@ -326,7 +324,7 @@ class Outputs:
                     f.take("format", _choice(FRAME_FORMATS)),
                     f.take("folder", _string),
                     f.take("every", every, 100),
-                    f.take("fields", _strings(FRAME_FIELDS), ("mass", "velocity", "colour")),
+                    f.take("fields", _strings(FIELDS), ("mass", "velocity", "colour")),
                 )
             )
             f.done()
