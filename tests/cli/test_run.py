@@ -109,3 +109,15 @@ def test_animate_refuses_a_bad_image(tmp_path, capsys):
     (tmp_path / "x.jpg").write_bytes(b"JFIF? no")
     assert main(["animate", str(tmp_path / "x.jpg"), "--quiet"]) == 2
     assert "not an image Pillow can read" in capsys.readouterr().err
+
+
+def test_animate_with_a_chosen_force_field(tmp_path, capsys):
+    Image.fromarray(np.full((20, 30, 3), 200, np.uint8)).save(tmp_path / "grey.png")
+    field = np.zeros((20, 30, 2))
+    field[..., 0] = 0.01
+    np.save(tmp_path / "wind.npy", field)
+    args = ["animate", str(tmp_path / "grey.png"), "-o", str(tmp_path / "a.gif"), "--frames", "2", "--width", "30"]
+    assert main([*args, "--force", str(tmp_path / "wind.npy"), "--quiet"]) == 0
+    np.save(tmp_path / "wrong.npy", np.zeros((5, 5, 2)))
+    assert main([*args, "--force", str(tmp_path / "wrong.npy"), "--quiet"]) == 2
+    assert "force_field" in capsys.readouterr().err

@@ -21,6 +21,9 @@ def register(commands) -> None:
     parser.add_argument("--frames", type=positive_int, default=200, help="frames (default 200)")
     parser.add_argument("--steps-per-frame", type=positive_int, default=5, help="steps between frames (default 5)")
     parser.add_argument("--stir", type=float, default=0.002, help="peak acceleration of the stir (0: none)")
+    parser.add_argument(
+        "--force", metavar="FIELD.npy", help="a chosen force field instead of the stir: an (H, W, 2) acceleration array"
+    )
     parser.add_argument("--gravity", type=float, default=0.0, help="downward gravity (default 0)")
     parser.add_argument("--mass", choices=("uniform", "alpha", "brightness"), default="uniform", help="mass from")
     parser.add_argument("--seed", type=int, default=0, help="seed of the stir pattern")
@@ -50,11 +53,24 @@ def run(args) -> int:
         params=Params(gravity=(0.0, -args.gravity)),
         steps=args.frames * args.steps_per_frame,
         fluid=(FluidRegion("image", None, Picture(image), None, (0.0, 0.0), (1.0, 1.0, 1.0), args.mass),),
-        force=Force("stir", args.stir, 0.6, args.seed) if args.stir > 0 else Force(),
+        force=Force("stir", args.stir, 0.6, args.seed) if args.stir > 0 and args.force is None else Force(),
         outputs=Outputs(video=VideoOutput(out, every=args.steps_per_frame, fps=args.fps)),
         name=image.name,
     )
     sim = build(scene)
+    if args.force is not None:
+        sim.set_force_field(_force_field(args.force))
     run_scene(sim, scene, progress=not args.quiet)
     print(f"wrote {out}: {args.frames} frames of {width}x{height} from {image}")
     return 0
+
+
+def _force_field(path: str):
+    import numpy as np
+
+    try:
+        return np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as error:
+        raise ValueError(
+            f"force = {path!r} is not allowed: expected a .npy array of shape (H, W, 2) ({error})"
+        ) from None
