@@ -13,6 +13,7 @@ import moderngl
 import numpy as np
 
 from ..gpu import compute_program, get_context
+from ..gpu.timing import gpu_seconds
 from ..render.colormap import COLORMAP_NAMES, glsl_samples
 from . import reference
 from .emitters import TILE, Emitter, ledger_slots, table
@@ -24,6 +25,14 @@ REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
 LARGEST_BUFFER_ELEMENT = 16  # bytes per cell of the largest single buffer (a vec4)
 #: GPU memory per cell: two motion and two matter vec4s, density, obstacle flag.
 BYTES_PER_CELL = 2 * 16 + 2 * 16 + 4 + 4
+#: Compulsory memory traffic of each pass, bytes a cell (each cell's data read once and
+#: written once; neighbours' reads are assumed to hit the cache).
+PASS_TRAFFIC = {
+    "density": 16 + 16 + 4,  # motion, matter in; density out
+    "forces_kernel": 16 + 16 + 4 + 4 + 16,  # motion, matter, density, obstacle in; motion out
+    "forces_cell": 16 + 16 + 4 + 16,  # motion, matter, obstacle in; motion out
+    "reintegrate": 16 + 16 + 16 + 16,  # motion, matter in; motion, matter out
+}
 RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
 #: The colour map of each mode but "colour" (which draws the dye) unless one is given.
 DEFAULT_COLORMAPS = {"density": "inferno", "speed": "inferno", "vorticity": "coolwarm", "pressure": "inferno"}
@@ -234,14 +243,18 @@ class Simulation:
         self.step_count += n
         self.time += n * self._params.dt
 
+    def bytes_per_cell_step(self) -> int:
+        """Compulsory memory traffic of one step (without sources), bytes a cell."""
+        if self._params.density_estimator == "kernel":
+            return PASS_TRAFFIC["density"] + PASS_TRAFFIC["forces_kernel"] + PASS_TRAFFIC["reintegrate"]
+        return PASS_TRAFFIC["forces_cell"] + PASS_TRAFFIC["reintegrate"]
+
     def timed_step(self) -> dict[str, float]:
-        """One step, with the GPU time of each pass in milliseconds (GL timer queries)."""
+        """One step, with the GPU time of each pass in milliseconds (GL timer queries; see
+        :mod:`reflow.gpu.timing` for renderers without them)."""
         times = {}
         for name, run in self.passes():
-            query = self.ctx.query(time=True)
-            with query:
-                run()
-            times[name] = query.elapsed / 1e6
+            times[name] = gpu_seconds(self.ctx, run)[0] * 1e3
         self.step_count += 1
         self.time += self._params.dt
         return times

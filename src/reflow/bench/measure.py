@@ -1,0 +1,177 @@
+"""Measuring steps/s by wall clock, GPU time per pass by GL timer queries, and the memory
+bandwidth achieved against a device-to-device copy measured in the same context."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..gpu import compute_program, device_info
+from ..gpu.timing import gpu_seconds
+from ..scene import build, resolve
+from ..sim import Simulation
+from ..sim.simulation import BYTES_PER_CELL
+
+#: The thesis's Table 1 (Intel UHD 620, OpenGL fragment passes): cells -> (fps range, ms reintegration, ms simulation).
+THESIS_TABLE1 = {
+    (200, 200): ("290-310", 1.140, 1.150),
+    (500, 500): ("80-90", 5.264, 4.205),
+    (800, 600): ("45-50", 9.443, 7.218),
+    (1000, 1000): ("28-33", 17.947, 13.668),
+    (1500, 1000): ("24-27", 21.375, 15.044),
+}
+DEFAULT_SIZES = (
+    (200, 200),
+    (500, 500),
+    (800, 600),
+    (1000, 1000),
+    (1500, 1000),
+    (2048, 2048),
+    (4096, 4096),
+    (8192, 8192),
+)
+CASES = ("thesis", "full")
+#: Variant name -> parameters that differ from the defaults.
+VARIANTS = {
+    "default": {},
+    "stencil-2": {"stencil_radius": 2},
+    "cell-density": {"density_estimator": "cell", "equation_of_state": "moroz"},
+}
+TIMED_STEPS = 5  # steps timed pass by pass; the median is reported
+
+
+@dataclass
+class Result:
+    case: str
+    variant: str
+    width: int
+    height: int
+    steps: int
+    seconds: float
+    steps_per_second: float
+    cells_per_second: float
+    gpu_ms: dict[str, float]
+    gpu_ms_per_step: float
+    host_efficiency: float  # wall-clock steps/s over what GPU time alone allows
+    bytes_per_cell_step: int
+    achieved_gbps: float
+    copy_gbps: float
+    bandwidth_fraction: float
+    filled_fraction: float
+    memory_bytes_per_cell: int = BYTES_PER_CELL
+    cells: int = field(init=False)
+
+    def __post_init__(self):
+        self.cells = self.width * self.height
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def copy_bandwidth(ctx, nbytes: int, repeats: int = 5) -> tuple[float, str]:
+    """(GB/s, timing method) of a vec4 buffer-to-buffer copy shader (bytes read + written per second),
+    median of repeats."""
+    program = compute_program(ctx, "copy.glsl")
+    count = nbytes // 16
+    source = ctx.buffer(reserve=count * 16)
+    target = ctx.buffer(reserve=count * 16)
+    try:
+        source.bind_to_storage_buffer(0)
+        target.bind_to_storage_buffer(1)
+        program["count"].value = count
+        groups = -(-count // 256)
+        gx, gy = min(groups, 65535), -(-groups // 65535)
+        program.run(gx, gy, 1)  # warm up
+        timings = [gpu_seconds(ctx, lambda: program.run(gx, gy, 1)) for _ in range(repeats)]
+        seconds = statistics.median(t for t, _ in timings)
+        return (2 * count * 16 / seconds / 1e9 if seconds > 0 else float("nan")), timings[0][1]
+    finally:
+        source.release()
+        target.release()
+
+
+def _simulation(case: str, width: int, height: int, changes: dict, ctx) -> Simulation:
+    if case == "thesis":
+        scene = resolve("two-sources")
+        sim = build(scene, size=(width, height), ctx=ctx)
+        if changes:
+            sim.set_params(**changes)
+        return sim
+    sim = Simulation(width, height, ctx=ctx, **changes)
+    rng = np.random.default_rng(0)
+    sim.write(mass=rng.uniform(0.9, 1.1, (height, width)))  # every cell filled: the forces pass's worst case
+    return sim
+
+
+def measure(case: str, variant: str, width: int, height: int, steps: int, ctx, copy_gbps: float) -> Result:
+    sim = _simulation(case, width, height, VARIANTS[variant], ctx)
+    try:
+        sim.step(min(steps, 20))  # warm up: compile, allocate, page in
+        ctx.finish()
+        start = time.perf_counter()
+        sim.step(steps)
+        ctx.finish()
+        seconds = time.perf_counter() - start
+        timed = [sim.timed_step() for _ in range(TIMED_STEPS)]
+        gpu_ms = {name: statistics.median(t[name] for t in timed) for name in timed[0]}
+        gpu_ms_per_step = sum(gpu_ms.values())
+        steps_per_second = steps / seconds
+        traffic = sim.bytes_per_cell_step()
+        achieved = traffic * width * height * steps_per_second / 1e9
+        gpu_bound = 1000.0 / gpu_ms_per_step if gpu_ms_per_step > 0 else float("nan")
+        return Result(
+            case=case,
+            variant=variant,
+            width=width,
+            height=height,
+            steps=steps,
+            seconds=seconds,
+            steps_per_second=steps_per_second,
+            cells_per_second=width * height * steps_per_second,
+            gpu_ms=gpu_ms,
+            gpu_ms_per_step=gpu_ms_per_step,
+            host_efficiency=steps_per_second / gpu_bound if gpu_bound == gpu_bound else float("nan"),
+            bytes_per_cell_step=traffic,
+            achieved_gbps=achieved,
+            copy_gbps=copy_gbps,
+            bandwidth_fraction=achieved / copy_gbps if copy_gbps > 0 else float("nan"),
+            filled_fraction=sim.diagnostics()["filled_fraction"],
+        )
+    finally:
+        sim.release()
+
+
+def fits(width: int, height: int, info: dict) -> bool:
+    return width * height <= info["largest_cells"]
+
+
+def run(sizes=DEFAULT_SIZES, steps: int = 200, cases=CASES, variants=("default",), ctx=None, progress=None) -> dict:
+    """Every (case, variant, size) that fits; returns the device, the copy bandwidth and the results."""
+    from ..gpu import get_context
+
+    ctx = ctx or get_context()
+    info = device_info(ctx)
+    runnable = [(w, h) for w, h in sizes if fits(w, h, info)]
+    skipped = [(w, h) for w, h in sizes if not fits(w, h, info)]
+    largest = max((w * h for w, h in runnable), default=0)
+    copy_bytes = min(info["max_storage_block_bytes"], max(largest * 16, 64 << 20))
+    copy_gbps, timer = copy_bandwidth(ctx, copy_bytes)
+    results = []
+    jobs = [(c, v, w, h) for c in cases for v in variants for w, h in runnable]
+    for case, variant, width, height in jobs:
+        results.append(measure(case, variant, width, height, steps, ctx, copy_gbps).as_dict())
+        if progress is not None:
+            progress(1)
+    return {
+        "device": {k: info[k] for k in ("renderer", "vendor", "version", "software")},
+        "gpu_timer": timer,
+        "copy_gbps": copy_gbps,
+        "copy_bytes": copy_bytes,
+        "steps": steps,
+        "skipped_sizes": [f"{w}x{h}" for w, h in skipped],
+        "largest_grid": max(((r["width"], r["height"]) for r in results), key=lambda s: s[0] * s[1], default=None),
+        "results": results,
+    }

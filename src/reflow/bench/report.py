@@ -1,0 +1,119 @@
+"""The benchmark's results as a terminal table, Markdown, a PNG plot, and comparisons
+that refuse to mix renderers."""
+
+from __future__ import annotations
+
+from .measure import THESIS_TABLE1
+
+COLUMNS = (
+    ("case", "{}"),
+    ("variant", "{}"),
+    ("size", "{}"),
+    ("steps/s", "{:.1f}"),
+    ("GPU ms/step", "{:.3f}"),
+    ("Mcells/s", "{:.1f}"),
+    ("B/cell-step", "{}"),
+    ("GB/s", "{:.1f}"),
+    ("of copy", "{:.0%}"),
+    ("host eff.", "{:.0%}"),
+)
+
+
+def _row(r: dict) -> list[str]:
+    values = (
+        r["case"],
+        r["variant"],
+        f"{r['width']}x{r['height']}",
+        r["steps_per_second"],
+        r["gpu_ms_per_step"],
+        r["cells_per_second"] / 1e6,
+        r["bytes_per_cell_step"],
+        r["achieved_gbps"],
+        r["bandwidth_fraction"],
+        r["host_efficiency"],
+    )
+    return [fmt.format(v) for (_, fmt), v in zip(COLUMNS, values)]
+
+
+def header(report: dict) -> str:
+    d = report["device"]
+    software = " (software rendering)" if d["software"] else ""
+    return (
+        f"renderer: {d['renderer']}{software}\nvendor: {d['vendor']}\nOpenGL: {d['version']}\n"
+        f"copy bandwidth: {report['copy_gbps']:.1f} GB/s (vec4 copy of {report['copy_bytes'] / 2**20:.0f} MiB)\n"
+        f"GPU times by: {report['gpu_timer']}"
+    )
+
+
+def table(report: dict) -> str:
+    rows = [[name for name, _ in COLUMNS]] + [_row(r) for r in report["results"]]
+    widths = [max(len(row[i]) for row in rows) for i in range(len(COLUMNS))]
+    lines = ["  ".join(cell.rjust(w) for cell, w in zip(row, widths)) for row in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    skipped = (
+        f"\nskipped (too large for this device): {', '.join(report['skipped_sizes'])}"
+        if report["skipped_sizes"]
+        else ""
+    )
+    return header(report) + "\n\n" + "\n".join(lines) + skipped
+
+
+def markdown(report: dict) -> str:
+    d = report["device"]
+    lines = [
+        f"Device: **{d['renderer']}** ({d['vendor']}, OpenGL {d['version']}); copy bandwidth "
+        f"{report['copy_gbps']:.1f} GB/s; {report['steps']} steps timed a run.",
+        "",
+        "| " + " | ".join(name for name, _ in COLUMNS) + " | thesis (UHD 620) ms reint. + sim. |",
+        "|" + "---|" * (len(COLUMNS) + 1),
+    ]
+    for r in report["results"]:
+        thesis = THESIS_TABLE1.get((r["width"], r["height"])) if r["case"] == "thesis" else None
+        ref = f"{thesis[1]:.3f} + {thesis[2]:.3f} ({thesis[0]} fps)" if thesis else ""
+        lines.append("| " + " | ".join(_row(r)) + f" | {ref} |")
+    return "\n".join(lines) + "\n"
+
+
+def plot(report: dict, path) -> None:
+    """Cells/s against cells, one line a (case, variant); written atomically."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from ..io.atomic import atomic_write
+
+    figure = Figure(figsize=(8, 5), dpi=120)
+    FigureCanvasAgg(figure)
+    axes = figure.add_subplot()
+    series: dict[tuple[str, str], list[tuple[int, float]]] = {}
+    for r in report["results"]:
+        series.setdefault((r["case"], r["variant"]), []).append((r["cells"], r["cells_per_second"]))
+    for (case, variant), points in sorted(series.items()):
+        points.sort()
+        axes.plot([p[0] for p in points], [p[1] for p in points], marker="o", label=f"{case} / {variant}")
+    axes.set_xscale("log")
+    axes.set_yscale("log")
+    axes.set_xlabel("cells")
+    axes.set_ylabel("cells per second")
+    axes.set_title(f"reflow bench on {report['device']['renderer']}")
+    axes.grid(True, which="both", alpha=0.3)
+    axes.legend()
+    figure.tight_layout()
+    with atomic_write(path) as file:
+        figure.savefig(file, format="png")
+
+
+def compare(new: dict, old: dict) -> str:
+    """Speed-up of ``new`` over ``old`` for the runs both have; refuses different renderers."""
+    if new["device"]["renderer"] != old["device"]["renderer"]:
+        raise ValueError(
+            f"compare = {old['device']['renderer']!r} is not allowed: figures from different renderers "
+            f"({new['device']['renderer']!r} here) do not compare; rerun both on one device"
+        )
+    key = lambda r: (r["case"], r["variant"], r["width"], r["height"])
+    before = {key(r): r for r in old["results"]}
+    lines = []
+    for r in new["results"]:
+        if key(r) in before:
+            ratio = r["steps_per_second"] / before[key(r)]["steps_per_second"]
+            lines.append(f"{r['case']:>6} {r['variant']:>12} {r['width']}x{r['height']}: {ratio:.2f}x")
+    return "\n".join(lines) or "no run in common"

@@ -1,0 +1,68 @@
+"""``reflow bench``: the thesis's Table 1 on this GPU, a full-domain case, and the variants."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .arguments import grid_size, positive_int
+
+
+def register(commands) -> None:
+    parser = commands.add_parser(
+        "bench",
+        help="benchmark: the thesis's two-source experiment and a full domain, per size and variant",
+        description="Measure steps/s (wall clock), GPU ms per pass (timer queries), cells/s, bytes moved per "
+        "cell-step and the achieved bandwidth as a fraction of a copy measured in the same run.",
+    )
+    parser.add_argument(
+        "--sizes",
+        type=grid_size,
+        nargs="+",
+        metavar="WxH",
+        help="grid sizes (default: Table 1's and 2048², 4096², 8192²)",
+    )
+    parser.add_argument("--steps", type=positive_int, default=200, help="steps timed a run (default 200)")
+    parser.add_argument("--case", choices=("thesis", "full", "both"), default="both", help="which experiment")
+    parser.add_argument("--variants", action="store_true", help="run every variant, not only the default")
+    parser.add_argument("--json", action="store_true", help="print the results as JSON instead of a table")
+    parser.add_argument("--markdown", metavar="FILE", help="also write a Markdown table (for BENCHMARKS.md)")
+    parser.add_argument("--plot", metavar="FILE.png", help="also plot cells/s against cells")
+    parser.add_argument(
+        "--compare", metavar="OLD.json", help="print speed-ups over an earlier --json run of the same renderer"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from tqdm import tqdm
+
+    from ..bench import CASES, VARIANTS
+    from ..bench import run as bench
+    from ..bench.measure import DEFAULT_SIZES
+    from ..bench.report import compare, markdown, plot, table
+
+    sizes = args.sizes or DEFAULT_SIZES
+    cases = CASES if args.case == "both" else (args.case,)
+    variants = tuple(VARIANTS) if args.variants else ("default",)
+    total = len(sizes) * len(cases) * len(variants)
+    with tqdm(total=total, desc="reflow bench", unit="run", disable=True if args.quiet or args.json else None) as bar:
+        report = bench(sizes, args.steps, cases, variants, progress=bar.update)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(table(report))
+    if args.markdown:
+        Path(args.markdown).write_text(markdown(report), encoding="utf-8")
+    if args.plot:
+        plot(report, args.plot)
+    if args.compare:
+        try:
+            old = json.loads(Path(args.compare).read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as error:
+            raise ValueError(
+                f"compare = {args.compare!r} is not allowed: not a readable bench JSON ({error})"
+            ) from None
+        print(compare(report, old))
+    return 0

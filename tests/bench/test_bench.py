@@ -1,0 +1,80 @@
+"""reflow bench: its JSON has every documented field, and every variant is the same physics."""
+
+import json
+
+import numpy as np
+import pytest
+
+import reflow
+from reflow.bench import VARIANTS
+from reflow.bench.report import compare, markdown
+from reflow.cli import main
+from reflow.sim import reference
+from tests.conftest import random_state
+
+RESULT_FIELDS = {
+    "case",
+    "variant",
+    "width",
+    "height",
+    "cells",
+    "steps",
+    "seconds",
+    "steps_per_second",
+    "cells_per_second",
+    "gpu_ms",
+    "gpu_ms_per_step",
+    "host_efficiency",
+    "bytes_per_cell_step",
+    "achieved_gbps",
+    "copy_gbps",
+    "bandwidth_fraction",
+    "filled_fraction",
+    "memory_bytes_per_cell",
+}
+
+
+def test_bench_json_has_every_field(capsys):
+    assert main(["bench", "--sizes", "64x64", "--steps", "20", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report) >= {
+        "device",
+        "gpu_timer",
+        "copy_gbps",
+        "copy_bytes",
+        "steps",
+        "skipped_sizes",
+        "largest_grid",
+        "results",
+    }
+    assert report["device"]["renderer"] == reflow.Simulation(1, 1).ctx.info["GL_RENDERER"]
+    assert report["copy_gbps"] > 0 and report["largest_grid"] == [64, 64]
+    assert {r["case"] for r in report["results"]} == {"thesis", "full"}
+    for r in report["results"]:
+        assert set(r) == RESULT_FIELDS
+        assert r["steps"] == 20 and r["cells"] == 64 * 64 and r["steps_per_second"] > 0
+        assert set(r["gpu_ms"]) >= {"forces", "reintegrate"} and r["bytes_per_cell_step"] > 0
+    assert "| thesis | default | 64x64 |" in markdown(report)
+
+
+def test_sizes_that_do_not_fit_are_skipped(capsys):
+    assert main(["bench", "--sizes", "32x32", "60000x60000", "--steps", "5", "--case", "full", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["skipped_sizes"] == ["60000x60000"] and len(report["results"]) == 1
+
+
+def test_comparisons_refuse_other_renderers():
+    report = {"device": {"renderer": "A"}, "results": []}
+    with pytest.raises(ValueError, match="different renderers"):
+        compare(report, {"device": {"renderer": "B"}, "results": []})
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_every_variant_matches_the_reference(rng, variant):
+    sim = reflow.Simulation(33, 27, **VARIANTS[variant])
+    state = random_state(sim, rng)
+    expected = reference.step(state, sim.params)
+    sim.step()
+    got = sim.read()
+    np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=2e-5)
+    np.testing.assert_allclose(got["velocity"], expected.velocity, rtol=0, atol=1e-5)
