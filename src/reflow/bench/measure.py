@@ -3,6 +3,7 @@ bandwidth achieved against a device-to-device copy measured in the same context.
 
 from __future__ import annotations
 
+import math
 import statistics
 import time
 from dataclasses import asdict, dataclass, field
@@ -133,7 +134,7 @@ def measure(case: str, variant: str, width: int, height: int, steps: int, ctx, c
             cells_per_second=width * height * steps_per_second,
             gpu_ms=gpu_ms,
             gpu_ms_per_step=gpu_ms_per_step,
-            host_efficiency=steps_per_second / gpu_bound if gpu_bound == gpu_bound else float("nan"),
+            host_efficiency=steps_per_second / gpu_bound if math.isfinite(gpu_bound) else float("nan"),
             bytes_per_cell_step=traffic,
             achieved_gbps=achieved,
             copy_gbps=copy_gbps,
