@@ -2,7 +2,8 @@
 // The fields it draws have numpy twins in reflow/render/fields.py.
 #include "include/grid.glsl"
 #include "include/layout.glsl"
-#include "include/sph.glsl"
+#include "include/global_access.glsl"
+#include "include/step.glsl"
 #include "include/colormap.glsl"
 
 // Indices into RENDER_MODES of reflow/sim/simulation.py.
@@ -14,7 +15,6 @@ layout(std430, binding = 6) restrict writeonly buffer Pixels { uint pixels[]; };
 uniform int mode;
 uniform int colormap_index;  // into COLORMAP_NAMES of reflow/render/colormap.py
 uniform float scale;         // value drawn at the top of the colour map (vorticity: +scale; -scale at the bottom)
-uniform float kernel_radius;
 
 bool has_fluid(ivec2 cell) {
     return load_mass(cell) > 0.0;  // obstacle and outside cells hold no mass
@@ -38,22 +38,11 @@ float vorticity(ivec2 cell) {
     return velocity_derivative(cell, ivec2(1, 0)).y - velocity_derivative(cell, ivec2(0, 1)).x;
 }
 
-// The density that the forces pass would see now. The "kernel" sum is the one of
-// density.glsl, redone here: the density buffer holds the state before the last
-// reintegration.
+// The density that the forces pass would see now (the density buffer holds the state
+// before the last reintegration).
 float current_density(ivec2 cell, Cell me) {
 #if DENSITY_ESTIMATOR_KERNEL
-    float rho = 0.0;
-    for (int dy = -STENCIL_RADIUS; dy <= STENCIL_RADIUS; dy++)
-    for (int dx = -STENCIL_RADIUS; dx <= STENCIL_RADIUS; dx++) {
-        ivec2 d = ivec2(dx, dy);
-        ivec2 other = cell + d;
-        if (!in_domain(other)) continue;
-        Cell them = load_cell(other);
-        vec2 x_ij = me.offset - (vec2(d) + them.offset);
-        rho += them.mass * kernel_w(length(x_ij), kernel_radius);
-    }
-    return rho;
+    return sph_density(cell, me);
 #else
     return me.mass;
 #endif
