@@ -14,6 +14,7 @@ VARIANTS = [
     {"stencil_radius": 2},
     {"density_estimator": "cell", "equation_of_state": "moroz"},
     {"diffusion_radius": 0.05},
+    {"pipeline": "fused", "stencil_radius": 2},
 ]
 
 

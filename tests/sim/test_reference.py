@@ -13,17 +13,18 @@ from tests.sim.test_api import symmetric_set_up
 # float32 on the GPU against float64 in numpy, after one step on O(1) values.
 TOLERANCE = 1e-5
 
-COMBINATIONS = list(itertools.product(("kernel", "cell"), ("tait", "moroz"), (1, 2)))
+COMBINATIONS = list(itertools.product(("kernel", "cell"), ("tait", "moroz"), (1, 2), ("separate", "fused")))
 
 
-@pytest.mark.parametrize("estimator,eos,radius", COMBINATIONS)
-def test_step_matches_reference(rng, estimator, eos, radius):
+@pytest.mark.parametrize("estimator,eos,radius,pipeline", COMBINATIONS)
+def test_step_matches_reference(rng, estimator, eos, radius, pipeline):
     sim = reflow.Simulation(
         37,
         29,
         density_estimator=estimator,
         equation_of_state=eos,
         stencil_radius=radius,
+        pipeline=pipeline,
         stiffness=0.3,
         exponent=2.0,
         viscosity=0.05,

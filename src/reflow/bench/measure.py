@@ -40,6 +40,8 @@ VARIANTS = {
     "default": {},
     "stencil-2": {"stencil_radius": 2},
     "cell-density": {"density_estimator": "cell", "equation_of_state": "moroz"},
+    "fused": {"pipeline": "fused"},
+    "fused-cell-density": {"pipeline": "fused", "density_estimator": "cell", "equation_of_state": "moroz"},
 }
 TIMED_STEPS = 5  # steps timed pass by pass; the median is reported
 

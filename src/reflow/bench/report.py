@@ -61,8 +61,10 @@ def table(report: dict) -> str:
 def markdown(report: dict) -> str:
     d = report["device"]
     lines = [
-        (f"Device: **{d['renderer']}** ({d['vendor']}, OpenGL {d['version']}); copy bandwidth "
-        f"{report['copy_gbps']:.1f} GB/s; {report['steps']} steps timed a run."),
+        (
+            f"Device: **{d['renderer']}** ({d['vendor']}, OpenGL {d['version']}); copy bandwidth "
+            f"{report['copy_gbps']:.1f} GB/s; {report['steps']} steps timed a run."
+        ),
         "",
         "| " + " | ".join(name for name, _ in COLUMNS) + " | thesis (UHD 620) ms reint. + sim. |",
         "|" + "---|" * (len(COLUMNS) + 1),

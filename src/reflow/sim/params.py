@@ -19,6 +19,7 @@ SAFETY_MARGIN = 1e-4
 DENSITY_ESTIMATORS = ("kernel", "cell")
 EQUATIONS_OF_STATE = ("tait", "moroz")
 STENCIL_RADII = (1, 2)
+PIPELINES = ("fused", "separate")
 
 MIN_DIFFUSION_RADIUS = 0.01
 MAX_DIFFUSION_RADIUS = 0.49
@@ -59,6 +60,10 @@ class Params:
     equation_of_state:
         ``"tait"``: ``k((rho/rho0)^lambda - 1)``;
         ``"moroz"``: ``k rho (rho/rho0 - 1)``.
+    pipeline:
+        ``"fused"``: one dispatch a step over shared-memory tiles (the state is read and written
+        once); ``"separate"``: one dispatch a stage (density, forces, reintegration). The same
+        physics either way.
     max_speed:
         Per-component speed clamp. ``None`` means the largest speed the
         invariant ``dt * max_speed + diffusion_radius <= stencil_radius``
@@ -77,6 +82,7 @@ class Params:
     density_estimator: str = "kernel"
     equation_of_state: str = "tait"
     max_speed: float | None = None
+    pipeline: str = "separate"
     dim: int = field(default=2, repr=False)
 
     def __post_init__(self):
@@ -108,6 +114,7 @@ class Params:
         set_("gravity", vector("gravity", self.gravity, self.dim, -MAX_MAGNITUDE, MAX_MAGNITUDE))
         choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)
         choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
+        choice("pipeline", self.pipeline, PIPELINES)
         largest = self.largest_speed
         if self.max_speed is None:
             set_("max_speed", largest)

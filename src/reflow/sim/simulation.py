@@ -32,6 +32,7 @@ PASS_TRAFFIC = {
     "forces_kernel": 16 + 16 + 4 + 4 + 16,  # motion, matter, density, obstacle in; motion out
     "forces_cell": 16 + 16 + 4 + 16,  # motion, matter, obstacle in; motion out
     "reintegrate": 16 + 16 + 16 + 16,  # motion, matter in; motion, matter out
+    "fused": 16 + 16 + 4 + 16 + 16,  # motion, matter, obstacle in; motion, matter out
 }
 RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
 #: The colour map of each mode but "colour" (which draws the dye) unless one is given.
@@ -84,7 +85,8 @@ class Simulation:
         zero_vec4 = np.zeros(cells * 4, np.float32).tobytes()
         self._motion = [self.ctx.buffer(zero_vec4), self.ctx.buffer(zero_vec4)]
         self._matter = [self.ctx.buffer(zero_vec4), self.ctx.buffer(zero_vec4)]
-        self._current = 0  # index of the matter buffer holding the state; motion is always _motion[0]
+        # which of the two motion and the two matter buffers hold the state now
+        self._motion_now, self._matter_now = 0, 0
         self._solid_buffer = self.ctx.buffer(np.zeros(cells, np.uint32).tobytes())
         self._density = self.ctx.buffer(reserve=cells * 4)
         self._emitter_buffer: moderngl.Buffer | None = None
@@ -121,7 +123,7 @@ class Simulation:
     def set_params(self, params: Params | None = None, **changes) -> Params:
         """Validate and apply new parameters between steps; recompiles only if a discrete option changed."""
         new = self._make_params(params or self._params, changes)
-        discrete = ("stencil_radius", "density_estimator", "equation_of_state")
+        discrete = ("stencil_radius", "density_estimator", "equation_of_state", "pipeline")
         rebuild = any(getattr(new, k) != getattr(self._params, k) for k in discrete)
         self._params = new
         if rebuild:
@@ -146,9 +148,11 @@ class Simulation:
 
     def _build_programs(self):
         defines = self._defines()
-        names = ["forces", "reintegrate", "emit", "reduce"]
-        if self._params.density_estimator == "kernel":
-            names.append("density")
+        names = ["emit", "reduce"]
+        if self._params.pipeline == "fused":
+            names.append("fused")
+        else:
+            names += ["forces", "reintegrate"] + (["density"] if self._params.density_estimator == "kernel" else [])
         self._programs = {name: compute_program(self.ctx, f"{name}.glsl", defines) for name in names}
         self._programs["render"] = compute_program(
             self.ctx, "render.glsl", {**defines, "COLORMAP_SAMPLES": glsl_samples()}
@@ -180,8 +184,8 @@ class Simulation:
     # --- the step -----------------------------------------------------------------
 
     def _bind_state(self, motion_out: moderngl.Buffer | None = None, matter_out: moderngl.Buffer | None = None):
-        self._motion[0].bind_to_storage_buffer(0)
-        self._matter[self._current].bind_to_storage_buffer(1)
+        self._motion[self._motion_now].bind_to_storage_buffer(0)
+        self._matter[self._matter_now].bind_to_storage_buffer(1)
         if motion_out is not None:
             motion_out.bind_to_storage_buffer(2)
         if matter_out is not None:
@@ -212,22 +216,31 @@ class Simulation:
         self._barrier()
 
     def _forces(self):
-        self._bind_state(motion_out=self._motion[1])
+        self._bind_state(motion_out=self._motion[1 - self._motion_now])
         self._programs["forces"].run(*self._groups)
         self._barrier()
 
     def _reintegrate(self):
-        self._motion[1].bind_to_storage_buffer(0)
-        self._matter[self._current].bind_to_storage_buffer(1)
-        self._motion[0].bind_to_storage_buffer(2)
-        self._matter[1 - self._current].bind_to_storage_buffer(3)
+        # the forces pass's output is the input; the old motion buffer takes the result
+        self._motion[1 - self._motion_now].bind_to_storage_buffer(0)
+        self._matter[self._matter_now].bind_to_storage_buffer(1)
+        self._motion[self._motion_now].bind_to_storage_buffer(2)
+        self._matter[1 - self._matter_now].bind_to_storage_buffer(3)
         self._programs["reintegrate"].run(*self._groups)
         self._barrier()
-        self._current = 1 - self._current
+        self._matter_now = 1 - self._matter_now
+
+    def _fused(self):
+        self._bind_state(motion_out=self._motion[1 - self._motion_now], matter_out=self._matter[1 - self._matter_now])
+        self._programs["fused"].run(*self._groups)
+        self._barrier()
+        self._motion_now, self._matter_now = 1 - self._motion_now, 1 - self._matter_now
 
     def passes(self) -> list[tuple[str, callable]]:
         """The passes of one step, in order, as (name, run) pairs."""
         passes = [("emit", self._emit)] if self._emitters else []
+        if self._params.pipeline == "fused":
+            return passes + [("fused", self._fused)]
         if "density" in self._programs:
             passes.append(("density", self._density_pass))
         return passes + [("forces", self._forces), ("reintegrate", self._reintegrate)]
@@ -245,6 +258,8 @@ class Simulation:
 
     def bytes_per_cell_step(self) -> int:
         """Compulsory memory traffic of one step (without sources), bytes a cell."""
+        if self._params.pipeline == "fused":
+            return PASS_TRAFFIC["fused"]
         if self._params.density_estimator == "kernel":
             return PASS_TRAFFIC["density"] + PASS_TRAFFIC["forces_kernel"] + PASS_TRAFFIC["reintegrate"]
         return PASS_TRAFFIC["forces_cell"] + PASS_TRAFFIC["reintegrate"]
@@ -263,8 +278,8 @@ class Simulation:
 
     def _read_raw(self) -> tuple[np.ndarray, np.ndarray]:
         shape = (self.height, self.width, 4)
-        motion = np.frombuffer(self._motion[0].read(), np.float32).reshape(shape)
-        matter = np.frombuffer(self._matter[self._current].read(), np.float32).reshape(shape)
+        motion = np.frombuffer(self._motion[self._motion_now].read(), np.float32).reshape(shape)
+        matter = np.frombuffer(self._matter[self._matter_now].read(), np.float32).reshape(shape)
         return motion, matter
 
     def _centres(self) -> np.ndarray:
@@ -324,8 +339,8 @@ class Simulation:
             matter[..., 0] = updates["mass"]
         if "colour" in updates:
             matter[..., 1:4] = updates["colour"]
-        self._motion[0].write(motion.astype(np.float32).tobytes())
-        self._matter[self._current].write(matter.astype(np.float32).tobytes())
+        self._motion[self._motion_now].write(motion.astype(np.float32).tobytes())
+        self._matter[self._matter_now].write(matter.astype(np.float32).tobytes())
 
     def set_obstacles(self, mask) -> None:
         """Mark solid cells from a boolean (H, W) array. Fluid already there is removed and
@@ -344,8 +359,8 @@ class Simulation:
         self._removed_by_obstacles += float(matter[..., 0][solid].astype(np.float64).sum())
         matter[solid] = 0.0
         motion[solid] = 0.0
-        self._motion[0].write(motion.tobytes())
-        self._matter[self._current].write(matter.tobytes())
+        self._motion[self._motion_now].write(motion.tobytes())
+        self._matter[self._matter_now].write(matter.tobytes())
         self._solid = solid
         self._solid_buffer.write(solid.astype(np.uint32).tobytes())
         if self._emitters:
@@ -374,8 +389,7 @@ class Simulation:
             radius = in_range("radius", radius, 0.0, 1e6, low_open=True)
             strength = in_range("strength", strength, 0.0, 1.0 / self._params.dt)
             self._brush = ((x, y, radius, strength), vector("velocity", velocity, 2, -1e6, 1e6))
-        forces = self._programs["forces"]
-        forces["brush"].value, forces["brush_velocity"].value = self._brush
+        self._upload_uniforms()
 
     @property
     def force_field(self) -> np.ndarray | None:
