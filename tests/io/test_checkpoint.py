@@ -12,8 +12,8 @@ from reflow.io.checkpoint import CheckpointSeries
 from tests.conftest import random_state
 
 
-def busy_simulation(rng):
-    sim = reflow.Simulation(40, 32, stencil_radius=2, diffusion_radius=0.3)
+def busy_simulation(rng, **params):
+    sim = reflow.Simulation(40, 32, stencil_radius=2, diffusion_radius=0.3, **params)
     random_state(sim, rng, fill=0.4)
     sim.add_source((8.0, 20.0), 3.0, velocity=(0.5, 0.0), colour=(0, 1, 0), rate=2.0)
     sim.add_sink((35.0, 5.0), size=(6.0, 4.0))
@@ -21,8 +21,9 @@ def busy_simulation(rng):
     return sim
 
 
-def test_resumed_run_is_bit_identical(rng, tmp_path):
-    sim = busy_simulation(rng)
+@pytest.mark.parametrize("params", [{}, {"storage": "packed", "pipeline": "fused"}])
+def test_resumed_run_is_bit_identical(rng, tmp_path, params):
+    sim = busy_simulation(rng, **params)
     sim.step(37)
     sim.save(tmp_path / "mid.npz")
     sim.step(150)

@@ -15,6 +15,7 @@ VARIANTS = [
     {"density_estimator": "cell", "equation_of_state": "moroz"},
     {"diffusion_radius": 0.05},
     {"pipeline": "fused", "stencil_radius": 2},
+    {"pipeline": "fused", "storage": "packed"},
 ]
 
 

@@ -111,3 +111,41 @@ def test_brush_matches_reference(rng):
     expected = reference.step(state, sim.params, brush=brush)
     sim.step()
     np.testing.assert_allclose(sim.read()["velocity"], expected.velocity, rtol=0, atol=TOLERANCE)
+
+
+def decoded_state(sim, solid):
+    """The state as the GPU holds it (after any quantisation of its storage)."""
+    s = sim.read()
+    f64 = lambda a: a.astype(np.float64)
+    return reference.State(
+        f64(s["position"] - sim_centres(sim)), f64(s["velocity"]), f64(s["mass"]), f64(s["colour"]), solid
+    )
+
+
+# The packed storage's resolution: offsets 1/65535, velocities (R/dt)/32767, colour 1/1023; the separate
+# pipeline also stores the forces stage's velocities packed, which moves the boxes by as much.
+PACKED_TOLERANCE = {"mass": 3e-4, "offset": 3e-4, "velocity": 3e-4, "colour": 1.5e-3}
+
+
+@pytest.mark.parametrize("pipeline", ("separate", "fused"))
+@pytest.mark.parametrize("estimator,radius", [("kernel", 1), ("cell", 2)])
+def test_packed_storage_matches_reference(rng, pipeline, estimator, radius):
+    sim = reflow.Simulation(
+        37,
+        29,
+        storage="packed",
+        pipeline=pipeline,
+        density_estimator=estimator,
+        stencil_radius=radius,
+        stiffness=0.3,
+        viscosity=0.05,
+    )
+    state = decoded_state(sim, random_state(sim, rng).solid)
+    expected = reference.step(state, sim.params)
+    sim.step()
+    got = sim.read()
+    tol = PACKED_TOLERANCE
+    np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=tol["mass"])
+    np.testing.assert_allclose(got["position"] - sim_centres(sim), expected.offset, rtol=0, atol=tol["offset"])
+    np.testing.assert_allclose(got["velocity"], expected.velocity, rtol=0, atol=tol["velocity"])
+    np.testing.assert_allclose(got["colour"], expected.colour, rtol=0, atol=tol["colour"])

@@ -14,7 +14,6 @@ from ..gpu import compute_program, device_info
 from ..gpu.timing import gpu_seconds
 from ..scene import build, resolve
 from ..sim import Simulation
-from ..sim.simulation import BYTES_PER_CELL
 
 #: The thesis's Table 1 (Intel UHD 620, OpenGL fragment passes): cells -> (fps range, ms reintegration, ms simulation).
 THESIS_TABLE1 = {
@@ -42,6 +41,8 @@ VARIANTS = {
     "cell-density": {"density_estimator": "cell", "equation_of_state": "moroz"},
     "fused": {"pipeline": "fused"},
     "fused-cell-density": {"pipeline": "fused", "density_estimator": "cell", "equation_of_state": "moroz"},
+    "packed": {"storage": "packed"},
+    "fused-packed": {"pipeline": "fused", "storage": "packed"},
 }
 TIMED_STEPS = 5  # steps timed pass by pass; the median is reported
 
@@ -64,7 +65,7 @@ class Result:
     copy_gbps: float
     bandwidth_fraction: float
     filled_fraction: float
-    memory_bytes_per_cell: int = BYTES_PER_CELL
+    memory_bytes_per_cell: int
     cells: int = field(init=False)
 
     def __post_init__(self):
@@ -142,6 +143,7 @@ def measure(case: str, variant: str, width: int, height: int, steps: int, ctx, c
             copy_gbps=copy_gbps,
             bandwidth_fraction=achieved / copy_gbps if copy_gbps > 0 else float("nan"),
             filled_fraction=sim.diagnostics()["filled_fraction"],
+            memory_bytes_per_cell=Simulation.memory_bytes_per_cell(sim.params),
         )
     finally:
         sim.release()

@@ -125,14 +125,17 @@ def _memory(ctx: moderngl.Context) -> tuple[int, str]:
 
 def device_info(ctx: moderngl.Context | None = None) -> dict:
     """Renderer, vendor, version, software or not, memory and the largest square grid that fits."""
-    from ..sim.simulation import BYTES_PER_CELL, LARGEST_BUFFER_ELEMENT
+    from ..sim import Params, Simulation
+    from ..sim.simulation import LARGEST_BUFFER_ELEMENT
+
+    bytes_per_cell = Simulation.memory_bytes_per_cell(Params())
 
     ctx = ctx or get_context()
     memory, source = _memory(ctx)
     max_block = int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
     cells = max_block // LARGEST_BUFFER_ELEMENT
     if memory:
-        cells = min(cells, memory // BYTES_PER_CELL)
+        cells = min(cells, memory // bytes_per_cell)
     side = int(cells**0.5)
     return {
         "renderer": ctx.info["GL_RENDERER"],
@@ -142,7 +145,7 @@ def device_info(ctx: moderngl.Context | None = None) -> dict:
         "memory_bytes": memory,
         "memory_source": source,
         "max_storage_block_bytes": max_block,
-        "bytes_per_cell": BYTES_PER_CELL,
+        "bytes_per_cell": bytes_per_cell,
         "largest_grid": (side, side),
         "largest_cells": int(cells),
     }

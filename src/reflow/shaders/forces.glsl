@@ -8,5 +8,6 @@ void main() {
     ivec2 cell = this_cell();
     if (cell.x < 0) return;
     Cell me = load_cell(cell);
-    store_motion(cell, me.offset, me.mass > 0.0 ? forces_velocity(cell, me) : vec2(0.0));
+    me.velocity = me.mass > 0.0 ? forces_velocity(cell, me) : vec2(0.0);
+    store_moved(cell, me);
 }

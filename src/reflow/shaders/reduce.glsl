@@ -17,15 +17,15 @@ void main() {
     uint cells = uint(grid_size.x) * uint(grid_size.y);
     double sums[MOMENTS] = double[MOMENTS](0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     for (uint i = gl_WorkGroupID.x * threads + lane; i < cells; i += gl_NumWorkGroups.x * threads) {
-        vec4 motion = motion_in[i];
-        float mass = matter_in[i].x;
+        Cell c = load_cell(ivec2(i % uint(grid_size.x), i / uint(grid_size.x)));
+        float mass = c.mass;
         double m = double(mass);
-        double vx = double(motion.z), vy = double(motion.w);
+        double vx = double(c.velocity.x), vy = double(c.velocity.y);
         sums[0] += m;
         sums[1] += 0.5 * m * (vx * vx + vy * vy);
         sums[2] += m * vx;
         sums[3] += m * vy;
-        if (mass > 0.0) sums[4] = max(sums[4], double(length(motion.zw)));
+        if (mass > 0.0) sums[4] = max(sums[4], double(length(c.velocity)));
         if (mass > filled_threshold) sums[5] += 1.0;
     }
     for (int k = 0; k < MOMENTS; k++) group_moments[k][lane] = sums[k];

@@ -20,6 +20,7 @@ DENSITY_ESTIMATORS = ("kernel", "cell")
 EQUATIONS_OF_STATE = ("tait", "moroz")
 STENCIL_RADII = (1, 2)
 PIPELINES = ("fused", "separate")
+STORAGES = ("fp32", "packed")
 
 MIN_DIFFUSION_RADIUS = 0.01
 MAX_DIFFUSION_RADIUS = 0.49
@@ -64,6 +65,9 @@ class Params:
         ``"fused"``: one dispatch a step over shared-memory tiles (the state is read and written
         once); ``"separate"``: one dispatch a stage (density, forces, reintegration). The same
         physics either way.
+    storage:
+        ``"fp32"``: 32 bytes a cell; ``"packed"``: 16 (16-bit offsets and velocities, fp32 mass
+        so conservation stays exact, 10-bit colour), see ``shaders/include/layout.glsl``.
     max_speed:
         Per-component speed clamp. ``None`` means the largest speed the
         invariant ``dt * max_speed + diffusion_radius <= stencil_radius``
@@ -83,6 +87,7 @@ class Params:
     equation_of_state: str = "tait"
     max_speed: float | None = None
     pipeline: str = "separate"
+    storage: str = "fp32"
     dim: int = field(default=2, repr=False)
 
     def __post_init__(self):
@@ -115,6 +120,7 @@ class Params:
         choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)
         choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
         choice("pipeline", self.pipeline, PIPELINES)
+        choice("storage", self.storage, STORAGES)
         largest = self.largest_speed
         if self.max_speed is None:
             set_("max_speed", largest)

@@ -15,7 +15,7 @@ import numpy as np
 from ..gpu import compute_program, get_context
 from ..gpu.timing import gpu_seconds
 from ..render.colormap import COLORMAP_NAMES, glsl_samples
-from . import reference
+from . import reference, storage
 from .emitters import TILE, Emitter, ledger_slots, table
 from .params import SAFETY_MARGIN, Params, field_names
 from .validate import array, choice, describe, fail, in_range, integer, vector
@@ -23,17 +23,6 @@ from .validate import array, choice, describe, fail, in_range, integer, vector
 WORKGROUP = TILE  # local size of every 2D pass (include/grid.glsl)
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
 LARGEST_BUFFER_ELEMENT = 16  # bytes per cell of the largest single buffer (a vec4)
-#: GPU memory per cell: two motion and two matter vec4s, density, obstacle flag.
-BYTES_PER_CELL = 2 * 16 + 2 * 16 + 4 + 4
-#: Compulsory memory traffic of each pass, bytes a cell (each cell's data read once and
-#: written once; neighbours' reads are assumed to hit the cache).
-PASS_TRAFFIC = {
-    "density": 16 + 16 + 4,  # motion, matter in; density out
-    "forces_kernel": 16 + 16 + 4 + 4 + 16,  # motion, matter, density, obstacle in; motion out
-    "forces_cell": 16 + 16 + 4 + 16,  # motion, matter, obstacle in; motion out
-    "reintegrate": 16 + 16 + 16 + 16,  # motion, matter in; motion, matter out
-    "fused": 16 + 16 + 4 + 16 + 16,  # motion, matter, obstacle in; motion, matter out
-}
 RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
 #: The colour map of each mode but "colour" (which draws the dye) unless one is given.
 DEFAULT_COLORMAPS = {"density": "inferno", "speed": "inferno", "vorticity": "coolwarm", "pressure": "inferno"}
@@ -82,13 +71,11 @@ class Simulation:
         self.time = 0.0
         self.scene = None  # the Scene it was built from, if any: kept in checkpoints
 
-        zero_vec4 = np.zeros(cells * 4, np.float32).tobytes()
-        self._motion = [self.ctx.buffer(zero_vec4), self.ctx.buffer(zero_vec4)]
-        self._matter = [self.ctx.buffer(zero_vec4), self.ctx.buffer(zero_vec4)]
-        # which of the two motion and the two matter buffers hold the state now
-        self._motion_now, self._matter_now = 0, 0
-        self._solid_buffer = self.ctx.buffer(np.zeros(cells, np.uint32).tobytes())
-        self._density = self.ctx.buffer(reserve=cells * 4)
+        self._motion: list[moderngl.Buffer] = []
+        self._matter: list[moderngl.Buffer] = []
+        self._solid_buffer = self._density = None
+        zeros = np.zeros((self.height, self.width, 4), np.float32)
+        self._allocate(zeros, zeros)
         self._emitter_buffer: moderngl.Buffer | None = None
         self._ledger: moderngl.Buffer | None = None
         self._reduce_groups = min(REDUCE_GROUPS, -(-cells // (WORKGROUP * WORKGROUP)))
@@ -96,6 +83,46 @@ class Simulation:
         self._pixels: moderngl.Buffer | None = None
         self._groups = (-(-self.width // WORKGROUP), -(-self.height // WORKGROUP), 1)
         self._build_programs()
+
+    # --- storage ------------------------------------------------------------------
+
+    def _allocate(self, motion: np.ndarray, matter: np.ndarray) -> None:
+        """Buffers for the storage and pipeline in use, holding ``motion`` and ``matter``."""
+        for buffer in (*self._motion, *self._matter, self._solid_buffer, self._density):
+            if buffer is not None:
+                buffer.release()
+        p, cells = self._params, self.width * self.height
+        packed = p.storage == "packed"
+        # packed cells live in the motion buffers alone, with their obstacle flags
+        self._motion = [self.ctx.buffer(reserve=cells * 16) for _ in range(2)]
+        self._matter = [self.ctx.buffer(reserve=4 if packed else cells * 16) for _ in range(2)]
+        # which of the two motion and the two matter buffers hold the state now
+        self._motion_now, self._matter_now = 0, 0
+        self._solid_buffer = (
+            self.ctx.buffer(reserve=4) if packed else self.ctx.buffer(self._solid.astype(np.uint32).tobytes())
+        )
+        needs_density = p.pipeline == "separate" and p.density_estimator == "kernel"
+        self._density = self.ctx.buffer(reserve=cells * 4 if needs_density else 4)
+        self._write_raw(motion, matter)
+
+    @staticmethod
+    def memory_bytes_per_cell(params: Params) -> int:
+        """GPU memory a cell: two copies of the state, obstacle flags and the density buffer if used."""
+        s = params.storage
+        density = 4 if params.pipeline == "separate" and params.density_estimator == "kernel" else 0
+        return 2 * storage.state_bytes(s) + storage.obstacle_bytes(s) + density
+
+    def bytes_per_cell_step(self) -> int:
+        """Compulsory memory traffic of one step (without sources), bytes a cell: each cell's data
+        read once and written once a pass; the neighbours' reads are taken to hit the cache."""
+        p = self._params
+        state, obstacles = storage.state_bytes(p.storage), storage.obstacle_bytes(p.storage)
+        kernel = p.density_estimator == "kernel"
+        if p.pipeline == "fused":
+            return state + obstacles + state
+        density = state + 4 if kernel else 0
+        forces = state + obstacles + (4 if kernel else 0) + storage.motion_bytes(p.storage)
+        return density + forces + 2 * state
 
     # --- parameters ---------------------------------------------------------------
 
@@ -123,14 +150,24 @@ class Simulation:
     def set_params(self, params: Params | None = None, **changes) -> Params:
         """Validate and apply new parameters between steps; recompiles only if a discrete option changed."""
         new = self._make_params(params or self._params, changes)
-        discrete = ("stencil_radius", "density_estimator", "equation_of_state", "pipeline")
-        rebuild = any(getattr(new, k) != getattr(self._params, k) for k in discrete)
+        old = self._params
+        discrete = ("stencil_radius", "density_estimator", "equation_of_state", "pipeline", "storage")
+        rebuild = any(getattr(new, k) != getattr(old, k) for k in discrete)
+        relayout = any(getattr(new, k) != getattr(old, k) for k in ("storage", "pipeline", "density_estimator"))
+        rescale = new.storage == "packed" and self._velocity_scale(new) != self._velocity_scale(old)
+        state = self._read_raw() if relayout or rescale else None
         self._params = new
+        if relayout or rescale:
+            self._allocate(*state)
         if rebuild:
             self._build_programs()
         else:
             self._upload_uniforms()
         return new
+
+    @staticmethod
+    def _velocity_scale(p: Params) -> float:
+        return storage.velocity_scale(p.stencil_radius, p.dt)
 
     def _defines(self) -> dict[str, object]:
         p = self._params
@@ -144,6 +181,7 @@ class Simulation:
             "VISCOSITY_SOFTENING": repr(reference.VISCOSITY_SOFTENING),
             "MIN_DISTANCE": repr(reference.MIN_DISTANCE),
             "FORCE_FIELD": int(self._force_field is not None),
+            "STORAGE_PACKED": int(p.storage == "packed"),
         }
 
     def _build_programs(self):
@@ -172,6 +210,7 @@ class Simulation:
             "viscosity": p.viscosity,
             "gravity": p.gravity,
             "max_reach": min(p.dt * p.max_speed, p.stencil_radius - p.diffusion_radius - SAFETY_MARGIN),
+            "velocity_scale": self._velocity_scale(p),
             "brush": self._brush[0],
             "brush_velocity": self._brush[1],
             "filled_threshold": 0.0,
@@ -256,14 +295,6 @@ class Simulation:
         self.step_count += n
         self.time += n * self._params.dt
 
-    def bytes_per_cell_step(self) -> int:
-        """Compulsory memory traffic of one step (without sources), bytes a cell."""
-        if self._params.pipeline == "fused":
-            return PASS_TRAFFIC["fused"]
-        if self._params.density_estimator == "kernel":
-            return PASS_TRAFFIC["density"] + PASS_TRAFFIC["forces_kernel"] + PASS_TRAFFIC["reintegrate"]
-        return PASS_TRAFFIC["forces_cell"] + PASS_TRAFFIC["reintegrate"]
-
     def timed_step(self) -> dict[str, float]:
         """One step, with the GPU time of each pass in milliseconds (GL timer queries; see
         :mod:`reflow.gpu.timing` for renderers without them)."""
@@ -277,10 +308,22 @@ class Simulation:
     # --- state in and out ---------------------------------------------------------
 
     def _read_raw(self) -> tuple[np.ndarray, np.ndarray]:
+        """The state as (motion, matter), two (H, W, 4) float32 arrays (see sim/storage.py)."""
         shape = (self.height, self.width, 4)
+        if self._params.storage == "packed":
+            words = np.frombuffer(self._motion[self._motion_now].read(), np.uint32).reshape(shape)
+            return storage.unpack(words, self._velocity_scale(self._params))
         motion = np.frombuffer(self._motion[self._motion_now].read(), np.float32).reshape(shape)
         matter = np.frombuffer(self._matter[self._matter_now].read(), np.float32).reshape(shape)
         return motion, matter
+
+    def _write_raw(self, motion: np.ndarray, matter: np.ndarray) -> None:
+        if self._params.storage == "packed":
+            words = storage.pack(motion, matter, self._solid, self._velocity_scale(self._params))
+            self._motion[self._motion_now].write(words.tobytes())
+        else:
+            self._motion[self._motion_now].write(np.ascontiguousarray(motion, np.float32).tobytes())
+            self._matter[self._matter_now].write(np.ascontiguousarray(matter, np.float32).tobytes())
 
     def _centres(self) -> np.ndarray:
         ys, xs = np.mgrid[0 : self.height, 0 : self.width]
@@ -339,8 +382,7 @@ class Simulation:
             matter[..., 0] = updates["mass"]
         if "colour" in updates:
             matter[..., 1:4] = updates["colour"]
-        self._motion[self._motion_now].write(motion.astype(np.float32).tobytes())
-        self._matter[self._matter_now].write(matter.astype(np.float32).tobytes())
+        self._write_raw(motion, matter)
 
     def set_obstacles(self, mask) -> None:
         """Mark solid cells from a boolean (H, W) array. Fluid already there is removed and
@@ -359,10 +401,10 @@ class Simulation:
         self._removed_by_obstacles += float(matter[..., 0][solid].astype(np.float64).sum())
         matter[solid] = 0.0
         motion[solid] = 0.0
-        self._motion[self._motion_now].write(motion.tobytes())
-        self._matter[self._matter_now].write(matter.tobytes())
         self._solid = solid
-        self._solid_buffer.write(solid.astype(np.uint32).tobytes())
+        self._write_raw(motion, matter)  # the packed storage keeps the obstacle flags in its cells
+        if self._params.storage == "fp32":
+            self._solid_buffer.write(solid.astype(np.uint32).tobytes())
         if self._emitters:
             self._upload_emitters()
 
@@ -614,9 +656,9 @@ class Simulation:
         height, width = snapshot["solid"].shape
         sim = cls(width, height, Params(**snapshot["params"]), ctx=ctx)
         sim._solid = snapshot["solid"].astype(bool)
-        sim._solid_buffer.write(sim._solid.astype(np.uint32).tobytes())
-        sim._motion[0].write(np.ascontiguousarray(snapshot["motion"], np.float32).tobytes())
-        sim._matter[0].write(np.ascontiguousarray(snapshot["matter"], np.float32).tobytes())
+        if sim._params.storage == "fp32":
+            sim._solid_buffer.write(sim._solid.astype(np.uint32).tobytes())
+        sim._write_raw(snapshot["motion"], snapshot["matter"])
         if snapshot["force_field"] is not None:
             sim.set_force_field(snapshot["force_field"])
         if snapshot["emitters"]:

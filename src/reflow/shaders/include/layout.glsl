@@ -1,7 +1,12 @@
 // Storage layout of the state: the only file that knows how a cell is stored.
-// fp32, two vec4 a cell: motion = (offset.xy, velocity.xy), matter = (mass, colour.rgb).
 // A pass reads the *_in buffers and writes the *_out ones; one that defines
 // STATE_IN_PLACE (sources and sinks) changes the *_in buffers where they are.
+// Its numpy twin (packing and unpacking on the host) is reflow/sim/storage.py.
+//   fp32:   two vec4 a cell, motion = (offset.xy, velocity.xy), matter = (mass, colour.rgb),
+//           obstacles in a buffer of their own (32 + 4 bytes a cell);
+//   packed: one uvec4 a cell (16 bytes): offset as unorm16 pairs, velocity as snorm16 pairs
+//           of +-velocity_scale, mass as fp32 (so mass conservation stays exact), colour as
+//           10-10-10 unorm with the obstacle flag in bit 30.
 
 struct Cell {
     vec2 offset;    // position relative to the cell centre, in [-0.5, 0.5]
@@ -10,6 +15,52 @@ struct Cell {
     vec3 colour;    // mass-weighted RGB
 };
 
+#if STORAGE_PACKED
+#ifdef STATE_IN_PLACE
+layout(std430, binding = 0) restrict buffer StateIn { uvec4 state_in[]; };
+#define state_out state_in
+#else
+layout(std430, binding = 0) restrict readonly buffer StateIn { uvec4 state_in[]; };
+layout(std430, binding = 2) restrict writeonly buffer StateOut { uvec4 state_out[]; };
+#endif
+
+uniform float velocity_scale;  // stencil_radius / dt: no clamped velocity component is larger
+
+const uint SOLID_FLAG = 1u << 30;
+
+uint pack_colour(vec3 c) {
+    uvec3 q = uvec3(round(clamp(c, 0.0, 1.0) * 1023.0));
+    return q.r | (q.g << 10) | (q.b << 20);
+}
+
+vec3 unpack_colour(uint w) {
+    return vec3(uvec3(w, w >> 10, w >> 20) & 1023u) / 1023.0;
+}
+
+bool is_solid(ivec2 cell) {
+    return !in_domain(cell) || (state_in[cell_index(cell)].w & SOLID_FLAG) != 0u;
+}
+
+float load_mass(ivec2 cell) {
+    return in_domain(cell) ? uintBitsToFloat(state_in[cell_index(cell)].z) : 0.0;
+}
+
+Cell load_cell(ivec2 cell) {
+    uvec4 q = state_in[cell_index(cell)];
+    return Cell(unpackUnorm2x16(q.x) - 0.5, unpackSnorm2x16(q.y) * velocity_scale, uintBitsToFloat(q.z),
+                unpack_colour(q.w));
+}
+
+void store_cell(ivec2 cell, Cell c) {
+    uint i = cell_index(cell);
+    state_out[i] = uvec4(packUnorm2x16(c.offset + 0.5), packSnorm2x16(c.velocity / velocity_scale),
+                         floatBitsToUint(c.mass), pack_colour(c.colour) | (state_in[i].w & SOLID_FLAG));
+}
+
+// The forces stage's result: the whole cell with its new velocity.
+void store_moved(ivec2 cell, Cell moved) { store_cell(cell, moved); }
+
+#else
 #ifdef STATE_IN_PLACE
 layout(std430, binding = 0) restrict buffer MotionIn { vec4 motion_in[]; };
 layout(std430, binding = 1) restrict buffer MatterIn { vec4 matter_in[]; };
@@ -22,12 +73,6 @@ layout(std430, binding = 2) restrict writeonly buffer MotionOut { vec4 motion_ou
 layout(std430, binding = 3) restrict writeonly buffer MatterOut { vec4 matter_out[]; };
 #endif
 layout(std430, binding = 4) restrict readonly buffer Solid { uint solid[]; };
-// SPH density of every cell with mass (the "kernel" estimator's own pass).
-layout(std430, binding = 5) restrict buffer Density { float density[]; };
-#if FORCE_FIELD
-// A user's acceleration field, one vec2 a cell, added to gravity.
-layout(std430, binding = 8) restrict readonly buffer ForceField { vec2 force_field[]; };
-#endif
 
 // Outside the domain counts as solid: the border is a wall.
 bool is_solid(ivec2 cell) {
@@ -44,14 +89,23 @@ Cell load_cell(ivec2 cell) {
     return Cell(motion.xy, motion.zw, matter.x, matter.yzw);
 }
 
-void store_motion(ivec2 cell, vec2 offset, vec2 velocity) {
-    motion_out[cell_index(cell)] = vec4(offset, velocity);
-}
-
 void store_cell(ivec2 cell, Cell c) {
     motion_out[cell_index(cell)] = vec4(c.offset, c.velocity);
     matter_out[cell_index(cell)] = vec4(c.mass, c.colour);
 }
+
+// The forces stage's result: only the motion changes.
+void store_moved(ivec2 cell, Cell moved) {
+    motion_out[cell_index(cell)] = vec4(moved.offset, moved.velocity);
+}
+#endif
+
+// SPH density of every cell with mass (the "kernel" estimator's own pass).
+layout(std430, binding = 5) restrict buffer Density { float density[]; };
+#if FORCE_FIELD
+// A user's acceleration field, one vec2 a cell, added to gravity.
+layout(std430, binding = 8) restrict readonly buffer ForceField { vec2 force_field[]; };
+#endif
 
 float load_density(ivec2 cell) {
 #if DENSITY_ESTIMATOR_KERNEL
