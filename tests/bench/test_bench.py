@@ -11,6 +11,7 @@ from reflow.bench.report import compare, markdown
 from reflow.cli import main
 from reflow.sim import reference
 from tests.conftest import random_state
+from tests.sim.test_reference import PACKED_TOLERANCE, TOLERANCE, decoded_state
 
 RESULT_FIELDS = {
     "case",
@@ -72,9 +73,14 @@ def test_comparisons_refuse_other_renderers():
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_every_variant_matches_the_reference(rng, variant):
     sim = reflow.Simulation(33, 27, **VARIANTS[variant])
-    state = random_state(sim, rng)
+    state = decoded_state(sim, random_state(sim, rng).solid)
     expected = reference.step(state, sim.params)
     sim.step()
     got = sim.read()
-    np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=2e-5)
-    np.testing.assert_allclose(got["velocity"], expected.velocity, rtol=0, atol=1e-5)
+    packed = sim.params.storage == "packed"
+    np.testing.assert_allclose(
+        got["mass"], expected.mass, rtol=0, atol=PACKED_TOLERANCE["mass"] if packed else 2 * TOLERANCE
+    )
+    np.testing.assert_allclose(
+        got["velocity"], expected.velocity, rtol=0, atol=PACKED_TOLERANCE["velocity"] if packed else TOLERANCE
+    )
