@@ -7,6 +7,8 @@ import pytest
 
 import reflow
 from reflow.bench import VARIANTS
+from reflow.bench.fragment import FragmentPipeline
+from reflow.bench.measure import FRAGMENT_VARIANTS
 from reflow.bench.report import compare, markdown
 from reflow.cli import main
 from reflow.sim import reference
@@ -75,8 +77,15 @@ def test_every_variant_matches_the_reference(rng, variant):
     sim = reflow.Simulation(33, 27, **VARIANTS[variant])
     state = decoded_state(sim, random_state(sim, rng).solid)
     expected = reference.step(state, sim.params)
-    sim.step()
-    got = sim.read()
+    if variant in FRAGMENT_VARIANTS:
+        fragments = FragmentPipeline(sim)
+        fragments.step()
+        motion, matter = fragments.read()
+        got = {"mass": matter[..., 0], "velocity": motion[..., 2:4]}
+        fragments.release()
+    else:
+        sim.step()
+        got = sim.read()
     packed = sim.params.storage == "packed"
     np.testing.assert_allclose(
         got["mass"], expected.mass, rtol=0, atol=PACKED_TOLERANCE["mass"] if packed else 2 * TOLERANCE

@@ -14,6 +14,7 @@ from ..gpu import compute_program, device_info
 from ..gpu.timing import gpu_seconds
 from ..scene import build, resolve
 from ..sim import Simulation
+from .fragment import FragmentPipeline
 
 #: The thesis's Table 1 (Intel UHD 620, OpenGL fragment passes): cells -> (fps range, ms reintegration, ms simulation).
 THESIS_TABLE1 = {
@@ -43,7 +44,10 @@ VARIANTS = {
     "fused-cell-density": {"pipeline": "fused", "density_estimator": "cell", "equation_of_state": "moroz"},
     "packed": {"storage": "packed"},
     "fused-packed": {"pipeline": "fused", "storage": "packed"},
+    # the thesis's pipeline: fragment passes over two RGBA32F textures, a 5x5 stencil
+    "thesis-fragment": {"stencil_radius": 2},
 }
+FRAGMENT_VARIANTS = ("thesis-fragment",)  # full-domain case only: the fragment pipeline has no sources
 TIMED_STEPS = 5  # steps timed pass by pass; the median is reported
 
 
@@ -110,16 +114,21 @@ def _simulation(case: str, width: int, height: int, changes: dict, ctx) -> Simul
     return sim
 
 
+def _timed_step(passes, ctx) -> dict[str, float]:
+    return {name: gpu_seconds(ctx, run)[0] * 1e3 for name, run in passes()}
+
+
 def measure(case: str, variant: str, width: int, height: int, steps: int, ctx, copy_gbps: float) -> Result:
     sim = _simulation(case, width, height, VARIANTS[variant], ctx)
+    stepper = FragmentPipeline(sim) if variant in FRAGMENT_VARIANTS else sim
     try:
-        sim.step(min(steps, 20))  # warm up: compile, allocate, page in
+        stepper.step(min(steps, 20))  # warm up: compile, allocate, page in
         ctx.finish()
         start = time.perf_counter()
-        sim.step(steps)
+        stepper.step(steps)
         ctx.finish()
         seconds = time.perf_counter() - start
-        timed = [sim.timed_step() for _ in range(TIMED_STEPS)]
+        timed = [_timed_step(stepper.passes, ctx) for _ in range(TIMED_STEPS)]
         gpu_ms = {name: statistics.median(t[name] for t in timed) for name in timed[0]}
         gpu_ms_per_step = sum(gpu_ms.values())
         steps_per_second = steps / seconds
@@ -146,6 +155,8 @@ def measure(case: str, variant: str, width: int, height: int, steps: int, ctx, c
             memory_bytes_per_cell=Simulation.memory_bytes_per_cell(sim.params),
         )
     finally:
+        if stepper is not sim:
+            stepper.release()
         sim.release()
 
 
@@ -165,7 +176,9 @@ def run(sizes=DEFAULT_SIZES, steps: int = 200, cases=CASES, variants=("default",
     copy_bytes = min(info["max_storage_block_bytes"], max(largest * 16, 64 << 20))
     copy_gbps, timer = copy_bandwidth(ctx, copy_bytes)
     results = []
-    jobs = [(c, v, w, h) for c in cases for v in variants for w, h in runnable]
+    jobs = [
+        (c, v, w, h) for c in cases for v in variants for w, h in runnable if c == "full" or v not in FRAGMENT_VARIANTS
+    ]
     for case, variant, width, height in jobs:
         results.append(measure(case, variant, width, height, steps, ctx, copy_gbps).as_dict())
         if progress is not None:

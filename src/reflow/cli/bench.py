@@ -40,13 +40,13 @@ def run(args) -> int:
 
     from ..bench import CASES, VARIANTS
     from ..bench import run as bench
-    from ..bench.measure import DEFAULT_SIZES
+    from ..bench.measure import DEFAULT_SIZES, FRAGMENT_VARIANTS
     from ..bench.report import compare, markdown, plot, table
 
     sizes = args.sizes or DEFAULT_SIZES
     cases = CASES if args.case == "both" else (args.case,)
     variants = tuple(VARIANTS) if args.variants else ("default",)
-    total = len(sizes) * len(cases) * len(variants)
+    total = sum(1 for c in cases for v in variants if c == "full" or v not in FRAGMENT_VARIANTS) * len(sizes)
     with tqdm(total=total, desc="reflow bench", unit="run", disable=True if args.quiet or args.json else None) as bar:
         report = bench(sizes, args.steps, cases, variants, progress=bar.update)
     if args.json:

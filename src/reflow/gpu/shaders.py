@@ -13,7 +13,7 @@ import moderngl
 
 GLSL_VERSION = "#version 430 core"
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
-_cache: dict[tuple, moderngl.ComputeShader] = {}
+_cache: dict[tuple, moderngl.ComputeShader | moderngl.Program] = {}
 
 
 def _read(name: str) -> str:
@@ -42,7 +42,7 @@ def compute_program(
     ctx: moderngl.Context, name: str, defines: dict[str, object] | None = None
 ) -> moderngl.ComputeShader:
     """The compiled compute shader ``name`` with ``defines``."""
-    key = (id(ctx), name, tuple(sorted((defines or {}).items())))
+    key = (ctx, name, tuple(sorted((defines or {}).items())))
     program = _cache.get(key)
     if program is None:
         source = load_source(name, defines)
@@ -50,5 +50,24 @@ def compute_program(
             program = ctx.compute_shader(source)
         except Exception as error:
             raise RuntimeError(f"shader {name} failed to compile on {ctx.info['GL_RENDERER']}:\n{error}") from error
+        _cache[key] = program
+    return program
+
+
+def draw_program(
+    ctx: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None
+) -> moderngl.Program:
+    """The compiled vertex + fragment program of two shader files with ``defines``."""
+    key = (ctx, vertex, fragment, tuple(sorted((defines or {}).items())))
+    program = _cache.get(key)
+    if program is None:
+        try:
+            program = ctx.program(
+                vertex_shader=load_source(vertex, defines), fragment_shader=load_source(fragment, defines)
+            )
+        except Exception as error:
+            raise RuntimeError(
+                f"shaders {vertex} + {fragment} failed to compile on {ctx.info['GL_RENDERER']}:\n{error}"
+            ) from error
         _cache[key] = program
     return program

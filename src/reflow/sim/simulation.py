@@ -169,7 +169,8 @@ class Simulation:
     def _velocity_scale(p: Params) -> float:
         return storage.velocity_scale(p.stencil_radius, p.dt)
 
-    def _defines(self) -> dict[str, object]:
+    def shader_defines(self) -> dict[str, object]:
+        """The compile-time options of every pass (discrete parameters and shared constants)."""
         p = self._params
         return {
             "STENCIL_RADIUS": p.stencil_radius,
@@ -182,10 +183,12 @@ class Simulation:
             "MIN_DISTANCE": repr(reference.MIN_DISTANCE),
             "FORCE_FIELD": int(self._force_field is not None),
             "STORAGE_PACKED": int(p.storage == "packed"),
+            "STORAGE_TEXTURES": 0,
+            "FRAGMENT_PASS": 0,
         }
 
     def _build_programs(self):
-        defines = self._defines()
+        defines = self.shader_defines()
         names = ["emit", "reduce"]
         if self._params.pipeline == "fused":
             names.append("fused")
@@ -197,9 +200,10 @@ class Simulation:
         )
         self._upload_uniforms()
 
-    def _upload_uniforms(self):
+    def uniform_values(self) -> dict[str, object]:
+        """The values of every pass's uniforms."""
         p = self._params
-        values = {
+        return {
             "grid_size": (self.width, self.height),
             "dt": p.dt,
             "diffusion_radius": p.diffusion_radius,
@@ -215,6 +219,9 @@ class Simulation:
             "brush_velocity": self._brush[1],
             "filled_threshold": 0.0,
         }
+
+    def _upload_uniforms(self):
+        values = self.uniform_values()
         for program in self._programs.values():
             for name, value in values.items():
                 if name in program:

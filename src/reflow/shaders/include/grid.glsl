@@ -5,7 +5,12 @@
 
 uniform ivec2 grid_size;
 
+#if FRAGMENT_PASS
+// The thesis's pipeline: a pass is a full-screen draw, one fragment a cell.
+ivec2 this_cell() { return ivec2(gl_FragCoord.xy); }
+#else
 layout(local_size_x = 16, local_size_y = 16) in;
+#endif
 
 bool in_domain(ivec2 cell) {
     return all(greaterThanEqual(cell, ivec2(0))) && all(lessThan(cell, grid_size));
@@ -15,11 +20,13 @@ uint cell_index(ivec2 cell) {
     return uint(cell.y) * uint(grid_size.x) + uint(cell.x);
 }
 
+#if !FRAGMENT_PASS
 // The invocation's cell, or ivec2(-1) for the invocations past the grid's edge.
 ivec2 this_cell() {
     ivec2 cell = ivec2(gl_GlobalInvocationID.xy);
     return in_domain(cell) ? cell : ivec2(-1);
 }
+#endif
 
 // Bit of stencil offset d in a mask of the (2R+1)^2 neighbourhood.
 uint stencil_bit(ivec2 d) {

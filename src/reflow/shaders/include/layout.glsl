@@ -15,7 +15,37 @@ struct Cell {
     vec3 colour;    // mass-weighted RGB
 };
 
-#if STORAGE_PACKED
+#if STORAGE_TEXTURES
+// The thesis's pipeline (a benchmark variant): the state in two RGBA32F textures, read
+// with texelFetch, written as the fragment's two colour outputs.
+uniform sampler2D motion_texture;
+uniform sampler2D matter_texture;
+layout(location = 0) out vec4 motion_fragment;  // the density pass writes its R32F target here
+layout(location = 1) out vec4 matter_fragment;
+layout(std430, binding = 4) restrict readonly buffer Solid { uint solid[]; };
+
+bool is_solid(ivec2 cell) {
+    return !in_domain(cell) || solid[cell_index(cell)] != 0u;
+}
+
+float load_mass(ivec2 cell) {
+    return in_domain(cell) ? texelFetch(matter_texture, cell, 0).x : 0.0;
+}
+
+Cell load_cell(ivec2 cell) {
+    vec4 motion = texelFetch(motion_texture, cell, 0);
+    vec4 matter = texelFetch(matter_texture, cell, 0);
+    return Cell(motion.xy, motion.zw, matter.x, matter.yzw);
+}
+
+void store_cell(ivec2 cell, Cell c) {
+    motion_fragment = vec4(c.offset, c.velocity);
+    matter_fragment = vec4(c.mass, c.colour);
+}
+
+void store_moved(ivec2 cell, Cell moved) { motion_fragment = vec4(moved.offset, moved.velocity); }
+
+#elif STORAGE_PACKED
 #ifdef STATE_IN_PLACE
 layout(std430, binding = 0) restrict buffer StateIn { uvec4 state_in[]; };
 #define state_out state_in
@@ -100,8 +130,15 @@ void store_moved(ivec2 cell, Cell moved) {
 }
 #endif
 
+#if STORAGE_TEXTURES
+uniform sampler2D density_texture;
+#define density_at_index(cell) texelFetch(density_texture, cell, 0).x
+#define store_density(cell, rho) (motion_fragment = vec4(rho))
+#else
 // SPH density of every cell with mass (the "kernel" estimator's own pass).
 layout(std430, binding = 5) restrict buffer Density { float density[]; };
+#define density_at_index(cell) density[cell_index(cell)]
+#endif
 #if FORCE_FIELD
 // A user's acceleration field, one vec2 a cell, added to gravity.
 layout(std430, binding = 8) restrict readonly buffer ForceField { vec2 force_field[]; };
@@ -109,15 +146,17 @@ layout(std430, binding = 8) restrict readonly buffer ForceField { vec2 force_fie
 
 float load_density(ivec2 cell) {
 #if DENSITY_ESTIMATOR_KERNEL
-    return in_domain(cell) ? density[cell_index(cell)] : 0.0;
+    return in_domain(cell) ? density_at_index(cell) : 0.0;
 #else
     return load_mass(cell);
 #endif
 }
 
+#if !STORAGE_TEXTURES
 void store_density(ivec2 cell, float rho) {
     density[cell_index(cell)] = rho;
 }
+#endif
 
 vec2 load_force(ivec2 cell) {
 #if FORCE_FIELD

@@ -1,0 +1,5 @@
+// Vertex stage of a full-screen pass: one triangle that covers the viewport, no buffers.
+void main() {
+    vec2 corner = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);
+    gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
+}
