@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..gpu.shaders import draw_program
+from ..gpu.shaders import draw_program, set_uniforms
 from ..sim import Simulation
 
 
@@ -31,15 +31,8 @@ class FragmentPipeline:
         kernel = sim.params.density_estimator == "kernel"
         names = (["density"] if kernel else []) + ["forces", "reintegrate"]
         self.programs = {name: draw_program(self.ctx, "fullscreen.glsl", f"{name}.glsl", defines) for name in names}
-        values = sim.uniform_values()
-        for program in self.programs.values():
-            for name, value in values.items():
-                if name in program:
-                    program[name].value = value
-        for name, unit in (("motion_texture", 0), ("matter_texture", 1), ("density_texture", 2)):
-            for program in self.programs.values():
-                if name in program:
-                    program[name].value = unit
+        textures = {"motion_texture": 0, "matter_texture": 1, "density_texture": 2}  # texture units
+        set_uniforms(self.programs.values(), {**sim.uniform_values(), **textures})
 
         def texture(components=4):
             t = self.ctx.texture((width, height), components, dtype="f4")

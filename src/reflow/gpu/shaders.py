@@ -71,3 +71,11 @@ def draw_program(
             ) from error
         _cache[key] = program
     return program
+
+
+def set_uniforms(programs, values: dict[str, object]) -> None:
+    """Give every program the values of the uniforms it has (the compiler drops unused ones)."""
+    for program in programs:
+        for name, value in values.items():
+            if name in program:
+                program[name].value = value

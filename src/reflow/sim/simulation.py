@@ -13,6 +13,7 @@ import moderngl
 import numpy as np
 
 from ..gpu import compute_program, get_context
+from ..gpu.shaders import set_uniforms
 from ..gpu.timing import gpu_seconds
 from ..render.colormap import COLORMAP_NAMES, glsl_samples
 from . import reference, storage
@@ -26,6 +27,11 @@ LARGEST_BUFFER_ELEMENT = 16  # bytes per cell of the largest single buffer (a ve
 RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
 #: The colour map of each mode but "colour" (which draws the dye) unless one is given.
 DEFAULT_COLORMAPS = {"density": "inferno", "speed": "inferno", "vorticity": "coolwarm", "pressure": "inferno"}
+
+
+def _has_density_pass(p: Params) -> bool:
+    """The "kernel" estimator needs its own pass (and buffer) unless the step is fused."""
+    return p.pipeline == "separate" and p.density_estimator == "kernel"
 
 
 class UnknownParameterError(TypeError, ValueError):
@@ -101,16 +107,14 @@ class Simulation:
         self._solid_buffer = (
             self.ctx.buffer(reserve=4) if packed else self.ctx.buffer(self._solid.astype(np.uint32).tobytes())
         )
-        needs_density = p.pipeline == "separate" and p.density_estimator == "kernel"
-        self._density = self.ctx.buffer(reserve=cells * 4 if needs_density else 4)
+        self._density = self.ctx.buffer(reserve=cells * 4 if _has_density_pass(p) else 4)
         self._write_raw(motion, matter)
 
     @staticmethod
     def memory_bytes_per_cell(params: Params) -> int:
         """GPU memory a cell: two copies of the state, obstacle flags and the density buffer if used."""
         s = params.storage
-        density = 4 if params.pipeline == "separate" and params.density_estimator == "kernel" else 0
-        return 2 * storage.state_bytes(s) + storage.obstacle_bytes(s) + density
+        return 2 * storage.state_bytes(s) + storage.obstacle_bytes(s) + (4 if _has_density_pass(params) else 0)
 
     def bytes_per_cell_step(self) -> int:
         """Compulsory memory traffic of one step (without sources), bytes a cell: each cell's data
@@ -121,7 +125,7 @@ class Simulation:
         if p.pipeline == "fused":
             return state + obstacles + state
         density = state + 4 if kernel else 0
-        forces = state + obstacles + (4 if kernel else 0) + storage.motion_bytes(p.storage)
+        forces = state + obstacles + (4 if kernel else 0) + 16  # writes the motion, or the whole packed cell
         return density + forces + 2 * state
 
     # --- parameters ---------------------------------------------------------------
@@ -193,7 +197,7 @@ class Simulation:
         if self._params.pipeline == "fused":
             names.append("fused")
         else:
-            names += ["forces", "reintegrate"] + (["density"] if self._params.density_estimator == "kernel" else [])
+            names += ["forces", "reintegrate"] + (["density"] if _has_density_pass(self._params) else [])
         self._programs = {name: compute_program(self.ctx, f"{name}.glsl", defines) for name in names}
         self._programs["render"] = compute_program(
             self.ctx, "render.glsl", {**defines, "COLORMAP_SAMPLES": glsl_samples()}
@@ -221,11 +225,7 @@ class Simulation:
         }
 
     def _upload_uniforms(self):
-        values = self.uniform_values()
-        for program in self._programs.values():
-            for name, value in values.items():
-                if name in program:
-                    program[name].value = value
+        set_uniforms(self._programs.values(), self.uniform_values())
 
     # --- the step -----------------------------------------------------------------
 

@@ -23,11 +23,6 @@ def obstacle_bytes(storage: str) -> int:
     return 0 if storage == "packed" else 4
 
 
-def motion_bytes(storage: str) -> int:
-    """Bytes the forces stage writes a cell: the motion alone, or the whole packed cell."""
-    return 16
-
-
 def velocity_scale(stencil_radius: int, dt: float) -> float:
     """The packed layout's velocity range: no clamped velocity component exceeds ``R / dt``."""
     return stencil_radius / dt
