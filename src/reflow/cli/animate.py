@@ -30,29 +30,24 @@ def register(commands) -> None:
 
 
 def run(args) -> int:
-    from ..io.images import image_size
     from ..scene import build
+    from ..scene.pictures import fluid_picture_scene, picture_grid
     from ..scene.run import run as run_scene
-    from ..scene.schema import FluidRegion, Force, Outputs, Picture, Scene, VideoOutput
-    from ..sim import Params
+    from ..scene.schema import Outputs, VideoOutput
 
     image = Path(args.image)
-    if args.size:
-        width, height = args.size
-    else:
-        w, h = image_size(image)
-        width, height = args.width, max(1, round(args.width * h / w))
+    width, height = args.size or picture_grid(image, args.width)
     out = args.out or str(image.with_suffix(".mp4").name)
-    scene = Scene(
-        width=width,
-        height=height,
-        units="fraction",
-        params=Params(gravity=(0.0, -args.gravity)),
+    scene = fluid_picture_scene(
+        image,
+        width,
+        height,
+        stir=args.stir,
+        gravity=args.gravity,
+        mass=args.mass,
+        seed=args.seed,
         steps=args.frames * args.steps_per_frame,
-        fluid=(FluidRegion("image", None, Picture(image), None, (0.0, 0.0), (1.0, 1.0, 1.0), args.mass),),
-        force=Force("stir", args.stir, 0.6, args.seed) if args.stir > 0 else Force(),
         outputs=Outputs(video=VideoOutput(out, every=args.steps_per_frame, fps=args.fps)),
-        name=image.name,
     )
     sim = build(scene)
     run_scene(sim, scene, progress=not args.quiet)

@@ -13,7 +13,7 @@ import moderngl
 
 GLSL_VERSION = "#version 430 core"
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
-_cache: dict[tuple, moderngl.ComputeShader] = {}
+_cache: dict[tuple, moderngl.ComputeShader | moderngl.Program] = {}
 
 
 def _read(name: str) -> str:
@@ -52,3 +52,28 @@ def compute_program(
             raise RuntimeError(f"shader {name} failed to compile on {ctx.info['GL_RENDERER']}:\n{error}") from error
         _cache[key] = program
     return program
+
+
+def draw_program(
+    ctx: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None
+) -> moderngl.Program:
+    """The linked vertex + fragment program of shader files ``vertex`` and ``fragment``, both with ``defines``."""
+    key = (id(ctx), vertex, fragment, tuple(sorted((defines or {}).items())))
+    program = _cache.get(key)
+    if program is None:
+        try:
+            program = ctx.program(
+                vertex_shader=load_source(vertex, defines), fragment_shader=load_source(fragment, defines)
+            )
+        except Exception as error:
+            raise RuntimeError(
+                f"shaders {vertex} + {fragment} failed to build on {ctx.info['GL_RENDERER']}:\n{error}"
+            ) from error
+        _cache[key] = program
+    return program
+
+
+def forget(ctx: moderngl.Context) -> None:
+    """Drop the cached programs of ``ctx`` (before releasing a context that is not the process-wide one)."""
+    for key in [key for key in _cache if key[0] == id(ctx)]:
+        del _cache[key]

@@ -141,9 +141,7 @@ class Simulation:
         if self._params.density_estimator == "kernel":
             names.append("density")
         self._programs = {name: compute_program(self.ctx, f"{name}.glsl", defines) for name in names}
-        self._programs["render"] = compute_program(
-            self.ctx, "render.glsl", {**defines, "COLORMAP_SAMPLES": glsl_samples()}
-        )
+        self._programs["render"] = compute_program(self.ctx, "render.glsl", self.shader_defines())
         self._upload_uniforms()
 
     def _upload_uniforms(self):
@@ -181,6 +179,12 @@ class Simulation:
         self._density.bind_to_storage_buffer(5)
         if self._force_buffer is not None:
             self._force_buffer.bind_to_storage_buffer(8)
+
+    def bind_state(self) -> None:
+        """Bind the current state to the storage-buffer bindings that ``shaders/include/layout.glsl``
+        declares (motion 0, matter 1, obstacles 4, density 5, force field 8), for a program of one's
+        own that reads it where it lies, e.g. the viewer's fragment shader. Nothing is copied."""
+        self._bind_state()
 
     def _barrier(self):
         self.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
@@ -522,30 +526,55 @@ class Simulation:
         ``colormap`` is one of :data:`reflow.render.colormap.COLORMAP_NAMES` (default: coolwarm
         for vorticity, inferno otherwise); ``scale`` is the value at the top of the map
         (default: :meth:`default_render_scale`)."""
-        choice("mode", mode, RENDER_MODES)
         if origin not in ("lower", "upper"):
             raise fail("origin", origin, "choose 'lower' (row 0 at the bottom) or 'upper' (image order)")
+        uniforms = self.shading_uniforms(mode, colormap=colormap, scale=scale)
         render = self._programs["render"]
-        if mode == "colour":
-            for name, value in (("colormap", colormap), ("scale", scale)):
-                if value is not None:
-                    raise fail(name, value, "the 'colour' mode draws the dye and takes no colour map or scale")
-        else:
-            colormap = DEFAULT_COLORMAPS[mode] if colormap is None else choice("colormap", colormap, COLORMAP_NAMES)
-            scale = (
-                self.default_render_scale(mode) if scale is None else in_range("scale", scale, 0.0, 1e30, low_open=True)
-            )
-            render["colormap_index"].value = COLORMAP_NAMES.index(colormap)
-            render["scale"].value = scale
+        for name, value in uniforms.items():
+            if name in render:
+                render[name].value = value
         if self._pixels is None:
             self._pixels = self.ctx.buffer(reserve=self.width * self.height * 4)
-        render["mode"].value = RENDER_MODES.index(mode)
         self._bind_state()
         self._pixels.bind_to_storage_buffer(6)
         render.run(*self._groups)
         self._barrier()
         image = np.frombuffer(self._pixels.read(), np.uint8).reshape(self.height, self.width, 4)[..., :3]
         return np.ascontiguousarray(image[::-1] if origin == "upper" else image)
+
+    def shader_defines(self) -> dict[str, object]:
+        """The ``#define`` values that ``shaders/include/shade.glsl`` (the colouring of :meth:`render`)
+        and the passes are compiled with now; they change with the discrete parameters."""
+        return {**self._defines(), "COLORMAP_SAMPLES": glsl_samples()}
+
+    def shading_uniforms(
+        self, mode: str = "colour", *, colormap: str | None = None, scale: float | None = None
+    ) -> dict[str, object]:
+        """The uniform values that ``shaders/include/shade.glsl`` needs to colour the cells as
+        :meth:`render` does with these arguments (validated the same way)."""
+        choice("mode", mode, RENDER_MODES)
+        if mode == "colour":
+            for name, value in (("colormap", colormap), ("scale", scale)):
+                if value is not None:
+                    raise fail(name, value, "the 'colour' mode draws the dye and takes no colour map or scale")
+            colormap_index, scale = 0, 1.0  # unused by the dye
+        else:
+            colormap = DEFAULT_COLORMAPS[mode] if colormap is None else choice("colormap", colormap, COLORMAP_NAMES)
+            scale = (
+                self.default_render_scale(mode) if scale is None else in_range("scale", scale, 0.0, 1e30, low_open=True)
+            )
+            colormap_index = COLORMAP_NAMES.index(colormap)
+        p = self._params
+        return {
+            "grid_size": (self.width, self.height),
+            "mode": RENDER_MODES.index(mode),
+            "colormap_index": colormap_index,
+            "scale": scale,
+            "rest_density": p.rest_density,
+            "stiffness": p.stiffness,
+            "exponent": p.exponent,
+            "kernel_radius": p.kernel_radius,
+        }
 
     def default_render_scale(self, mode: str) -> float:
         """The value :meth:`render` puts at the top of the map unless told: twice the rest density
