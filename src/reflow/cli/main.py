@@ -6,9 +6,9 @@ import argparse
 import sys
 
 from .. import __version__
-from . import animate, demo, info, plot, run, scenes
+from . import animate, demo, info, plot, run, scenes, view
 
-COMMANDS = (demo, run, scenes, animate, plot, info)
+COMMANDS = (demo, run, view, scenes, animate, plot, info)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -86,6 +86,37 @@ def get_context() -> moderngl.Context:
     return _context
 
 
+_EGL_DRAW, _EGL_READ = 0x3059, 0x305A
+
+
+def suspend_egl():
+    """Detach the EGL context that is current on this thread, if any (reflow's headless one), and
+    return a function that makes it current again.
+
+    libglvnd lets a thread have a context of one API current at a time, so a window's GLX
+    context (the viewer's) cannot become current while the EGL one is: X refuses it with
+    BadAccess. The viewer holds the EGL context aside while its window is open."""
+    if not sys.platform.startswith("linux"):
+        return lambda: None
+    try:
+        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+    except OSError:
+        return lambda: None
+    egl.eglGetCurrentContext.restype = ctypes.c_void_p
+    egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
+    egl.eglGetCurrentSurface.restype = ctypes.c_void_p
+    egl.eglGetCurrentSurface.argtypes = [ctypes.c_int]
+    egl.eglMakeCurrent.restype = ctypes.c_uint
+    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    context = egl.eglGetCurrentContext()
+    if not context:
+        return lambda: None
+    display = egl.eglGetCurrentDisplay()
+    draw, read = egl.eglGetCurrentSurface(_EGL_DRAW), egl.eglGetCurrentSurface(_EGL_READ)
+    egl.eglMakeCurrent(display, None, None, None)
+    return lambda: egl.eglMakeCurrent(display, draw, read, context)
+
+
 # GL_NVX_gpu_memory_info and GL_ATI_meminfo report kilobytes.
 _GPU_MEMORY_TOTAL_NVX = 0x9048
 _GPU_MEMORY_AVAILABLE_NVX = 0x9049

@@ -1,0 +1,652 @@
+"""The interactive viewer: a window that steps a simulation and draws it from the GPU.
+
+Each frame: apply the mouse tool, step, draw the state with ``view_fragment.glsl`` straight
+from the state buffers (a full-screen triangle; nothing is read back), draw the panel, and
+read the frame back only to record it or to save a screenshot. Every input goes through
+the ``on_*`` handlers, whether from GLFW's callbacks or from a test's script.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Self
+
+import moderngl
+import numpy as np
+
+from ..gpu.shaders import draw_program, forget
+from ..io.images import fluid_from_image, load_image, obstacle_mask
+from ..scene import Scene, build, resolve
+from ..sim.simulation import RENDER_MODES, Simulation
+from . import controls
+from .controls import Rect
+from .panel import WIDTH as PANEL_WIDTH
+from .panel import Panel
+from .window import Window, open_window
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".bmp", ".tif", ".tiff", ".webp")
+GRID_MODES = ("fixed", "window")
+BACKGROUND = (0.09, 0.09, 0.11)  # around the grid (letterboxing)
+DIAGNOSTICS_EVERY = 0.25  # seconds between diagnostics (a GPU reduction and a small read-back)
+TIMING_EVERY = 0.5  # seconds between timed steps (GL timer queries around each pass)
+FPS_EVERY = 0.5  # seconds over which the frame rate is counted
+REBUILD_DELAY = 0.3  # seconds a new window size must hold before --grid window rebuilds
+DEFAULT_SCREEN = (1280, 800)
+
+#: A test's script: called with the viewer, it yields between frames (``yield`` runs one frame,
+#: ``yield n`` runs n) and calls the ``on_*`` handlers in between; the viewer closes when it returns.
+Script = Callable[["Viewer"], Iterator[int | None]]
+
+
+def is_image(source: str | os.PathLike | None) -> bool:
+    return source is not None and Path(source).suffix.lower() in IMAGE_SUFFIXES and Path(source).is_file()
+
+
+def scene_for(source, *, size=None, width: int = 256, obstacles: bool = False) -> Scene:
+    """The scene that ``reflow view SOURCE`` shows: a scene file, a built-in scene's name, or an
+    image (its pixels become fluid, or with ``obstacles`` its dark pixels obstacles in a jet)."""
+    if source is None:
+        source = "two-sources"
+    if is_image(source):
+        from ..scene.pictures import fluid_picture_scene, obstacle_picture_scene, picture_grid
+
+        w, h = size or picture_grid(source, width)
+        return (obstacle_picture_scene if obstacles else fluid_picture_scene)(source, w, h)
+    if obstacles:
+        raise ValueError(f"obstacles = True is not allowed with {str(source)!r}: --obstacles is for an image")
+    return resolve(source)
+
+
+def letterbox(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """``frame`` (H, W, 3) fitted into ``size = (width, height)`` with black bars, for a video whose
+    frames must all have the first one's size."""
+    width, height = size
+    if frame.shape[1] == width and frame.shape[0] == height:
+        return frame
+    from PIL import Image
+
+    scale = min(width / frame.shape[1], height / frame.shape[0])
+    w, h = max(1, round(frame.shape[1] * scale)), max(1, round(frame.shape[0] * scale))
+    resized = np.asarray(Image.fromarray(frame).resize((w, h), Image.Resampling.BILINEAR))
+    out = np.zeros((height, width, 3), np.uint8)
+    y, x = (height - h) // 2, (width - w) // 2
+    out[y : y + h, x : x + w] = resized
+    return out
+
+
+class Viewer:
+    """The interactive viewer of a scene (see :func:`scene_for` for ``source``).
+
+    ``grid="fixed"`` keeps the scene's grid (``size`` overrides it) and scales it into the
+    window, letterboxed; ``grid="window"`` makes the grid follow the window at
+    ``pixels_per_cell`` and rebuilds the scene when the window's size changes. ``record``
+    writes every frame, as the window shows it, to a video (``.mp4``/``.gif``/``folder/``).
+    ``script`` drives the viewer from a test (see :data:`Script`); ``visible=False`` hides the
+    window.
+
+    Use as a context manager, or call :meth:`close`; :meth:`run` runs the loop.
+    """
+
+    def __init__(
+        self,
+        source=None,
+        *,
+        size: tuple[int, int] | None = None,
+        width: int = 256,
+        obstacles: bool = False,
+        grid: str = "fixed",
+        pixels_per_cell: int = 3,
+        window_size: tuple[int, int] | None = None,
+        steps_per_frame: int = 4,
+        vsync: bool = False,
+        record: str | os.PathLike | None = None,
+        record_fps: float = 30.0,
+        panel: bool = True,
+        screenshots: str | os.PathLike = ".",
+        checkpoints: str | os.PathLike = "checkpoints",
+        checkpoint_every: int = 1000,
+        script: Script | None = None,
+        visible: bool = True,
+        quiet: bool = False,
+    ):
+        if grid not in GRID_MODES:
+            raise ValueError(f"grid = {grid!r} is not allowed: choose 'fixed' or 'window'")
+        if int(pixels_per_cell) < 1:
+            raise ValueError(f"pixels_per_cell = {pixels_per_cell!r} is not allowed: expected an integer >= 1")
+        if int(steps_per_frame) < 1:
+            raise ValueError(f"steps_per_frame = {steps_per_frame!r} is not allowed: expected an integer >= 1")
+        self.scene = scene_for(source, size=size, width=width, obstacles=obstacles)
+        self.grid_mode = grid
+        self.pixels_per_cell = int(pixels_per_cell)
+        self.steps_per_frame = int(steps_per_frame)
+        self.screenshots = Path(screenshots)
+        self.checkpoint_folder = Path(checkpoints)
+        self.checkpoint_every = int(checkpoint_every)
+        self.quiet = quiet
+        self._script = script
+        self.record_path = None if record is None else Path(record)
+
+        # what the panel and the keys change
+        self.running = True
+        self.mode = "colour"
+        self.colormap: str | None = None
+        self.scale: float | None = None
+        self.brush_radius = 6.0
+        self.brush_strength = 0.3
+        self.paint_colour = (0.95, 0.55, 0.15)
+        self.paint_density: float = self.scene.params.rest_density
+        self.drop_as = "fluid"
+        self.checkpointing = False
+        self.status = ""
+
+        # what the viewer reports
+        self.frames = 0
+        self.fps = 0.0
+        self.pass_ms: dict[str, float] = {}
+        self.stats: dict | None = None
+        self.painted_mass = 0.0  # mass added by painting, as sim.paint reported it
+        self.last_screenshot: Path | None = None
+        self.last_frame: np.ndarray | None = None  # the last frame read back (screenshot or recording), image order
+        self.recorded_frames = 0
+
+        # input state
+        self._cursor: tuple[float, float] | None = None  # window coordinates
+        self._shift = False
+        self._tool: str | None = None
+        self._tool_button: int | None = None
+        self._last_point: tuple[float, float] | None = None  # grid coordinates at the previous frame
+        self._drag_velocity = (0.0, 0.0)
+        self._single_step = False
+        self._screenshot_due = False
+        self._quit = False
+
+        self.panel = Panel(self)
+        self.panel.visible = panel
+        grid_size = size or (self.scene.width, self.scene.height)
+        self._closed = False
+        self.window: Window | None = None
+        self._writer = None
+        self.sim: Simulation | None = None
+        try:
+            screen = DEFAULT_SCREEN
+            self.window = open_window(
+                window_size or (1, 1), self._title(), vsync=vsync, visible=False if window_size is None else visible
+            )
+            if window_size is None:  # size the window to the grid and the screen
+                screen = self._screen_size() or DEFAULT_SCREEN
+                scale = self.window.content_scale
+                first = controls.window_size_for(grid_size, screen, int(PANEL_WIDTH * scale) if panel else 0)
+                self.window.glfw.set_window_size(self.window.handle, *first)
+                if visible:
+                    self.window.glfw.show_window(self.window.handle)
+            self.ctx: moderngl.Context = self.window.ctx
+            if grid == "window":
+                grid_size = controls.grid_for_area(self._view_area(), self.pixels_per_cell)
+            self.sim = build(self.scene, size=grid_size, ctx=self.ctx)
+            self._start_gui()
+            self._connect_callbacks()
+            if self.record_path is not None:
+                from ..io.video import FrameWriter
+
+                self._writer = FrameWriter(self.record_path, fps=record_fps).__enter__()
+            self._record_size: tuple[int, int] | None = None
+        except BaseException:
+            self.close()
+            raise
+        self._pending_size: tuple[tuple[int, int], float] | None = None
+        self._fps_since, self._fps_frames = time.perf_counter(), 0
+        self._last_diagnostics = -1e9
+        self._last_timing = -1e9
+        self._last_checkpoint_step = self.sim.step_count
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    # --- set-up ------------------------------------------------------------------------
+
+    @property
+    def name(self) -> str:
+        """The scene's short name (a file's stem)."""
+        return Path(self.scene.name).stem or "scene"
+
+    def _title(self) -> str:
+        return f"reflow: {self.name}"
+
+    def _screen_size(self) -> tuple[int, int] | None:
+        glfw = self.window.glfw
+        monitor = glfw.get_primary_monitor()
+        mode = glfw.get_video_mode(monitor) if monitor else None
+        return (mode.size.width, mode.size.height) if mode else None
+
+    def _start_gui(self) -> None:
+        if self.window.egl and "OpenGL" not in sys.modules:
+            os.environ.setdefault("PYOPENGL_PLATFORM", "egl")  # PyOpenGL must use the context's API
+        elif sys.platform.startswith("linux") and "OpenGL" not in sys.modules:
+            os.environ.setdefault("PYOPENGL_PLATFORM", "glx")
+        try:
+            from imgui_bundle import imgui
+            from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
+        except ImportError as error:
+            from .window import INSTALL, ViewerUnavailableError
+
+            raise ViewerUnavailableError(f"{INSTALL} ({error})") from None
+        self._imgui = imgui
+        self._gui_context = imgui.create_context()
+        io = imgui.get_io()
+        io.set_ini_filename(None)  # no imgui.ini in the working folder
+        scale = self.window.content_scale
+        if scale != 1.0:
+            imgui.get_style().scale_all_sizes(scale)
+            imgui.get_style().font_scale_dpi = scale
+        self._gui = GlfwRenderer(self.window.handle, attach_callbacks=False)
+
+    def _connect_callbacks(self) -> None:
+        glfw, handle = self.window.glfw, self.window.handle
+        glfw.set_key_callback(handle, lambda _, key, scancode, action, mods: self.on_key(key, scancode, action, mods))
+        glfw.set_char_callback(handle, lambda _, codepoint: self.on_char(codepoint))
+        glfw.set_cursor_pos_callback(handle, lambda _, x, y: self.on_cursor_pos(x, y))
+        glfw.set_mouse_button_callback(
+            handle, lambda _, button, action, mods: self.on_mouse_button(button, action, mods)
+        )
+        glfw.set_scroll_callback(handle, lambda _, dx, dy: self.on_scroll(dx, dy))
+        glfw.set_drop_callback(handle, lambda _, paths: self.on_drop(paths))
+
+    # --- where things are --------------------------------------------------------------
+
+    def _panel_pixels(self) -> float:
+        """The panel's width in framebuffer pixels (0 when hidden)."""
+        if not self.panel.visible:
+            return 0.0
+        window_w, fb_w = self.window.size[0], self.window.framebuffer_size[0]
+        return PANEL_WIDTH * self.window.content_scale * fb_w / max(window_w, 1)
+
+    def _view_area(self) -> Rect:
+        return controls.view_area(self.window.framebuffer_size, self._panel_pixels())
+
+    def viewport(self) -> Rect:
+        """Where the grid is drawn, in framebuffer pixels."""
+        return controls.fit((self.sim.width, self.sim.height), self._view_area())
+
+    def grid_point(self, position: tuple[float, float]) -> tuple[float, float]:
+        """A window position in grid coordinates."""
+        w = self.window
+        return controls.window_to_grid(
+            position, w.size, w.framebuffer_size, self.viewport(), (self.sim.width, self.sim.height)
+        )
+
+    def window_point(self, point: tuple[float, float]) -> tuple[float, float]:
+        """A grid point in window coordinates (where a script puts the cursor)."""
+        w = self.window
+        return controls.grid_to_window(
+            point, w.size, w.framebuffer_size, self.viewport(), (self.sim.width, self.sim.height)
+        )
+
+    # --- input: what GLFW's callbacks call ---------------------------------------------
+
+    def _gui_wants_mouse(self) -> bool:
+        return bool(self._imgui.get_io().want_capture_mouse)
+
+    def on_key(self, key: int, scancode: int, action: int, mods: int) -> None:
+        self._gui.keyboard_callback(self.window.handle, key, scancode, action, mods)
+        self._shift = controls.shift_held(self._shift, key, action)
+        if self._imgui.get_io().want_capture_keyboard and key != controls.KEY_ESCAPE:
+            return
+        command = controls.command_for_key(key, action)
+        if command:
+            self.command(command)
+
+    def on_char(self, codepoint: int) -> None:
+        self._imgui.get_io().add_input_character(codepoint)
+        if self._imgui.get_io().want_text_input:
+            return
+        command = controls.command_for_char(codepoint)
+        if command:
+            self.command(command)
+
+    def on_cursor_pos(self, x: float, y: float) -> None:
+        self._imgui.get_io().add_mouse_pos_event(x, y)
+        self._cursor = (x, y)
+
+    def on_mouse_button(self, button: int, action: int, mods: int) -> None:
+        self._imgui.get_io().add_mouse_button_event(button, action == controls.PRESS)
+        if action == controls.PRESS:
+            if self._tool is not None or self._gui_wants_mouse():
+                return
+            self._tool = controls.tool_for_button(button, mods)
+            self._tool_button = button
+            self._last_point = None
+            self._drag_velocity = (0.0, 0.0)
+        elif action == controls.RELEASE and button == self._tool_button:
+            self._end_tool()
+
+    def on_scroll(self, dx: float, dy: float) -> None:
+        self._imgui.get_io().add_mouse_wheel_event(dx, dy)
+        if not self._gui_wants_mouse():
+            largest = max(self.sim.width, self.sim.height) / 2.0
+            self.brush_radius = controls.scroll_radius(self.brush_radius, dy, largest)
+
+    def on_drop(self, paths: list[str]) -> None:
+        """An image dropped onto the window becomes the fluid, or the obstacles with Shift held
+        (or when the panel says so)."""
+        if not paths:
+            return
+        as_obstacles = self._shift or self.drop_as == "obstacles"
+        try:
+            rgba = load_image(paths[0], (self.sim.width, self.sim.height))
+            if as_obstacles:
+                self.sim.set_obstacles(obstacle_mask(rgba))
+            else:
+                mass, colour = fluid_from_image(rgba, "uniform", self.sim.params.rest_density)
+                mass[self.sim.obstacles] = 0.0
+                self.sim.write(mass=mass, colour=colour, velocity=np.zeros((self.sim.height, self.sim.width, 2)))
+        except ValueError as error:
+            self.panel.error = str(error)
+            return
+        self._say(f"{Path(paths[0]).name} became {'obstacles' if as_obstacles else 'fluid'}")
+
+    # --- commands ------------------------------------------------------------------------
+
+    def command(self, name: str) -> None:
+        """Do what a key or a panel button asks (see :data:`controls.CHAR_COMMANDS`)."""
+        if name == "pause":
+            self.running = not self.running
+        elif name == "step":
+            self.running = False
+            self._single_step = True
+        elif name == "reset":
+            self.reset()
+        elif name == "screenshot":
+            self._screenshot_due = True
+        elif name == "view":
+            self.mode = controls.next_mode(self.mode, RENDER_MODES)
+            self.colormap = self.scale = None
+        elif name == "checkpoints":
+            self.checkpointing = not self.checkpointing
+            self._last_checkpoint_step = self.sim.step_count
+            state = (
+                f"on: every {self.checkpoint_every} steps to {self.checkpoint_folder}/" if self.checkpointing else "off"
+            )
+            self._say(f"checkpoints {state}")
+        elif name == "faster":
+            self.steps_per_frame = controls.faster(self.steps_per_frame)
+        elif name == "slower":
+            self.steps_per_frame = controls.slower(self.steps_per_frame)
+        elif name == "panel":
+            self.panel.visible = not self.panel.visible
+        elif name == "help":
+            self.panel.help_visible = not self.panel.help_visible
+        elif name == "quit":
+            self._quit = True
+        else:
+            raise ValueError(
+                f"command = {name!r} is not allowed: choose one of {sorted(set(controls.CHAR_COMMANDS.values()) | set(controls.KEY_COMMANDS.values()))}"
+            )
+
+    def reset(self, size: tuple[int, int] | None = None) -> None:
+        """Rebuild the scene (at ``size``, default the current grid), keeping the panel's parameters."""
+        size = size or (self.sim.width, self.sim.height)
+        scene = dataclasses.replace(self.scene, params=self.sim.params)
+        try:
+            sim = build(scene, size=size, ctx=self.ctx)
+        except ValueError as error:
+            self.panel.error = str(error)
+            return
+        self.sim.release()
+        self.sim = sim
+        self._end_tool()
+        self.stats = None
+        self._last_checkpoint_step = sim.step_count
+        self._last_diagnostics = -1e9
+
+    def _say(self, text: str) -> None:
+        self.status = text
+        if not self.quiet:
+            print(f"reflow view: {text}")
+
+    # --- the mouse tools -----------------------------------------------------------------
+
+    def _end_tool(self) -> None:
+        if self._tool == "push" and self.sim is not None:
+            self.sim.set_brush(None)
+        self._tool = self._tool_button = self._last_point = None
+        self._drag_velocity = (0.0, 0.0)
+
+    def _apply_tool(self, steps: int) -> None:
+        if self._tool is None or self._cursor is None:
+            return
+        sim = self.sim
+        point = self.grid_point(self._cursor)
+        radius = self.brush_radius
+        if self._tool == "push":
+            elapsed = steps * sim.params.dt
+            velocity = controls.drag_velocity(self._last_point, point, elapsed, sim.params.max_speed)
+            self._drag_velocity = controls.smooth(self._drag_velocity, velocity)
+            strength = min(self.brush_strength, 1.0 / sim.params.dt)
+            sim.set_brush(point, radius, self._drag_velocity, strength)
+        elif self._tool == "paint":
+            for at in controls.stroke_points(self._last_point, point, max(radius / 2.0, 0.5)):
+                if not controls.in_grid(at, (sim.width, sim.height)) and self._last_point is None:
+                    continue
+                try:
+                    self.painted_mass += sim.paint(at, radius, colour=self.paint_colour, density=self.paint_density)
+                except ValueError:
+                    pass  # the disc covers no fluid cell (all obstacle, or off the grid)
+        else:
+            mask = controls.stroke_mask((sim.width, sim.height), self._last_point, point, radius)
+            solid = sim.obstacles
+            new = solid | mask if self._tool == "obstacle" else solid & ~mask
+            if (new != solid).any():
+                sim.set_obstacles(new)
+        self._last_point = point
+
+    # --- the loop ------------------------------------------------------------------------
+
+    def run(self, frames: int | None = None) -> int:
+        """Run until Esc or the window closes, the script ends, or ``frames`` frames have been
+        drawn. Closes the viewer and returns the number of frames drawn."""
+        script = iter(self._script(self)) if self._script is not None else None
+        wait = 0
+        try:
+            while not self._quit and not self.window.should_close():
+                if frames is not None and self.frames >= frames:
+                    break
+                self.window.glfw.poll_events()
+                if script is not None and wait <= 0:
+                    try:
+                        wait = next(script) or 1
+                    except StopIteration:
+                        break
+                self.frame()
+                wait -= 1
+        finally:
+            self.close()
+        return self.frames
+
+    def frame(self) -> None:
+        """One frame: tool, steps, diagnostics, picture, panel, recording, screenshot, swap."""
+        now = time.perf_counter()
+        self._follow_window(now)
+        steps = self.steps_per_frame if self.running else (1 if self._single_step else 0)
+        self._single_step = False
+        self._apply_tool(steps)
+        if steps:
+            self._step(steps, now)
+        if (
+            self.checkpointing
+            and self.sim.step_count // self.checkpoint_every > self._last_checkpoint_step // self.checkpoint_every
+        ):
+            self._save_checkpoint()
+        if now - self._last_diagnostics >= DIAGNOSTICS_EVERY:
+            self.stats = self.sim.diagnostics()
+            self._last_diagnostics = now
+        self.draw()
+        self._draw_gui()
+        if self._writer is not None or self._screenshot_due:
+            frame = self.read_frame()
+            if self._writer is not None:
+                self._record_size = self._record_size or (frame.shape[1], frame.shape[0])
+                self._writer.append(letterbox(frame, self._record_size))
+                self.recorded_frames += 1
+            if self._screenshot_due:
+                self._save_screenshot(frame)
+        self.window.glfw.swap_buffers(self.window.handle)
+        self.frames += 1
+        if now - self._fps_since >= FPS_EVERY:
+            self.fps = (self.frames - self._fps_frames) / (now - self._fps_since)
+            self._fps_since, self._fps_frames = now, self.frames
+
+    def _step(self, steps: int, now: float) -> None:
+        if now - self._last_timing >= TIMING_EVERY:
+            self.pass_ms = self.sim.timed_step()
+            self._last_timing = now
+            steps -= 1
+        if steps:
+            self.sim.step(steps)
+
+    def _follow_window(self, now: float) -> None:
+        """``--grid window``: rebuild at the grid that fills the window once its size has settled."""
+        if self.grid_mode != "window":
+            return
+        wanted = controls.grid_for_area(self._view_area(), self.pixels_per_cell)
+        if wanted == (self.sim.width, self.sim.height):
+            self._pending_size = None
+        elif self._pending_size is None or self._pending_size[0] != wanted:
+            self._pending_size = (wanted, now)
+        elif now - self._pending_size[1] >= REBUILD_DELAY:
+            self._pending_size = None
+            self.reset(wanted)
+
+    # --- drawing -------------------------------------------------------------------------
+
+    def draw(self) -> None:
+        """Draw the simulation into the window's back buffer, straight from its state buffers."""
+        sim, ctx = self.sim, self.ctx
+        program = draw_program(ctx, "view_vertex.glsl", "view_fragment.glsl", sim.shader_defines())
+        try:
+            uniforms = sim.shading_uniforms(self.mode, colormap=self.colormap, scale=self.scale)
+        except ValueError as error:
+            self.panel.error = str(error)
+            self.colormap = self.scale = None
+            uniforms = sim.shading_uniforms(self.mode)
+        viewport = self.viewport()
+        uniforms["viewport"] = (viewport.x, viewport.y, viewport.width, viewport.height)
+        uniforms["background"] = BACKGROUND
+        uniforms["cursor"] = self._cursor_ring()
+        for name, value in uniforms.items():
+            if name in program:
+                program[name].value = value
+        vao = self._vaos.get(id(program))
+        if vao is None:
+            vao = self._vaos[id(program)] = ctx.vertex_array(program, [])
+        width, height = self.window.framebuffer_size
+        ctx.screen.use()
+        ctx.viewport = (0, 0, width, height)
+        ctx.scissor = None
+        ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        sim.bind_state()
+        vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def _cursor_ring(self) -> tuple[float, float, float, float]:
+        if self._cursor is None or (self._tool is None and self._gui_wants_mouse()):
+            return (0.0, 0.0, 1.0, 0.0)
+        x, y = self.grid_point(self._cursor)
+        if not controls.in_grid((x, y), (self.sim.width, self.sim.height)):
+            return (0.0, 0.0, 1.0, 0.0)
+        return (x, y, self.brush_radius, 1.0)
+
+    def _draw_gui(self) -> None:
+        imgui = self._imgui
+        self._gui.process_inputs()
+        imgui.new_frame()
+        self.panel.draw(self.window.content_scale)
+        imgui.render()
+        self._gui.render(imgui.get_draw_data())
+
+    def read_frame(self) -> np.ndarray:
+        """What the window shows now (before the buffers swap): (H, W, 3) uint8, image order."""
+        width, height = self.window.framebuffer_size
+        data = self.ctx.screen.read(viewport=(0, 0, width, height), components=3, alignment=1)
+        # moderngl selects GL_COLOR_ATTACHMENT0 as the read buffer, which the default framebuffer
+        # refuses (GL_INVALID_OPERATION) while reading its back buffer as it should: clear the flag.
+        _ = self.ctx.error
+        frame = np.frombuffer(data, np.uint8).reshape(height, width, 3)[::-1]
+        self.last_frame = np.ascontiguousarray(frame)
+        return self.last_frame
+
+    @property
+    def recording(self) -> bool:
+        return self._writer is not None
+
+    # --- files ---------------------------------------------------------------------------
+
+    def _save_screenshot(self, frame: np.ndarray) -> None:
+        from PIL import Image
+
+        from ..io.atomic import atomic_write
+
+        self._screenshot_due = False
+        stem = self.name
+        path = self.screenshots / f"reflow-{stem}-{self.sim.step_count:08d}.png"
+        counter = 1
+        while path.exists():
+            path = self.screenshots / f"reflow-{stem}-{self.sim.step_count:08d}-{counter}.png"
+            counter += 1
+        try:
+            self.screenshots.mkdir(parents=True, exist_ok=True)
+            with atomic_write(path) as file:
+                Image.fromarray(frame).save(file, format="PNG")
+        except OSError as error:
+            self.panel.error = f"cannot write {path}: {error.strerror or error}"
+            return
+        self.last_screenshot = path
+        self._say(f"wrote {path}")
+
+    def _save_checkpoint(self) -> None:
+        from ..io.checkpoint import CheckpointSeries
+
+        try:
+            path = CheckpointSeries(self.checkpoint_folder, self.checkpoint_every).save(self.sim)
+        except OSError as error:
+            self.panel.error = f"cannot write a checkpoint in {self.checkpoint_folder}: {error.strerror or error}"
+            self.checkpointing = False
+            return
+        self._last_checkpoint_step = self.sim.step_count
+        self._say(f"wrote {path}")
+
+    # --- the end -------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Finish the recording and release the simulation, the panel and the window."""
+        if self._closed:
+            return
+        self._closed = True
+        error = None
+        if self._writer is not None:
+            writer, self._writer = self._writer, None
+            try:
+                writer.__exit__(None, None, None)
+            except (RuntimeError, OSError, ValueError) as exc:  # e.g. no frame written: raised once all is released
+                error = exc
+            else:
+                self._say(f"wrote {self.record_path}: {writer.frames} frames")
+        if getattr(self, "_gui", None) is not None:
+            self._gui.shutdown()
+            self._imgui.destroy_context(self._gui_context)
+            self._gui = None
+        if self.sim is not None:
+            self.sim.release()
+        if self.window is not None:
+            forget(self.window.ctx)
+            self._vaos = {}
+            self.window.close()
+        if error is not None:
+            raise error
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

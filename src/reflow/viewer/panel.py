@@ -1,0 +1,284 @@
+"""The viewer's live panel: Dear ImGui through imgui-bundle.
+
+It is drawn by imgui-bundle's own GLFW backend (``imgui_bundle.python_backends``, which
+renders with PyOpenGL into the same OpenGL context as moderngl and saves and restores the
+state it touches). That backend is kept in step with the bindings by their author; the
+moderngl-window integration, the other choice, still uses the font-atlas calls that
+Dear ImGui 1.92 removed.
+
+The change handlers (:meth:`Panel.apply`, :meth:`Panel.apply_emitter`) are plain methods: a
+widget that changes calls them, and so can a test. An invalid value never raises: the
+simulation keeps its previous value and :attr:`Panel.error` says why.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from ..render.colormap import COLORMAP_NAMES
+from ..sim.params import DENSITY_ESTIMATORS, EQUATIONS_OF_STATE
+from ..sim.simulation import RENDER_MODES
+from .controls import KEY_HELP, MOUSE_HELP
+
+WIDTH = 340  # screen units, times the screen's content scale
+#: The continuous parameters the panel changes: (name, slider minimum, maximum, format). Ctrl+click on
+#: a slider types any value; out-of-range values are refused with the reason.
+PARAM_SLIDERS = (
+    ("dt", 0.05, 2.0, "%.3f"),
+    ("viscosity", 0.0, 0.28, "%.4f"),
+    ("stiffness", 0.0, 2.0, "%.3f"),
+    ("exponent", 1.0, 7.0, "%.2f"),
+    ("rest_density", 0.1, 4.0, "%.3f"),
+    ("diffusion_radius", 0.01, 0.49, "%.3f"),
+)
+GRAVITY_RANGE = 0.05
+DROP_CHOICES = ("fluid", "obstacles")
+
+
+class Panel:
+    """The panel of a viewer (any ``host`` with a ``sim``; the viewer's other settings are read
+    and set on it by :meth:`draw`)."""
+
+    def __init__(self, host):
+        self.host = host
+        self.error: str | None = None  # the last refused change
+        self.visible = True
+        self.help_visible = False
+        self._slots: list = []  # the simulation's emitters in a stable order: an edited one keeps its place
+
+    # --- change handlers -------------------------------------------------------------
+
+    def apply(self, **changes) -> bool:
+        """``sim.set_params(**changes)``; False (and :attr:`error` set) if refused."""
+        try:
+            self.host.sim.set_params(**changes)
+        except (ValueError, TypeError) as error:
+            self.error = str(error)
+            return False
+        self.error = None
+        return True
+
+    def emitters(self) -> list:
+        """The simulation's sources and sinks in the panel's order."""
+        current = self.host.sim.emitters
+        if {id(e) for e in self._slots} != {id(e) for e in current}:
+            self._slots = list(current)
+        return list(self._slots)
+
+    def apply_emitter(self, index: int, **changes) -> bool:
+        """Replace emitter ``index`` (of :meth:`emitters`) by one with ``changes`` (any of
+        ``velocity``, ``colour``, ``rate``, ``density``); what the old one added stays counted."""
+        sim = self.host.sim
+        old = self.emitters()[index]
+        spec = {**dataclasses.asdict(old), **changes}
+        try:
+            if old.kind == "source":
+                new = sim.add_source(
+                    spec["position"],
+                    spec["radius"],
+                    size=spec["size"],
+                    velocity=spec["velocity"],
+                    colour=spec["colour"],
+                    rate=spec["rate"],
+                    density=spec["density"],
+                )
+            else:
+                new = sim.add_sink(spec["position"], spec["radius"], size=spec["size"], rate=spec["rate"])
+        except (ValueError, TypeError) as error:
+            self.error = str(error)
+            return False
+        sim.remove_emitter(old)
+        self._slots[index] = new
+        self.error = None
+        return True
+
+    # --- drawing ---------------------------------------------------------------------
+
+    def draw(self, scale: float = 1.0) -> None:
+        """Lay out this frame's widgets (between ``imgui.new_frame()`` and ``imgui.render()``)."""
+        from imgui_bundle import imgui
+
+        if self.help_visible:
+            self._draw_help(imgui)
+        if not self.visible:
+            return
+        io = imgui.get_io()
+        width = WIDTH * scale
+        imgui.set_next_window_pos((io.display_size.x - width, 0.0))
+        imgui.set_next_window_size((width, io.display_size.y))
+        flags = (
+            imgui.WindowFlags_.no_move
+            | imgui.WindowFlags_.no_resize
+            | imgui.WindowFlags_.no_collapse
+            | imgui.WindowFlags_.no_saved_settings
+        )
+        imgui.begin("reflow", None, flags)
+        imgui.push_item_width(-150.0 * scale)
+        self._draw_run(imgui)
+        self._draw_stats(imgui)
+        if imgui.collapsing_header("Parameters", imgui.TreeNodeFlags_.default_open):
+            self._draw_params(imgui)
+        if imgui.collapsing_header("Sources and sinks", imgui.TreeNodeFlags_.default_open):
+            self._draw_emitters(imgui)
+        if imgui.collapsing_header("Brush and paint", imgui.TreeNodeFlags_.default_open):
+            self._draw_brush(imgui)
+        if imgui.collapsing_header("View"):
+            self._draw_view(imgui)
+        if imgui.collapsing_header("Keys and mouse"):
+            self._draw_key_list(imgui)
+        imgui.pop_item_width()
+        imgui.end()
+
+    def _draw_run(self, imgui) -> None:
+        host = self.host
+        if imgui.button("Resume" if not host.running else "Pause"):
+            host.command("pause")
+        imgui.same_line()
+        if imgui.button("Step"):
+            host.command("step")
+        imgui.same_line()
+        if imgui.button("Reset"):
+            host.command("reset")
+        imgui.same_line()
+        if imgui.button("Screenshot"):
+            host.command("screenshot")
+        changed, steps = imgui.slider_int("steps / frame", host.steps_per_frame, 1, 128)
+        if changed:
+            host.steps_per_frame = max(1, int(steps))
+        changed, _ = imgui.checkbox(f"checkpoints every {host.checkpoint_every} steps", host.checkpointing)
+        if changed:
+            host.command("checkpoints")
+        if host.recording:
+            imgui.text_colored((1.0, 0.35, 0.3, 1.0), f"recording {host.record_path} ({host.recorded_frames} frames)")
+        if self.error:
+            imgui.text_colored((1.0, 0.45, 0.35, 1.0), "refused:")
+            imgui.text_wrapped(self.error)
+        elif host.status:
+            imgui.text_wrapped(host.status)
+
+    def _draw_stats(self, imgui) -> None:
+        host, sim = self.host, self.host.sim
+        imgui.separator()
+        imgui.text(f"{sim.width} x {sim.height} cells, step {sim.step_count}, t = {sim.time:.1f}")
+        imgui.text(f"{host.fps:6.1f} frames/s, {host.fps * (host.steps_per_frame if host.running else 0):7.0f} steps/s")
+        if host.pass_ms:
+            total = sum(host.pass_ms.values())
+            parts = ", ".join(f"{name} {ms:.2f}" for name, ms in host.pass_ms.items())
+            imgui.text_wrapped(f"GPU ms a step: {total:.2f} ({parts})")
+        d = host.stats
+        if d:
+            imgui.text(f"mass {d['mass']:.6g}, filled {100.0 * d['filled_fraction']:.1f} percent")
+            imgui.text(f"injected {d['injected']:.6g}, removed {d['removed']:.6g}")
+            imgui.text(f"max speed {d['max_speed']:.3g}, kinetic energy {d['kinetic_energy']:.4g}")
+        imgui.separator()
+
+    def _draw_params(self, imgui) -> None:
+        p = self.host.sim.params
+        for name, low, high, fmt in PARAM_SLIDERS:
+            changed, value = imgui.slider_float(name, float(getattr(p, name)), low, high, fmt)
+            if changed:
+                self.apply(**{name: float(value)})
+        changed, gravity = imgui.slider_float2("gravity", list(p.gravity), -GRAVITY_RANGE, GRAVITY_RANGE, "%.4f")
+        if changed:
+            self.apply(gravity=(float(gravity[0]), float(gravity[1])))
+        changed, index = imgui.combo(
+            "equation of state", EQUATIONS_OF_STATE.index(p.equation_of_state), list(EQUATIONS_OF_STATE)
+        )
+        if changed:
+            self.apply(equation_of_state=EQUATIONS_OF_STATE[index])
+        changed, index = imgui.combo("density", DENSITY_ESTIMATORS.index(p.density_estimator), list(DENSITY_ESTIMATORS))
+        if changed:
+            self.apply(density_estimator=DENSITY_ESTIMATORS[index])
+        changed, radius = imgui.slider_int("stencil radius", p.stencil_radius, 1, 2)
+        if changed:
+            self.apply(stencil_radius=int(radius))
+        imgui.text_disabled(f"max speed {p.max_speed:.3g} (follows dt and the diffusion radius)")
+
+    def _draw_emitters(self, imgui) -> None:
+        emitters = self.emitters()
+        if not emitters:
+            imgui.text_disabled("none in this scene (Shift + left drag paints fluid)")
+        for index, e in enumerate(emitters):
+            imgui.push_id(index)
+            x, y = e.position
+            imgui.text(f"{e.kind} {index + 1} at ({x:.0f}, {y:.0f})")
+            if e.kind == "source":
+                changed, colour = imgui.color_edit3("colour", list(e.colour))
+                if changed:
+                    self.apply_emitter(index, colour=tuple(float(c) for c in colour))
+                changed, velocity = imgui.slider_float2("velocity", list(e.velocity), -1.0, 1.0, "%.3f")
+                if changed:
+                    self.apply_emitter(index, velocity=(float(velocity[0]), float(velocity[1])))
+                if e.rate is not None:
+                    changed, rate = imgui.slider_float("rate (mass/step)", e.rate, 0.01, 20.0, "%.3f")
+                    if changed:
+                        self.apply_emitter(index, rate=float(rate))
+                else:
+                    changed, density = imgui.slider_float("fill density", e.density, 0.01, 4.0, "%.3f")
+                    if changed:
+                        self.apply_emitter(index, density=float(density))
+            else:
+                if e.rate is not None:
+                    changed, rate = imgui.slider_float("rate (mass/step)", e.rate, 0.01, 20.0, "%.3f")
+                    if changed:
+                        self.apply_emitter(index, rate=float(rate))
+                else:
+                    imgui.text_disabled("drains everything it covers")
+            imgui.pop_id()
+
+    def _draw_brush(self, imgui) -> None:
+        host = self.host
+        largest = max(host.sim.width, host.sim.height) / 2.0
+        changed, radius = imgui.slider_float("brush radius", host.brush_radius, 1.0, largest, "%.1f cells")
+        if changed:
+            host.brush_radius = min(max(float(radius), 1.0), largest)
+        changed, strength = imgui.slider_float("push strength", host.brush_strength, 0.01, 1.0, "%.2f")
+        if changed:
+            host.brush_strength = min(max(float(strength), 0.0), 1.0 / host.sim.params.dt)
+        changed, colour = imgui.color_edit3("paint colour", list(host.paint_colour))
+        if changed:
+            host.paint_colour = tuple(min(max(float(c), 0.0), 1.0) for c in colour)
+        changed, density = imgui.slider_float("paint density", host.paint_density, 0.05, 4.0, "%.2f")
+        if changed and density > 0:
+            host.paint_density = float(density)
+        imgui.text("dropped images become")
+        for index, name in enumerate(DROP_CHOICES):
+            imgui.same_line()
+            if imgui.radio_button(name, host.drop_as == name):
+                host.drop_as = name
+
+    def _draw_view(self, imgui) -> None:
+        host = self.host
+        changed, index = imgui.combo("mode (V)", RENDER_MODES.index(host.mode), list(RENDER_MODES))
+        if changed:
+            host.mode = RENDER_MODES[index]
+        if host.mode == "colour":
+            return
+        current = host.colormap or "(default)"
+        names = ["(default)", *COLORMAP_NAMES]
+        changed, index = imgui.combo("colour map", names.index(current), names)
+        if changed:
+            host.colormap = None if index == 0 else names[index]
+        auto = host.scale is None
+        changed, auto = imgui.checkbox("automatic scale", auto)
+        if changed:
+            host.scale = None if auto else host.sim.default_render_scale(host.mode)
+        if host.scale is not None:
+            top = 4.0 * host.sim.default_render_scale(host.mode)
+            changed, value = imgui.slider_float("scale", host.scale, top / 400.0, top, "%.4g")
+            if changed and value > 0:
+                host.scale = float(value)
+
+    def _draw_key_list(self, imgui) -> None:
+        for keys, what in (*KEY_HELP, *MOUSE_HELP):
+            imgui.text(f"{keys:>18}  {what}")
+
+    def _draw_help(self, imgui) -> None:
+        io = imgui.get_io()
+        imgui.set_next_window_pos((io.display_size.x * 0.5, io.display_size.y * 0.5), 0, (0.5, 0.5))
+        flags = imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_saved_settings
+        _, keep = imgui.begin("Keys and mouse (H)", True, flags)
+        self._draw_key_list(imgui)
+        imgui.end()
+        if keep is False:
+            self.help_visible = False

@@ -1,0 +1,32 @@
+"""reflow view on the command line: its help, and its message where there is no display."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+
+def reflow(*argv, env=None):
+    return subprocess.run(
+        [sys.executable, "-m", "reflow", *argv], check=False, capture_output=True, text=True, env=env, timeout=120
+    )
+
+
+def test_view_has_help():
+    result = reflow("view", "--help")
+    assert result.returncode == 0 and "usage: reflow view" in result.stdout
+    for option in ("--grid", "--record", "--obstacles", "--steps-per-frame", "--vsync"):
+        assert option in result.stdout
+
+
+@pytest.mark.parametrize("display", [":12345", None], ids=["display-nowhere", "no-display"])
+def test_without_a_display_view_points_to_the_headless_commands(display):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    if display is not None:
+        env["DISPLAY"] = display
+    result = reflow("view", "dam-break", env=env)
+    assert result.returncode == 2
+    assert "reflow view: error:" in result.stderr and "display" in result.stderr
+    assert "reflow run" in result.stderr and "reflow demo" in result.stderr
+    assert "Traceback" not in result.stderr

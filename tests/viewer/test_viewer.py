@@ -1,0 +1,333 @@
+"""The viewer in a real window (Xvfb when there is no display), driven by scripted input
+through the same handlers that GLFW's callbacks call."""
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from PIL import Image
+
+from reflow.sim.simulation import RENDER_MODES
+from reflow.viewer import controls
+from reflow.viewer.app import Viewer
+from reflow.viewer.controls import KEY_LEFT_SHIFT, KEY_TAB, MOD_SHIFT, MOUSE_LEFT, MOUSE_RIGHT, PRESS, RELEASE
+from reflow.viewer.panel import WIDTH as PANEL_WIDTH
+
+GRID = (96, 64)
+WINDOW = (PANEL_WIDTH + 4 * GRID[0], 4 * GRID[1])  # the panel beside the grid at 4 pixels a cell
+
+pytestmark = pytest.mark.usefixtures("display")
+
+
+def open_viewer(source, tmp_path, script, **kwargs):
+    options = {"window_size": WINDOW, "screenshots": tmp_path, "quiet": True, "steps_per_frame": 2}
+    return Viewer(source, script=script, **{**options, **kwargs})
+
+
+def move(viewer, point):
+    viewer.on_cursor_pos(*viewer.window_point(point))
+
+
+def typed(viewer, text):
+    for char in text:
+        viewer.on_char(ord(char))
+
+
+def drag(viewer, start, end, frames, button=MOUSE_LEFT, mods=0):
+    """Press at ``start``, move to ``end`` over ``frames`` frames, release."""
+    move(viewer, start)
+    viewer.on_mouse_button(button, PRESS, mods)
+    yield
+    for k in range(1, frames + 1):
+        t = k / frames
+        move(viewer, (start[0] + t * (end[0] - start[0]), start[1] + t * (end[1] - start[1])))
+        yield
+    viewer.on_mouse_button(button, RELEASE, mods)
+
+
+def centre_of_mass(sim):
+    state = sim.read()
+    mass = state["mass"].astype(np.float64)
+    return (state["position"] * mass[..., None]).sum(axis=(0, 1)) / mass.sum()
+
+
+def grid_picture(viewer, frame):
+    """The window's frame sampled at every cell's centre: (H, W, 3), row 0 at the bottom."""
+    vp = viewer.viewport()
+    width, height = viewer.sim.width, viewer.sim.height
+    xs = np.floor(vp.x + (np.arange(width) + 0.5) * vp.width / width).astype(int)
+    ys = np.floor(vp.y + (np.arange(height) + 0.5) * vp.height / height).astype(int)
+    rows = frame.shape[0] - 1 - ys  # the frame is in image order
+    return frame[rows[:, None], xs[None, :]]
+
+
+def test_the_window_shows_the_fluid_and_the_panel(still_scene, tmp_path):
+    def script(v):
+        yield 3
+        typed(v, "s")
+        yield
+
+    viewer = open_viewer(still_scene, tmp_path, script)
+    viewer.run()
+    assert viewer.last_screenshot is not None and viewer.last_screenshot.parent == tmp_path
+    frame = np.asarray(Image.open(viewer.last_screenshot))
+    assert frame.shape == (WINDOW[1], WINDOW[0], 3)
+    grid_part, panel_part = frame[:, : 4 * GRID[0]], frame[:, 4 * GRID[0] :]
+    fluid = (grid_part[..., 2] > 150) & (grid_part[..., 0] < 100)  # the scene's blue
+    assert 0.1 < fluid.mean() < 0.3  # 40 x 28 of 96 x 64 cells
+    assert len(np.unique(panel_part.reshape(-1, 3), axis=0)) > 20  # text and widgets
+    assert viewer.frames == 4
+
+
+def test_a_left_drag_pushes_the_fluid_along_it(still_scene, tmp_path):
+    result = {}
+
+    def script(v):
+        yield
+        result["before"] = centre_of_mass(v.sim)
+        yield from drag(v, (34.0, 32.0), (62.0, 32.0), 14)
+        result["momentum"] = v.sim.momentum()
+        result["after"] = centre_of_mass(v.sim)
+
+    open_viewer(still_scene, tmp_path, script).run()
+    shift = result["after"] - result["before"]
+    assert shift[0] > 0.3 and abs(shift[1]) < 0.2 * shift[0]
+    assert result["momentum"][0] > 0.0
+
+
+def test_pause_stops_the_steps_and_dot_steps_once(still_scene, tmp_path):
+    counts = []
+
+    def script(v):
+        yield 2
+        typed(v, " ")
+        counts.append(v.sim.step_count)
+        yield 5
+        counts.append(v.sim.step_count)
+        typed(v, ".")
+        yield
+        counts.append(v.sim.step_count)
+        yield 3
+        counts.append(v.sim.step_count)
+        typed(v, " ")
+        yield 3
+        counts.append(v.sim.step_count)
+
+    viewer = open_viewer(still_scene, tmp_path, script)
+    viewer.run()
+    paused, still_paused, stepped, after, resumed = counts
+    assert paused == 4 and still_paused == paused and stepped == paused + 1 and after == stepped
+    assert resumed == stepped + 3 * viewer.steps_per_frame
+
+
+def test_painting_adds_exactly_the_reported_mass(still_scene, tmp_path):
+    result = {}
+
+    def script(v):
+        yield
+        typed(v, " ")  # paused: only the paint changes the mass
+        v.paint_colour = (1.0, 0.2, 0.1)
+        yield
+        result["before"] = v.sim.diagnostics()
+        yield from drag(v, (8.0, 54.0), (88.0, 54.0), 10, mods=MOD_SHIFT)  # above the block: empty cells
+        yield
+        result["after"] = v.sim.diagnostics()
+        result["painted"] = v.painted_mass
+        result["state"] = v.sim.read()
+
+    open_viewer(still_scene, tmp_path, script).run()
+    before, after, painted = result["before"], result["after"], result["painted"]
+    assert painted > 50.0  # a stripe 80 cells long and a brush 12 cells wide, filled to the rest density
+    assert after["mass"] == pytest.approx(before["mass"] + painted, rel=1e-6)
+    assert after["injected"] - before["injected"] == pytest.approx(painted, rel=1e-9)
+    red = result["state"]["colour"][54, 10:86]
+    assert np.allclose(red, (1.0, 0.2, 0.1), atol=1e-5)
+
+
+def test_a_panel_change_reaches_the_simulation_and_a_bad_one_is_shown(tmp_path):
+    result = {}
+
+    def script(v):
+        yield
+        assert v.panel.apply(viscosity=0.05, gravity=(0.0, -0.01))
+        result["params"] = v.sim.params
+        assert not v.panel.apply(viscosity=5.0)  # beyond the explicit limit nu dt <= h^2 / 8
+        result["error"] = v.panel.error
+        result["kept"] = v.sim.params.viscosity
+        source = v.panel.emitters()[0]
+        assert v.panel.apply_emitter(0, colour=(1.0, 0.0, 0.0))
+        result["replaced"] = (source, v.panel.emitters()[0])
+        assert not v.panel.apply_emitter(0, colour=(2.0, 0.0, 0.0))
+        result["colour_error"] = v.panel.error
+        yield 3  # and it keeps running
+
+    viewer = open_viewer("two-sources", tmp_path, script, size=GRID)
+    viewer.run()
+    assert result["params"].viscosity == 0.05 and result["params"].gravity == (0.0, -0.01)
+    assert "viscosity" in result["error"] and result["kept"] == 0.05
+    old, new = result["replaced"]
+    assert new.colour == (1.0, 0.0, 0.0) and new.position == old.position and new.velocity == old.velocity
+    assert "colour" in result["colour_error"]
+    assert viewer.frames == 4
+
+
+def test_the_window_shows_what_sim_render_draws_in_every_mode(tmp_path):
+    pictures = []
+
+    def script(v):
+        yield 20  # let the dam break: velocities, vorticity and pressure everywhere
+        typed(v, " ")
+        v.on_key(KEY_TAB, 0, PRESS, 0)  # hide the panel: the grid fills the window
+        v.on_key(KEY_TAB, 0, RELEASE, 0)
+        for index, mode in enumerate(RENDER_MODES):
+            if index:
+                typed(v, "v")
+            typed(v, "s")
+            yield
+            assert v.mode == mode
+            pictures.append((mode, grid_picture(v, v.last_frame), v.sim.render(mode)))
+
+    open_viewer("dam-break", tmp_path, script, size=GRID).run()
+    assert [mode for mode, _, _ in pictures] == list(RENDER_MODES)
+    for mode, window, rendered in pictures:
+        difference = np.abs(window.astype(int) - rendered.astype(int))
+        assert difference.max() <= 2, mode
+        assert rendered.std() > 5, mode  # the picture has something in it
+
+
+def test_recording_writes_every_frame_the_window_shows(still_scene, tmp_path):
+    out = tmp_path / "session.mp4"
+    viewer = Viewer(still_scene, window_size=(300, 200), record=out, quiet=True, panel=False)
+    assert viewer.run(frames=6) == 6
+    frames = iio.imread(out, index=None)
+    assert frames.shape == (6, 200, 300, 3)
+    assert frames[-1].max() > 100
+
+
+def test_obstacles_are_drawn_and_erased_with_the_right_button(still_scene, tmp_path):
+    result = {}
+
+    def script(v):
+        yield
+        v.brush_radius = 2.0
+        yield from drag(v, (10.0, 10.0), (10.0, 50.0), 6, button=MOUSE_RIGHT)
+        result["drawn"] = v.sim.obstacles
+        yield from drag(v, (10.0, 30.0), (10.0, 30.0), 1, button=MOUSE_RIGHT, mods=MOD_SHIFT)
+        result["erased"] = v.sim.obstacles
+
+    open_viewer(still_scene, tmp_path, script).run()
+    drawn, erased = result["drawn"], result["erased"]
+    assert drawn[10:50, 9:11].all() and drawn.sum() < 5 * 44
+    assert not erased[29:31, 9:11].any() and erased[12:26, 9:11].all()
+
+
+def test_scroll_sizes_the_brush_and_keys_change_the_steps(still_scene, tmp_path):
+    result = {}
+
+    def script(v):
+        move(v, (48.0, 32.0))
+        radius = v.brush_radius
+        v.on_scroll(0.0, 2.0)
+        result["radius"] = (radius, v.brush_radius)
+        typed(v, "++-")
+        result["steps"] = v.steps_per_frame
+        yield
+
+    open_viewer(still_scene, tmp_path, script).run()
+    before, after = result["radius"]
+    assert after == pytest.approx(before * controls.SCROLL_FACTOR**2)
+    assert result["steps"] == controls.faster(2)
+
+
+def test_a_dropped_image_becomes_fluid_or_with_shift_obstacles(still_scene, tmp_path):
+    picture = np.zeros((64, 96, 4), np.uint8)
+    picture[..., 3] = 255
+    picture[:, :48] = (255, 220, 120, 255)  # left half light yellow, right half black
+    path = tmp_path / "drop.png"
+    Image.fromarray(picture).save(path)
+    result = {}
+
+    def script(v):
+        yield
+        v.on_drop([str(path)])
+        result["fluid"] = v.sim.read()
+        v.on_key(KEY_LEFT_SHIFT, 0, PRESS, 0)
+        v.on_drop([str(path)])
+        v.on_key(KEY_LEFT_SHIFT, 0, RELEASE, MOD_SHIFT)
+        result["solid"] = v.sim.obstacles
+        v.on_drop([str(tmp_path / "missing.png")])
+        result["error"] = v.panel.error
+        yield
+
+    open_viewer(still_scene, tmp_path, script).run()
+    fluid = result["fluid"]
+    assert np.allclose(fluid["mass"], 1.0) and np.allclose(
+        fluid["colour"][:, :40], (1.0, 220 / 255, 120 / 255), atol=1e-5
+    )
+    solid = result["solid"]
+    assert solid[:, 50:].all() and not solid[:, :46].any()  # the dark half
+    assert "missing.png" in result["error"]
+
+
+def test_reset_rebuilds_the_scene_and_keeps_the_panel_parameters(still_scene, tmp_path):
+    result = {}
+
+    def script(v):
+        yield 3
+        v.panel.apply(stiffness=0.5)
+        typed(v, "r")
+        result["after"] = (v.sim.step_count, v.sim.params.stiffness, v.sim.total_mass())
+        yield
+
+    open_viewer(still_scene, tmp_path, script).run()
+    steps, stiffness, mass = result["after"]
+    assert steps == 0 and stiffness == 0.5 and mass == pytest.approx(40 * 28)
+
+
+def test_checkpoints_are_saved_while_switched_on(still_scene, tmp_path):
+    folder = tmp_path / "checkpoints"
+
+    def script(v):
+        typed(v, "c")
+        yield 6  # 12 steps, a checkpoint every 4
+        typed(v, "c")
+        yield 4
+
+    open_viewer(still_scene, tmp_path, script, checkpoints=folder, checkpoint_every=4).run()
+    assert sorted(p.name for p in folder.glob("*.npz")) == [
+        "checkpoint_0000000004.npz",
+        "checkpoint_0000000008.npz",
+        "checkpoint_0000000012.npz",
+    ]
+
+
+def test_the_grid_follows_the_window_when_asked(still_scene, tmp_path, monkeypatch):
+    monkeypatch.setattr("reflow.viewer.app.REBUILD_DELAY", 0.0)
+    sizes = []
+
+    def script(v):
+        sizes.append((v.sim.width, v.sim.height))
+        v.window.glfw.set_window_size(v.window.handle, 200, 120)
+        for _ in range(20):
+            yield
+            if (v.sim.width, v.sim.height) != sizes[0]:
+                break
+        sizes.append((v.sim.width, v.sim.height))
+
+    open_viewer(
+        still_scene, tmp_path, script, grid="window", pixels_per_cell=4, window_size=(320, 160), panel=False
+    ).run()
+    assert sizes == [(80, 40), (50, 30)]
+
+
+def test_headless_simulations_work_before_and_after_a_viewer(still_scene, tmp_path):
+    """reflow's headless EGL context is set aside while the window's context is current."""
+    import reflow
+
+    before = reflow.Simulation(16, 16)
+    before.write(mass=np.ones((16, 16)))
+    open_viewer(still_scene, tmp_path, None).run(frames=2)
+    after = reflow.Simulation(16, 16)
+    after.write(mass=np.ones((16, 16)))
+    before.step(3)
+    after.step(3)
+    assert before.total_mass() == pytest.approx(256.0) and after.total_mass() == pytest.approx(256.0)
