@@ -179,7 +179,7 @@ class Viewer:
             )
             if window_size is None:  # size the window to the grid and the screen
                 screen = self._screen_size() or DEFAULT_SCREEN
-                scale = self.window.content_scale
+                scale = self.window.ui_scale
                 first = controls.window_size_for(grid_size, screen, int(PANEL_WIDTH * scale) if panel else 0)
                 self.window.glfw.set_window_size(self.window.handle, *first)
                 if visible:
@@ -237,7 +237,7 @@ class Viewer:
         self._gui_context = imgui.create_context()
         io = imgui.get_io()
         io.set_ini_filename(None)  # no imgui.ini in the working folder
-        scale = self.window.content_scale
+        scale = self.window.ui_scale
         if scale != 1.0:
             imgui.get_style().scale_all_sizes(scale)
             imgui.get_style().font_scale_dpi = scale
@@ -261,7 +261,7 @@ class Viewer:
         if not self.panel.visible:
             return 0.0
         window_w, fb_w = self.window.size[0], self.window.framebuffer_size[0]
-        return PANEL_WIDTH * self.window.content_scale * fb_w / max(window_w, 1)
+        return PANEL_WIDTH * self.window.ui_scale * fb_w / max(window_w, 1)
 
     def _view_area(self) -> Rect:
         return controls.view_area(self.window.framebuffer_size, self._panel_pixels())
@@ -292,7 +292,7 @@ class Viewer:
     def on_key(self, key: int, scancode: int, action: int, mods: int) -> None:
         self._gui.keyboard_callback(self.window.handle, key, scancode, action, mods)
         self._shift = controls.shift_held(self._shift, key, action)
-        if self._imgui.get_io().want_capture_keyboard and key != controls.KEY_ESCAPE:
+        if self._imgui.get_io().want_capture_keyboard:  # typing in a field (Esc cancels the edit)
             return
         command = controls.command_for_key(key, action)
         if command:
@@ -428,8 +428,6 @@ class Viewer:
             sim.set_brush(point, radius, self._drag_velocity, strength)
         elif self._tool == "paint":
             for at in controls.stroke_points(self._last_point, point, max(radius / 2.0, 0.5)):
-                if not controls.in_grid(at, (sim.width, sim.height)) and self._last_point is None:
-                    continue
                 try:
                     self.painted_mass += sim.paint(at, radius, colour=self.paint_colour, density=self.paint_density)
                 except ValueError:
@@ -561,7 +559,7 @@ class Viewer:
         imgui = self._imgui
         self._gui.process_inputs()
         imgui.new_frame()
-        self.panel.draw(self.window.content_scale)
+        self.panel.draw(self.window.ui_scale)
         imgui.render()
         self._gui.render(imgui.get_draw_data())
 

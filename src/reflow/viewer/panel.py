@@ -192,7 +192,9 @@ class Panel:
         changed, radius = imgui.slider_int("stencil radius", p.stencil_radius, 1, 2)
         if changed:
             self.apply(stencil_radius=int(radius))
-        imgui.text_disabled(f"max speed {p.max_speed:.3g} (follows dt and the diffusion radius)")
+        imgui.push_style_color(imgui.Col_.text, imgui.get_style_color_vec4(imgui.Col_.text_disabled))
+        imgui.text_wrapped(f"max speed {p.max_speed:.3g} (follows dt and the diffusion radius)")
+        imgui.pop_style_color()
 
     def _draw_emitters(self, imgui) -> None:
         emitters = self.emitters()
@@ -252,6 +254,7 @@ class Panel:
         changed, index = imgui.combo("mode (V)", RENDER_MODES.index(host.mode), list(RENDER_MODES))
         if changed:
             host.mode = RENDER_MODES[index]
+            host.colormap = host.scale = None
         if host.mode == "colour":
             return
         current = host.colormap or "(default)"

@@ -66,6 +66,14 @@ class Window:
         """The screen's scale for text and widgets (1 on an ordinary screen, 2 on a HiDPI one)."""
         return float(max(self.glfw.get_window_content_scale(self.handle)))
 
+    @property
+    def ui_scale(self) -> float:
+        """How much larger the panel's text and widgets are drawn, in screen units: the content
+        scale where screen units are pixels (X11, Windows), 1 where the system already scales
+        screen units (macOS, Wayland), whose framebuffer then has more pixels than the window."""
+        window_width, framebuffer_width = self.size[0], self.framebuffer_size[0]
+        return max(self.content_scale * window_width / max(framebuffer_width, 1), 1.0)
+
     def should_close(self) -> bool:
         return bool(self.glfw.window_should_close(self.handle))
 
