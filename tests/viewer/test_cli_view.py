@@ -30,3 +30,18 @@ def test_without_a_display_view_points_to_the_headless_commands(display):
     assert "reflow view: error:" in result.stderr and "display" in result.stderr
     assert "reflow run" in result.stderr and "reflow demo" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_the_headless_commands_need_none_of_the_viewers_dependencies(tmp_path):
+    blocked = "import sys\nfor name in ('glfw', 'imgui_bundle', 'OpenGL'):\n    sys.modules[name] = None\n"
+    code = blocked + (
+        "from reflow.cli import main\n"
+        "assert main(['scenes']) == 0\n"
+        "assert main(['run', 'dam-break', '--size', '32x16', '--steps', '2', '--quiet']) == 0\n"
+        "sys.exit(main(['view', 'dam-break']))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
+    assert result.returncode == 2, result.stderr
+    assert "pip install 'reflow[viewer]'" in result.stderr

@@ -111,8 +111,9 @@ def test_window_to_grid_with_a_different_scale_per_axis():
 def test_grid_and_window_sizes():
     assert controls.grid_for_area(Rect(0, 0, 320, 161), 4) == (80, 40)
     assert controls.window_size_for((96, 64), (1280, 800), 0) == (96 * 10, 64 * 10)  # 85 percent of the screen
-    width, height = controls.window_size_for((256, 192), (1280, 800), 340)
+    width, height = controls.window_size_for((256, 192), (1280, 800), 340, 560)
     assert (width - 340, height) == (256 * 2, 560)  # tall enough for the panel, the grid letterboxed
+    assert controls.window_size_for((256, 192), (1280, 800), 340, 2000) == (340 + 512, 680)  # as the screen allows
     assert controls.window_size_for((4096, 4096), (1280, 800), 0) == (680, 680)  # shrunk to fit
 
 

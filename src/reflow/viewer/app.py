@@ -25,6 +25,7 @@ from ..scene import Scene, build, resolve
 from ..sim.simulation import RENDER_MODES, Simulation
 from . import controls
 from .controls import Rect
+from .panel import HEIGHT as PANEL_HEIGHT
 from .panel import WIDTH as PANEL_WIDTH
 from .panel import Panel
 from .window import Window, open_window
@@ -180,7 +181,12 @@ class Viewer:
             if window_size is None:  # size the window to the grid and the screen
                 screen = self._screen_size() or DEFAULT_SCREEN
                 scale = self.window.ui_scale
-                first = controls.window_size_for(grid_size, screen, int(PANEL_WIDTH * scale) if panel else 0)
+                first = controls.window_size_for(
+                    grid_size,
+                    screen,
+                    int(PANEL_WIDTH * scale) if panel else 0,
+                    int(PANEL_HEIGHT * scale) if panel else 0,
+                )
                 self.window.glfw.set_window_size(self.window.handle, *first)
                 if visible:
                     self.window.glfw.show_window(self.window.handle)

@@ -68,7 +68,6 @@ MOUSE_HELP = (
 STEP_LADDER = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128)
 MIN_BRUSH_RADIUS = 1.0
 SCROLL_FACTOR = 1.15  # brush radius change per scroll notch
-PANEL_LEAST_HEIGHT = 560  # screen units: a first window is at least this tall when the panel shows
 
 
 def command_for_char(codepoint: int) -> str | None:
@@ -208,17 +207,20 @@ def grid_for_area(area: Rect, pixels_per_cell: float) -> tuple[int, int]:
 
 
 def window_size_for(
-    grid_size: tuple[int, int], screen_size: tuple[int, int], panel_width: int, fill: float = 0.85
+    grid_size: tuple[int, int],
+    screen_size: tuple[int, int],
+    panel_width: int = 0,
+    panel_height: int = 0,
+    fill: float = 0.85,
 ) -> tuple[int, int]:
     """A first window size: the grid at the largest whole number of pixels a cell (or shrunk, for a
-    grid larger than the screen) that fits ``fill`` of the screen beside the panel; with a panel,
-    tall enough for it (the grid is letterboxed)."""
+    grid larger than the screen) that fits ``fill`` of the screen beside a panel ``panel_width``
+    wide, and at least ``panel_height`` tall where the screen allows (the grid is letterboxed)."""
     gw, gh = grid_size
     room_w, room_h = screen_size[0] * fill - panel_width, screen_size[1] * fill
     scale = min(room_w / gw, room_h / gh)
     scale = math.floor(scale) if scale >= 1 else scale
-    least_height = min(PANEL_LEAST_HEIGHT, int(room_h)) if panel_width else 64
-    return max(int(gw * scale), 64) + panel_width, max(int(gh * scale), least_height)
+    return max(int(gw * scale), 64) + panel_width, max(int(gh * scale), min(panel_height, int(room_h)), 64)
 
 
 # --- what a drag does ---------------------------------------------------------------

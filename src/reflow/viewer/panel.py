@@ -20,7 +20,8 @@ from ..sim.params import DENSITY_ESTIMATORS, EQUATIONS_OF_STATE
 from ..sim.simulation import RENDER_MODES
 from .controls import KEY_HELP, MOUSE_HELP
 
-WIDTH = 340  # screen units, times the screen's content scale
+WIDTH = 340  # screen units, times the window's ui_scale
+HEIGHT = 560  # a first window is at least this tall when the panel shows
 #: The continuous parameters the panel changes: (name, slider minimum, maximum, format). Ctrl+click on
 #: a slider types any value; out-of-range values are refused with the reason.
 PARAM_SLIDERS = (
