@@ -201,6 +201,7 @@ def test_recording_writes_every_frame_the_window_shows(still_scene, tmp_path):
     frames = iio.imread(out, index=None)
     assert frames.shape == (6, 200, 300, 3)
     assert frames[-1].max() > 100
+    assert np.abs(frames[-1].astype(int) - viewer.last_frame.astype(int)).mean() < 3  # H.264 is lossy
 
 
 def test_obstacles_are_drawn_and_erased_with_the_right_button(still_scene, tmp_path):
@@ -331,3 +332,12 @@ def test_headless_simulations_work_before_and_after_a_viewer(still_scene, tmp_pa
     before.step(3)
     after.step(3)
     assert before.total_mass() == pytest.approx(256.0) and after.total_mass() == pytest.approx(256.0)
+
+
+def test_bad_arguments_are_refused_before_a_window_opens(still_scene, tmp_path):
+    with pytest.raises(ValueError, match=r"\.mp4 or \.gif"):
+        Viewer(still_scene, record=tmp_path / "out.avi")
+    with pytest.raises(ValueError, match="grid"):
+        Viewer(still_scene, grid="elastic")
+    with pytest.raises(ValueError, match="steps_per_frame"):
+        Viewer(still_scene, steps_per_frame=0)

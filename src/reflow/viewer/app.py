@@ -131,6 +131,10 @@ class Viewer:
         self.quiet = quiet
         self._script = script
         self.record_path = None if record is None else Path(record)
+        if record is not None:
+            from ..io.video import FrameWriter
+
+            recorder = FrameWriter(record, fps=record_fps)  # checks the path before a window opens
 
         # what the panel and the keys change
         self.running = True
@@ -174,7 +178,6 @@ class Viewer:
         self._writer = None
         self.sim: Simulation | None = None
         try:
-            screen = DEFAULT_SCREEN
             self.window = open_window(
                 window_size or (1, 1), self._title(), vsync=vsync, visible=False if window_size is None else visible
             )
@@ -196,10 +199,8 @@ class Viewer:
             self.sim = build(self.scene, size=grid_size, ctx=self.ctx)
             self._start_gui()
             self._connect_callbacks()
-            if self.record_path is not None:
-                from ..io.video import FrameWriter
-
-                self._writer = FrameWriter(self.record_path, fps=record_fps).__enter__()
+            if record is not None:
+                self._writer = recorder.__enter__()
             self._record_size: tuple[int, int] | None = None
         except BaseException:
             self.close()
