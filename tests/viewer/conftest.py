@@ -28,8 +28,11 @@ def _start_xvfb(xvfb: str) -> tuple[subprocess.Popen, str]:
     for number in range(99, 140):
         if Path(f"/tmp/.X{number}-lock").exists() or Path(f"/tmp/.X11-unix/X{number}").exists():
             continue
+        # setpriv (util-linux) has Linux end Xvfb when the test process dies, even by a crash
+        setpriv = shutil.which("setpriv")
+        command = [xvfb, f":{number}", "-screen", "0", XVFB_SCREEN, "-nolisten", "tcp"]
         process = subprocess.Popen(
-            [xvfb, f":{number}", "-screen", "0", XVFB_SCREEN, "-nolisten", "tcp"],
+            [setpriv, "--pdeathsig", "TERM", *command] if setpriv else command,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
         )
