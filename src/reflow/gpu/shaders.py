@@ -57,7 +57,7 @@ def compute_program(
 def draw_program(
     ctx: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None
 ) -> moderngl.Program:
-    """The compiled vertex + fragment program of two shader files with ``defines``."""
+    """The linked vertex + fragment program of shader files ``vertex`` and ``fragment``, both with ``defines``."""
     key = (ctx, vertex, fragment, tuple(sorted((defines or {}).items())))
     program = _cache.get(key)
     if program is None:
@@ -67,7 +67,7 @@ def draw_program(
             )
         except Exception as error:
             raise RuntimeError(
-                f"shaders {vertex} + {fragment} failed to compile on {ctx.info['GL_RENDERER']}:\n{error}"
+                f"shaders {vertex} + {fragment} failed to build on {ctx.info['GL_RENDERER']}:\n{error}"
             ) from error
         _cache[key] = program
     return program
@@ -79,3 +79,9 @@ def set_uniforms(programs, values: dict[str, object]) -> None:
         for name, value in values.items():
             if name in program:
                 program[name].value = value
+
+
+def forget(ctx: moderngl.Context) -> None:
+    """Drop the cached programs of ``ctx`` (before releasing a context that is not the process-wide one)."""
+    for key in [key for key in _cache if key[0] is ctx]:
+        del _cache[key]
