@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-STORAGES = ("fp32", "packed")
 SOLID_FLAG = np.uint32(1 << 30)
 
 
