@@ -6,9 +6,9 @@ import argparse
 import sys
 
 from .. import __version__
-from . import animate, bench, demo, info, plot, run, scenes
+from . import animate, bench, demo, info, plot, run, scenes, validate
 
-COMMANDS = (demo, run, scenes, animate, plot, bench, info)
+COMMANDS = (demo, run, scenes, animate, plot, bench, validate, info)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,51 @@
+"""``reflow validate``: run the physical validation cases, plot them against their references."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+DEFAULT_OUT = Path("validation")
+
+
+def register(commands) -> None:
+    from ..validate import CASES, SIZES
+
+    parser = commands.add_parser(
+        "validate",
+        help="run the physical validation cases against known answers, with plots",
+        description=(
+            "Run validation cases headless: each writes FOLDER/CASE.png comparing reflow with its reference "
+            "and prints a line of figures. Exits 1 when a case misses a tolerance, 2 on bad arguments. "
+            f"Cases: {', '.join(CASES)} (default: all). See docs/validation.md."
+        ),
+    )
+    parser.add_argument("cases", nargs="*", metavar="case", help=f"cases to run: {', '.join(CASES)} (default: all)")
+    parser.add_argument(
+        "--size",
+        choices=SIZES,
+        default="full",
+        help="small: the test suite's sizes (seconds); full: the documented figures (minutes on llvmpipe)",
+    )
+    parser.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, metavar="FOLDER", help=f"where the plots go (default: {DEFAULT_OUT}/)"
+    )
+    parser.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..validate import CASES, case
+
+    names = args.cases or list(CASES)
+    modules = [case(name) for name in names]  # an unknown name stops here, before anything runs
+    missed = []
+    for name, module in zip(names, modules):
+        result = module.run(args.size)
+        path = result.write_plot(args.out / f"{name}.png")
+        print(result.line(), flush=True)
+        print(f"  {path} ({result.device})", flush=True)
+        if not result.passed:
+            missed.append(name)
+    if missed:
+        print(f"missed a tolerance: {', '.join(missed)}")
+        return 1
+    return 0

@@ -1,0 +1,93 @@
+"""Resolution: the dam break at three column sizes; the front curve must converge.
+
+The dam break of :mod:`~reflow.validate.dam_break` runs with the column ``a`` cells wide for
+each ``a`` of :attr:`Size.columns`, with the same dimensionless set-up (gravity from the same
+Mach number, the same tank in column widths). The fronts ``Z(T)`` are compared on a common
+grid of ``T`` from :data:`T_FROM` to the end: ``d1`` is the mean ``|Z_2 - Z_1|`` of the
+coarsest pair, ``d2`` that of the finest. Measured:
+
+- ``d2/d1``: below 1 when the differences shrink (the tolerance);
+- ``order``: ``log(d1/d2) / log(ratio)`` for a constant refinement ratio (information);
+- ``d1``, ``d2`` and each run's worst error against Martin & Moyce (information).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .common import Figure, Result, Timer, check_size
+from .dam_break import T_END, collapse, describe, draw_front, errors
+from .setup import DEFAULT, Physics
+
+NAME = "resolution"
+#: The curves are compared from this T on (before it the fronts have moved less than a cell at
+#: the coarsest size).
+T_FROM = 0.25
+
+
+@dataclass(frozen=True)
+class Size:
+    columns: tuple[int, int, int]
+    tolerance: float = 1.0  # d2/d1 must be below it: the differences shrink
+
+
+SIZES = {
+    "small": Size(columns=(8, 12, 16)),
+    "full": Size(columns=(16, 32, 64)),
+}
+
+
+def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
+    s = SIZES[check_size(size)]
+    timer = Timer()
+    runs = [collapse(a, physics) for a in s.columns]
+    grid = np.linspace(T_FROM, T_END, round((T_END - T_FROM) / 0.025) + 1)
+    curves = [np.interp(grid, r.T, r.Z) for r in runs]
+    d1 = float(np.abs(curves[1] - curves[0]).mean())
+    d2 = float(np.abs(curves[2] - curves[1]).mean())
+    ratio = d2 / d1 if d1 > 0 else math.inf
+    r1, r2 = s.columns[1] / s.columns[0], s.columns[2] / s.columns[1]
+    order = math.log(d1 / d2) / math.log(r1) if d2 > 0 and d1 > 0 and math.isclose(r1, r2) else math.nan
+    figures = [
+        Figure("d2/d1", ratio, s.tolerance, format=".3f"),
+        Figure("d1", d1, format=".3f"),
+        Figure("d2", d2, format=".3f"),
+        Figure("order", order, format=".2f"),
+    ]
+    for r in runs:
+        figures.append(Figure(f"front error a={r.column}", float(np.abs(errors(r)[2]).max()), format=".1%"))
+    result = Result(
+        NAME,
+        size,
+        figures,
+        runs[-1].device,
+        details=dict(describe(runs[-1]), columns=", ".join(str(a) for a in s.columns)),
+        series={"runs": runs, "grid": grid, "curves": curves},
+        plot=plot,
+    )
+    result.seconds = timer.seconds
+    return result
+
+
+def plot(result: Result, figure) -> None:
+    runs, grid, curves = result.series["runs"], result.series["grid"], result.series["curves"]
+    front_ax, diff_ax = figure.subplots(1, 2)
+    draw_front(front_ax, runs)
+    front_ax.set_title("surge front at three resolutions")
+    for (a, za), (b, zb) in zip(zip(runs, curves), zip(runs[1:], curves[1:])):
+        diff_ax.plot(grid, zb - za, label=f"a = {b.column} − a = {a.column}: mean |ΔZ| {np.abs(zb - za).mean():.3f}")
+    diff_ax.axhline(0, color="0.6", linewidth=0.8)
+    diff_ax.set_xlabel("T = t sqrt(g/a)")
+    diff_ax.set_ylabel("ΔZ between successive resolutions")
+    diff_ax.set_title(
+        f"d2/d1 = {result['d2/d1']:.3f}" + (f", order {result['order']:.2f}" if math.isfinite(result["order"]) else "")
+    )
+    diff_ax.legend(fontsize=8)
+    diff_ax.grid(alpha=0.3)
+    details = result.details
+    figure.text(
+        0.01, 0.005, f"{details['params']} (a = {runs[-1].column}); columns {details['columns']} cells", fontsize=7
+    )

@@ -1,0 +1,65 @@
+"""The parameters the hydrostatic, dam-break and resolution cases share, and why.
+
+Everything is in the grid's units (cells, and the time that ``dt`` advances). The column is
+``a`` cells high; gravity follows from the Mach number the flow is allowed:
+
+- the speed of sound is ``c = sqrt(k λ / ρ0)`` (Tait), and it is bounded by the stencil: a
+  pressure signal crosses at most ``R - r`` cells a step, so ``c dt`` must stay below that;
+- a collapsing column never runs faster than Ritter's frictionless front ``2 sqrt(g a)``, so
+  ``g = (Ma c / 2)² / a`` keeps every speed of the flow below ``Ma c``.
+
+The other choices, and what they were chosen on (``docs/validation.md`` has the numbers):
+
+- the 5×5 stencil (``R = 2``): on the 3×3 one (the thesis's) a block of fluid at rest starts
+  to boil within a few hundred steps even without gravity, and its discrete pressure gradient
+  is 0.56 of the true one (0.95 on the 5×5 stencil);
+- ``k = 0.25``, ``λ = 1`` (reflow's defaults): ``c = 0.5`` cells a step, well inside the 5×5
+  stencil's reach ``R - r = 1.6``; ``k = 1`` is noisier;
+- ``ν = 0.3`` cells² a unit time: the quietest column at rest in a scan of ``ν`` from 0.05 to
+  0.6 on the hydrostatic case (0.5 and above blow up, although ``Params`` allows up to
+  ``h²/8 = 0.78``); it was not chosen on the dam break's data;
+- ``r = 0.4`` and ``dt = 1``: reflow's defaults.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..sim.params import Params
+from .common import speed_of_sound
+
+
+@dataclass(frozen=True)
+class Physics:
+    """The physical and numerical choices of a case: the Mach number the flow is designed for
+    and the parameters that are not derived from it."""
+
+    mach: float = 0.1
+    stiffness: float = 0.25
+    exponent: float = 1.0
+    viscosity: float = 0.3
+    stencil_radius: int = 2
+    diffusion_radius: float = 0.4
+    dt: float = 1.0
+
+    def params(self, column: float) -> Params:
+        """The parameters for a column ``column`` cells high."""
+        base = Params(
+            dt=self.dt,
+            stencil_radius=self.stencil_radius,
+            diffusion_radius=self.diffusion_radius,
+            stiffness=self.stiffness,
+            exponent=self.exponent,
+            viscosity=self.viscosity,
+            gravity=(0.0, 0.0),
+        )
+        return base.replace(gravity=(0.0, -gravity(base, self.mach, column)))
+
+
+def gravity(params: Params, mach: float, column: float) -> float:
+    """``g`` such that Ritter's front speed ``2 sqrt(g a)`` is ``mach`` times the speed of sound."""
+    return (mach * speed_of_sound(params) / 2.0) ** 2 / column
+
+
+#: The choices of the validation cases (see the module's docstring and docs/validation.md).
+DEFAULT = Physics()
