@@ -35,7 +35,7 @@ class Size:
 
 SIZES = {
     "small": Size(width=64, height=48, steps=2000, every=50),
-    "full": Size(width=256, height=192, steps=6000, every=100),
+    "full": Size(width=256, height=192, steps=10000, every=100),
 }
 
 
@@ -93,6 +93,8 @@ def run(size: str = "full") -> Result:
         },
         plot=plot,
     )
+    d = result.details
+    result.footer = f"{d['scene']} on {d['grid']}, {d['steps']} steps: {d['params']}; {d['filled']}"
     sim.release()
     result.seconds = timer.seconds
     return result
@@ -118,7 +120,3 @@ def plot(result: Result, figure) -> None:
         ax.grid(alpha=0.3)
     for ax in (energy_ax, specific_ax):
         ax.set_xlabel("step")
-    details = result.details
-    figure.text(
-        0.01, 0.005, f"{details['scene']} on {details['grid']}: {details['params']}; {details['filled']}", fontsize=7
-    )

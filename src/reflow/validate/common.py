@@ -79,6 +79,8 @@ class Result:
     series: dict = field(default_factory=dict)
     plot: Callable | None = None
     seconds: float = 0.0
+    inches: tuple[float, float] = FIGURE_INCHES
+    footer: str = ""
 
     @property
     def passed(self) -> bool:
@@ -104,12 +106,17 @@ class Result:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure as MplFigure
 
-        figure = MplFigure(figsize=FIGURE_INCHES, dpi=DPI, layout="constrained")
+        figure = MplFigure(figsize=self.inches, dpi=DPI, layout="constrained")
         FigureCanvasAgg(figure)
         if self.plot is not None:
             self.plot(self, figure)
         verdict = "pass" if self.passed else "misses its tolerance"
         figure.suptitle(f"reflow validate {self.case} --size {self.size}: {verdict}\n{self.device}", fontsize=10)
+        if self.footer:
+            lines = self.footer.count("\n") + 1
+            margin = (0.1 + 0.13 * lines) / self.inches[1]  # inches of 7-point text, as a fraction
+            figure.get_layout_engine().set(rect=(0, margin, 1, 1 - margin))
+            figure.text(0.01, 0.01, self.footer, fontsize=7, va="bottom")
         return figure
 
     def write_plot(self, path: str | Path) -> Path:

@@ -220,9 +220,18 @@ def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
         details=describe(collapse_run),
         series={"run": collapse_run, "t_ref": t_ref, "z_ref": z_ref, "rel": rel},
         plot=plot,
+        inches=(11.0, 10.0),
     )
+    result.footer = footer(result.details)
     result.seconds = timer.seconds
     return result
+
+
+def footer(details: dict) -> str:
+    return (
+        f"{details['params']} | {details['grid']} | {details['units']}\n"
+        f"{details['speed_of_sound']} | {details['reynolds']}"
+    )
 
 
 def draw_front(ax, runs, *, band: float | None = None) -> None:
@@ -245,7 +254,7 @@ def draw_front(ax, runs, *, band: float | None = None) -> None:
 
 def plot(result: Result, figure) -> None:
     run_ = result.series["run"]
-    grid = figure.add_gridspec(2, 2, height_ratios=(3, 2.2))
+    grid = figure.add_gridspec(2, 2, height_ratios=(3, 2.4))
     front_ax = figure.add_subplot(grid[0, 0])
     draw_front(front_ax, [run_], band=result.figure("front error").limit)
     front_ax.set_title(f"surge front: worst error {result['front error']:.1%}")
@@ -262,16 +271,9 @@ def plot(result: Result, figure) -> None:
     error_ax.set_ylabel("(Z − Z_MM) / Z_MM")
     error_ax.set_title(f"relative error; Mach {result['Mach']:.3f} (front), {result['top-cell Mach']:.2f} (top cell)")
     error_ax.grid(alpha=0.3)
-    snapshots = grid[1, :].subgridspec(2, 2, hspace=0.25, wspace=0.05)
+    snapshots = grid[1, :].subgridspec(2, 2, hspace=0.0, wspace=0.02)
     for k, (t, image) in enumerate(run_.snapshots[:4]):
         ax = figure.add_subplot(snapshots[k // 2, k % 2])
         ax.imshow(image, interpolation="nearest", aspect="equal")
         ax.set_title(f"density at T = {t:.2f}", fontsize=8)
         ax.axis("off")
-    details = result.details
-    figure.text(
-        0.01,
-        0.005,
-        f"{details['params']} | {details['grid']} | {details['units']}\n{details['speed_of_sound']} | {details['reynolds']}",
-        fontsize=7,
-    )

@@ -101,6 +101,8 @@ def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
         units=Units.from_gravity(g, s.depth, DEPTH_METRES).describe(params.dt),
         compression=f"g D / c² = {g * s.depth / sound(params) ** 2:.3g}",
     )
+    d = result.details
+    result.footer = f"{d['params']} | {d['grid']} | {d['compression']} | depth = 2¼ in: {d['units']}"
     sim.release()
     result.seconds = timer.seconds
     return result
@@ -160,7 +162,3 @@ def plot(result: Result, figure) -> None:
     right.set_title(f"density; residual speed {result['residual speed/sqrt(gD)']:.2%} of sqrt(gD)")
     for ax in (left, right):
         ax.grid(alpha=0.3)
-    d = result.details
-    figure.text(
-        0.01, 0.005, f"{d['params']} | {d['grid']} | {d['compression']} | depth = 2¼ in: {d['units']}", fontsize=7
-    )

@@ -68,6 +68,7 @@ def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
         series={"runs": runs, "grid": grid, "curves": curves},
         plot=plot,
     )
+    result.footer = f"{result.details['params']} (a = {runs[-1].column}); columns {result.details['columns']} cells"
     result.seconds = timer.seconds
     return result
 
@@ -87,7 +88,3 @@ def plot(result: Result, figure) -> None:
     )
     diff_ax.legend(fontsize=8)
     diff_ax.grid(alpha=0.3)
-    details = result.details
-    figure.text(
-        0.01, 0.005, f"{details['params']} (a = {runs[-1].column}); columns {details['columns']} cells", fontsize=7
-    )
