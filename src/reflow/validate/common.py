@@ -111,7 +111,8 @@ class Result:
         if self.plot is not None:
             self.plot(self, figure)
         verdict = "pass" if self.passed else "misses its tolerance"
-        figure.suptitle(f"reflow validate {self.case} --size {self.size}: {verdict}\n{self.device}", fontsize=10)
+        command = f"reflow validate {self.case} --size {self.size}" if self.size in SIZES else self.size
+        figure.suptitle(f"{command}: {verdict}\n{self.device}", fontsize=10)
         if self.footer:
             lines = self.footer.count("\n") + 1
             margin = (0.1 + 0.13 * lines) / self.inches[1]  # inches of 7-point text, as a fraction

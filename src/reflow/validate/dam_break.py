@@ -1,11 +1,15 @@
 """Dam break: the surge front of a collapsing square column against Martin & Moyce (1952).
 
 A square column, ``a`` cells wide and high, stands in the corner of a tank ``5a`` long and
-``1.25a`` high, held by a one-cell gate at ``x = a`` while it settles under gravity for
-:attr:`Size.settle` (in units of ``sqrt(a / g)``). At ``t = 0`` the gate goes and the column
-collapses. The front is the right edge of the last cell column, counted from the end wall,
-that holds at least :data:`FRONT_DEPTH` cells of fluid (``sum_y m / m_rest``); it is compared
-with :mod:`~reflow.validate.martin_moyce`'s Table 1 as ``Z = x / a`` against ``T = t sqrt(g / a)``.
+``1.25a`` high, at rest in hydrostatic equilibrium: each row holds the density that the
+equation of state gives for ``p = ρ0 g (a - y)`` (:func:`hydrostatic_mass`). At ``t = 0`` it is
+released. (With ``settle > 0`` it is instead held by a one-cell gate at ``x = a`` and left to
+settle under gravity for that long, in units of ``sqrt(a / g)``, before the gate goes: the
+column then starts from reflow's own rest state, which is not at rest, see the hydrostatic
+case; docs/validation.md compares the two.) The front is the right edge of the last cell
+column, counted from the end wall, that holds at least :data:`FRONT_DEPTH` cells of fluid
+(``sum_y m / m_rest``); it is compared with :mod:`~reflow.validate.martin_moyce`'s Table 1 as
+``Z = x / a`` against ``T = t sqrt(g / a)``.
 
 Gravity is set by the Mach number (:mod:`~reflow.validate.setup`): Ritter's front speed
 ``2 sqrt(g a)`` is ``Ma = 0.1`` of the speed of sound. Measured:
@@ -53,7 +57,7 @@ class Size:
     column: int  # a, cells
     front_tolerance: float
     mach_tolerance: float = 0.1
-    settle: float = 0.5  # in units of sqrt(a / g)
+    settle: float = 0.0  # in units of sqrt(a / g); 0: released from hydrostatic equilibrium
     samples: int = 96
 
 
@@ -77,6 +81,7 @@ class Collapse:
     steps: int
     seconds: float
     snapshots: list = field(default_factory=list)
+    depth: np.ndarray | None = None  # (samples, width): fluid depth of each cell column, in cells
 
     @property
     def c(self) -> float:
@@ -109,7 +114,7 @@ class Collapse:
 _RUNS: dict[tuple, Collapse] = {}
 
 
-def collapse(column: int, physics: Physics = DEFAULT, *, settle: float = 0.5, samples: int = 96) -> Collapse:
+def collapse(column: int, physics: Physics = DEFAULT, *, settle: float = 0.0, samples: int = 96) -> Collapse:
     """Run the dam break of a ``column``-cell square column and record its front (once a process
     for the same arguments)."""
     key = (column, physics, settle, samples)
@@ -128,17 +133,20 @@ def _collapse(column: int, physics: Physics, settle: float, samples: int) -> Col
     sim = Simulation(width, height, params)
     m_rest = rest_mass(params)
     mass = np.zeros((height, width))
-    mass[:column, :column] = m_rest
-    gate = np.zeros((height, width), bool)
-    gate[:, column] = True
-    sim.set_obstacles(gate)
-    sim.write(mass=mass)
+    mass[:column, :column] = hydrostatic_mass(params, column)[:, None]
     scale = math.sqrt(column / g)  # time per unit of T
-    sim.step(round(settle * scale / params.dt))
-    sim.set_obstacles(np.zeros((height, width), bool))
+    if settle > 0:
+        gate = np.zeros((height, width), bool)
+        gate[:, column] = True
+        sim.set_obstacles(gate)
+        sim.write(mass=mass)
+        sim.step(round(settle * scale / params.dt))
+        sim.set_obstacles(np.zeros((height, width), bool))
+    else:
+        sim.write(mass=mass)
     start = sim.step_count
     steps_total = round(T_END * scale / params.dt)
-    T, Z, top = [], [], []
+    T, Z, top, depths = [], [], [], []
     snapshots = []
     pending = list(SNAPSHOTS)
     for k in range(samples + 1):
@@ -148,15 +156,35 @@ def _collapse(column: int, physics: Physics, settle: float, samples: int) -> Col
         T.append((sim.step_count - start) * params.dt / scale)
         Z.append(front_position(state["mass"], m_rest) / column)
         top.append(flow_speed(state, params))
+        depths.append(state["mass"].sum(axis=0) / m_rest)
         if pending and T[-1] >= pending[0] - 0.5 * T_END / samples:
             snapshots.append((T[-1], sim.render("density", origin="upper", scale=2.0 * m_rest)))
             pending.pop(0)
     result = Collapse(
         column, np.array(T), np.array(Z), np.array(top), params, device(sim), sim.step_count, 0.0, snapshots
     )
+    result.depth = np.array(depths)
     sim.release()
     result.seconds = timer.seconds
     return result
+
+
+def hydrostatic_mass(params, column: int) -> np.ndarray:
+    """The mass of a cell in each of the ``column`` rows of a column at rest: the bulk rest mass
+    times the density the equation of state gives for ``p = ρ0 g (a - y)`` at the row's centre."""
+    g = -params.gravity[1]
+    pressure = params.rest_density * g * (column - (np.arange(column) + 0.5))
+    ratio = density_ratio(pressure, params)
+    return rest_mass(params) * ratio
+
+
+def density_ratio(pressure, params) -> np.ndarray:
+    """``ρ / ρ0`` at ``pressure``: the equation of state inverted."""
+    pressure = np.asarray(pressure, float)
+    if params.equation_of_state == "tait":
+        return (1.0 + pressure / params.stiffness) ** (1.0 / params.exponent)
+    # Moroz: p = k ρ (ρ/ρ0 - 1)
+    return 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * pressure / (params.stiffness * params.rest_density)))
 
 
 def front_position(mass: np.ndarray, m_rest: float) -> float:
@@ -204,13 +232,20 @@ def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
     s = SIZES[check_size(size)]
     timer = Timer()
     collapse_run = collapse(s.column, physics, settle=s.settle, samples=s.samples)
+    result = report(collapse_run, size, s)
+    result.seconds = timer.seconds
+    return result
+
+
+def report(collapse_run: Collapse, size: str, s: Size) -> Result:
+    """The Result of a run, measured against the tolerances of ``s``; ``size`` labels it."""
     t_ref, z_ref, rel = errors(collapse_run)
     figures = [
         Figure("front error", float(np.abs(rel).max()), s.front_tolerance, format=".1%"),
         Figure("rms front error", float(np.sqrt(np.mean(rel**2))), format=".1%"),
         Figure("Mach", collapse_run.mach(), s.mach_tolerance, format=".3f"),
         Figure("top-cell Mach", float(collapse_run.top_speed.max() / collapse_run.c), format=".3f"),
-        Figure("a", s.column, format="d", unit="cells"),
+        Figure("a", collapse_run.column, format="d", unit="cells"),
     ]
     result = Result(
         NAME,
@@ -221,9 +256,9 @@ def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
         series={"run": collapse_run, "t_ref": t_ref, "z_ref": z_ref, "rel": rel},
         plot=plot,
         inches=(11.0, 10.0),
+        seconds=collapse_run.seconds,
     )
     result.footer = footer(result.details)
-    result.seconds = timer.seconds
     return result
 
 
