@@ -45,7 +45,7 @@ def test_dam_break_stays_weakly_compressible_and_advances(small):
     assert result["rms front error"] <= result["front error"]
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN + ": at a 16-cell column the front lags Martin & Moyce by up to 23 %")
+@pytest.mark.xfail(strict=True, reason=KNOWN + ": at a 16-cell column the front is up to 23 % off Martin & Moyce's")
 def test_dam_break_front_within_tolerance(small):
     assert small("dam-break")["front error"] <= small("dam-break").figure("front error").limit
 

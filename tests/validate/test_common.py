@@ -79,3 +79,18 @@ def test_martin_moyce_table():
     assert np.abs(np.interp(z_dig[inside], z, t) - t_dig[inside]).max() < 0.06
     # below Ritter's frictionless front speed 2 sqrt(g a): dZ/dT < 2
     assert (np.diff(z) / np.diff(t)).max() < 2.0
+
+
+@pytest.mark.parametrize("eos,exponent", [("tait", 1.0), ("tait", 7.0), ("moroz", 1.0)])
+def test_the_dam_break_starts_in_hydrostatic_equilibrium(eos, exponent):
+    from reflow.sim import reference
+    from reflow.validate.dam_break import hydrostatic_mass
+
+    p = DEFAULT.params(16).replace(equation_of_state=eos, exponent=exponent)
+    g = -p.gravity[1]
+    mass = hydrostatic_mass(p, 16)
+    density = mass / common.rest_mass(p) * p.rest_density
+    # each row's density gives, through the equation of state, the weight of the fluid above it
+    depth = 16 - (np.arange(16) + 0.5)
+    assert reference.equation_of_state(density, p) == pytest.approx(p.rest_density * g * depth, rel=1e-9)
+    assert np.all(np.diff(mass) < 0)  # denser at the bottom

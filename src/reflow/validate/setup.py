@@ -15,9 +15,10 @@ The other choices, and what they were chosen on (``docs/validation.md`` has the 
   is 0.56 of the true one (0.95 on the 5×5 stencil);
 - ``k = 0.25``, ``λ = 1`` (reflow's defaults): ``c = 0.5`` cells a step, well inside the 5×5
   stencil's reach ``R - r = 1.6``; ``k = 1`` is noisier;
-- ``ν = 0.3`` cells² a unit time: the quietest column at rest in a scan of ``ν`` from 0.05 to
-  0.6 on the hydrostatic case (0.5 and above blow up, although ``Params`` allows up to
-  ``h²/8 = 0.78``); it was not chosen on the dam break's data;
+- ``ν = 0.3`` cells² a unit time, chosen on the hydrostatic case and not on the dam break:
+  the column at rest's residual speed falls from 7.7 % of ``sqrt(gD)`` at ``ν = 0.05`` to
+  1.6 % at 0.3 and 1.4 % at 0.4, and the column blows up at 0.6 (at 0.5 with ``r = 0.25``),
+  although ``Params`` allows up to ``h²/8 = 0.78``; 0.3 keeps a margin below that edge;
 - ``r = 0.4`` and ``dt = 1``: reflow's defaults.
 """
 
