@@ -9,13 +9,13 @@ from reflow.sim import reference
 def random_state(sim, rng, fill=0.7, solid_fraction=0.08, speed=0.8):
     """Write a random state (fluid in ``fill`` of the cells, random obstacles) into ``sim``
     and return the same state, as the GPU holds it in float32, as a reference State."""
-    h, w = sim.height, sim.width
-    solid = rng.random((h, w)) < solid_fraction
-    mass = np.where(rng.random((h, w)) < fill, rng.uniform(0.2, 2.0, (h, w)), 0.0)
+    shape, dims = sim.shape, sim.dimensions
+    solid = rng.random(shape) < solid_fraction
+    mass = np.where(rng.random(shape) < fill, rng.uniform(0.2, 2.0, shape), 0.0)
     mass[solid] = 0.0
-    offset = rng.uniform(-0.5, 0.5, (h, w, 2))
-    velocity = rng.uniform(-speed, speed, (h, w, 2))
-    colour = rng.random((h, w, 3))
+    offset = rng.uniform(-0.5, 0.5, shape + (dims,))
+    velocity = rng.uniform(-speed, speed, shape + (dims,))
+    colour = rng.random(shape + (3,))
     sim.set_obstacles(solid)
     sim.write(mass=mass, velocity=velocity, colour=colour, position=sim_centres(sim) + offset)
     f32 = lambda a: a.astype(np.float32).astype(np.float64)
@@ -23,8 +23,7 @@ def random_state(sim, rng, fill=0.7, solid_fraction=0.08, speed=0.8):
 
 
 def sim_centres(sim):
-    ys, xs = np.mgrid[0 : sim.height, 0 : sim.width]
-    return np.stack([xs, ys], axis=-1) + 0.5
+    return reference.cell_centres(sim.shape)
 
 
 @pytest.fixture

@@ -34,5 +34,5 @@ def test_includes_are_expanded_once():
     source = load_source("forces.glsl", {"STENCIL_RADIUS": 1})
     assert source.startswith("#version 430")
     assert "#include" not in source
-    assert source.count("uint cell_index(ivec2 cell)") == 1
+    assert source.count("uint cell_index(ivecD cell)") == 1
     assert "#define STENCIL_RADIUS 1" in source

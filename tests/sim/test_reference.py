@@ -76,7 +76,7 @@ def test_sources_and_sinks_match_reference(rng):
     ]
     change = 0.0
     for e, kind in emitters:
-        covered = e.covers(sim.width, sim.height) & ~state.solid
+        covered = e.covers(sim.shape) & ~state.solid
         amount = e.density if kind == reference.SOURCE_FILL else (e.rate / covered.sum() if e.rate else 0.0)
         state, delta = reference.emit(state, kind, covered, amount, e.velocity, e.colour)
         change += delta
@@ -106,8 +106,8 @@ def test_force_field_matches_reference(rng):
 def test_brush_matches_reference(rng):
     sim = reflow.Simulation(30, 24)
     state = random_state(sim, rng, solid_fraction=0.0)
-    brush = ((12.0, 10.0, 6.0, 0.3), (0.4, -0.2))
-    sim.set_brush(brush[0][:2], radius=brush[0][2], strength=brush[0][3], velocity=brush[1])
+    brush = ((12.0, 10.0), 6.0, 0.3, (0.4, -0.2))  # centre, radius, strength, velocity
+    sim.set_brush(brush[0], radius=brush[1], strength=brush[2], velocity=brush[3])
     expected = reference.step(state, sim.params, brush=brush)
     sim.step()
     np.testing.assert_allclose(sim.read()["velocity"], expected.velocity, rtol=0, atol=TOLERANCE)

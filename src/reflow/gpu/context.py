@@ -157,14 +157,15 @@ def _memory(ctx: moderngl.Context) -> tuple[int, str]:
 def device_info(ctx: moderngl.Context | None = None) -> dict:
     """Renderer, vendor, version, software or not, memory and the largest square grid that fits."""
     from ..sim import Params, Simulation
-    from ..sim.simulation import LARGEST_BUFFER_ELEMENT
+    from ..sim.storage import motion_bytes
 
-    bytes_per_cell = Simulation.memory_bytes_per_cell(Params())
+    params = Params()
+    bytes_per_cell = Simulation.memory_bytes_per_cell(params)
 
     ctx = ctx or get_context()
     memory, source = _memory(ctx)
     max_block = int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
-    cells = max_block // LARGEST_BUFFER_ELEMENT
+    cells = max_block // motion_bytes(params.storage)  # the largest single buffer
     if memory:
         cells = min(cells, memory // bytes_per_cell)
     side = int(cells**0.5)

@@ -5,7 +5,7 @@
 #include "include/step.glsl"
 
 void main() {
-    ivec2 cell = this_cell();
+    ivecD cell = this_cell();
     if (cell.x < 0) return;
     Cell me = load_cell(cell);
     store_density(cell, me.mass > 0.0 ? sph_density(cell, me) : 0.0);

@@ -5,9 +5,9 @@
 #include "include/step.glsl"
 
 void main() {
-    ivec2 cell = this_cell();
+    ivecD cell = this_cell();
     if (cell.x < 0) return;
     Cell me = load_cell(cell);
-    me.velocity = me.mass > 0.0 ? forces_velocity(cell, me) : vec2(0.0);
+    me.velocity = me.mass > 0.0 ? forces_velocity(cell, me) : vecD(0.0);
     store_moved(cell, me);
 }

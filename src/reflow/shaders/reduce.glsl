@@ -3,38 +3,40 @@
 #include "include/grid.glsl"
 #include "include/layout.glsl"
 
-const int MOMENTS = 6;  // mass, kinetic energy, momentum x, momentum y, max speed, filled cells
+const int MOMENTS = 7;  // mass, kinetic energy, momentum x, y, z, max speed, filled cells
+const int MAX_SPEED = 5;
 
 layout(std430, binding = 6) restrict writeonly buffer Partials { double partials[]; };
 
 uniform float filled_threshold;
 
-shared double group_moments[MOMENTS][gl_WorkGroupSize.x * gl_WorkGroupSize.y];
+const uint THREADS = gl_WorkGroupSize.x * gl_WorkGroupSize.y * gl_WorkGroupSize.z;
+shared double group_moments[MOMENTS][THREADS];
 
 void main() {
     uint lane = gl_LocalInvocationIndex;
-    uint threads = gl_WorkGroupSize.x * gl_WorkGroupSize.y;
-    uint cells = uint(grid_size.x) * uint(grid_size.y);
-    double sums[MOMENTS] = double[MOMENTS](0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for (uint i = gl_WorkGroupID.x * threads + lane; i < cells; i += gl_NumWorkGroups.x * threads) {
-        Cell c = load_cell(ivec2(i % uint(grid_size.x), i / uint(grid_size.x)));
+    uint cells = cell_count();
+    double sums[MOMENTS] = double[MOMENTS](0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for (uint i = gl_WorkGroupID.x * THREADS + lane; i < cells; i += gl_NumWorkGroups.x * THREADS) {
+        Cell c = load_cell(cell_at_index(i));
         float mass = c.mass;
         double m = double(mass);
-        double vx = double(c.velocity.x), vy = double(c.velocity.y);
         sums[0] += m;
-        sums[1] += 0.5 * m * (vx * vx + vy * vy);
-        sums[2] += m * vx;
-        sums[3] += m * vy;
-        if (mass > 0.0) sums[4] = max(sums[4], double(length(c.velocity)));
-        if (mass > filled_threshold) sums[5] += 1.0;
+        for (int axis = 0; axis < DIMENSIONS; axis++) {
+            double v = double(c.velocity[axis]);
+            sums[1] += 0.5 * m * v * v;
+            sums[2 + axis] += m * v;
+        }
+        if (mass > 0.0) sums[MAX_SPEED] = max(sums[MAX_SPEED], double(length(c.velocity)));
+        if (mass > filled_threshold) sums[6] += 1.0;
     }
     for (int k = 0; k < MOMENTS; k++) group_moments[k][lane] = sums[k];
     barrier();
-    for (uint stride = threads / 2u; stride > 0u; stride /= 2u) {
+    for (uint stride = THREADS / 2u; stride > 0u; stride /= 2u) {
         if (lane < stride) {
             for (int k = 0; k < MOMENTS; k++) {
                 double other = group_moments[k][lane + stride];
-                group_moments[k][lane] = k == 4 ? max(group_moments[k][lane], other) : group_moments[k][lane] + other;
+                group_moments[k][lane] = k == MAX_SPEED ? max(group_moments[k][lane], other) : group_moments[k][lane] + other;
             }
         }
         barrier();

@@ -5,7 +5,7 @@
 #include "include/step.glsl"
 
 void main() {
-    ivec2 cell = this_cell();
+    ivecD cell = this_cell();
     if (cell.x < 0) return;
     store_cell(cell, gather(cell));
 }

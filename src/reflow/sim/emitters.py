@@ -1,8 +1,8 @@
 """Sources and sinks: what the user asked for, and the table the emit pass reads.
 
-The emit pass (shaders/emit.glsl) runs one dispatch per emitter over the 16x16 tiles
-of its bounding box; every tile owns one double-precision ledger slot that sums the
-mass its cells gained or lost, so injected and removed mass are exact.
+The emit pass (shaders/emit.glsl) runs one dispatch per emitter over the work-group tiles
+of its bounding box; every tile owns one double-precision ledger slot that sums the mass
+its cells gained or lost, so injected and removed mass are exact.
 """
 
 from __future__ import annotations
@@ -15,37 +15,51 @@ import numpy as np
 from . import reference
 from .validate import fail, in_range, vector
 
-TILE = 16  # the emit pass's work-group side (include/grid.glsl)
+#: The local size of every pass (include/grid.glsl), x first, by dimension.
+WORKGROUP = {2: (16, 16), 3: (8, 8, 4)}
 CIRCLE, RECTANGLE = 0, 1
-TABLE_DTYPE = np.dtype([("shape", "<f4", 4), ("motion", "<f4", 4), ("colour", "<f4", 4), ("tiles", "<i4", 4)])
+TABLE_DTYPE = np.dtype(
+    [
+        ("centre", "<f4", 4),
+        ("extent", "<f4", 4),
+        ("motion", "<f4", 4),
+        ("colour", "<f4", 4),
+        ("tiles", "<i4", 4),
+        ("across", "<i4", 4),
+    ]
+)
 
 
 @dataclass(frozen=True)
 class Emitter:
-    """A source or a sink, as returned by ``Simulation.add_source`` / ``Simulation.add_sink``."""
+    """A source or a sink, as returned by ``Simulation.add_source`` / ``Simulation.add_sink``.
+    Vectors have the grid's dimension: ``(x, y)`` or ``(x, y, z)``."""
 
     kind: str  # "source" or "sink"
-    position: tuple[float, float]  # centre of the shape
-    radius: float | None  # a circle ...
-    size: tuple[float, float] | None  # ... or a rectangle (width, height)
-    velocity: tuple[float, float]
+    position: tuple[float, ...]  # centre of the shape
+    radius: float | None  # a circle (a sphere in 3D) ...
+    size: tuple[float, ...] | None  # ... or a rectangle (a box): its sides
+    velocity: tuple[float, ...]
     colour: tuple[float, float, float]
     rate: float | None  # mass per step, spread evenly over the emitter's fluid cells
     density: float | None  # sources only: fill every cell up to this mass
 
     @staticmethod
-    def make(kind, position, radius, size, velocity=(0.0, 0.0), colour=(0.0, 0.0, 0.0), rate=None, density=None):
-        """A validated emitter."""
-        position = vector("position", position, 2, -1e6, 1e6)
+    def make(kind, position, radius, size, velocity=None, colour=(0.0, 0.0, 0.0), rate=None, density=None, dims=None):
+        """A validated emitter in ``dims`` dimensions (default: the length of ``position``)."""
+        if dims is None:
+            dims = len(position) if isinstance(position, (tuple, list, np.ndarray)) else 2
+        position = vector("position", position, dims, -1e6, 1e6)
         if (radius is None) == (size is None):
-            raise fail("radius", radius, "give exactly one of radius (a circle) or size=(w, h) (a rectangle)")
+            sides = "(w, h)" if dims == 2 else "(w, h, d)"
+            raise fail("radius", radius, f"give exactly one of radius (a circle) or size={sides} (a rectangle)")
         if radius is not None:
             radius = in_range("radius", radius, 0.0, 1e6, low_open=True)
         else:
-            size = vector("size", size, 2, 0.0, 1e6)
+            size = vector("size", size, dims, 0.0, 1e6)
             if min(size) <= 0:
-                raise fail("size", size, "both sides must be > 0")
-        velocity = vector("velocity", velocity, 2, -1e6, 1e6)
+                raise fail("size", size, "every side must be > 0")
+        velocity = vector("velocity", (0.0,) * dims if velocity is None else velocity, dims, -1e6, 1e6)
         colour = vector("colour", colour, 3, 0.0, 1.0)
         if rate is not None:
             rate = in_range("rate", rate, 0.0, 1e9, low_open=True)
@@ -54,33 +68,43 @@ class Emitter:
         return Emitter(kind, position, radius, size, velocity, colour, rate, density)
 
     @property
-    def extent(self) -> tuple[float, float]:
+    def dims(self) -> int:
+        return len(self.position)
+
+    @property
+    def extent(self) -> tuple[float, ...]:
         """Half-sizes of the shape."""
         if self.radius is not None:
-            return (self.radius, self.radius)
-        return (self.size[0] / 2.0, self.size[1] / 2.0)
+            return (self.radius,) * self.dims
+        return tuple(side / 2.0 for side in self.size)
 
-    def covers(self, width: int, height: int) -> np.ndarray:
-        """Boolean (H, W) mask of the cells whose centre lies in the shape (in float32, as the shader)."""
-        ys, xs = np.mgrid[0:height, 0:width].astype(np.float32) + np.float32(0.5)
-        rx, ry = xs - np.float32(self.position[0]), ys - np.float32(self.position[1])
+    def covers(self, shape) -> np.ndarray:
+        """Boolean mask of the grid of ``shape`` (``[y, x]`` or ``[z, y, x]``): the cells whose centre
+        lies in the shape (in float32, as the shader)."""
+        axes = np.meshgrid(*(np.arange(n, dtype=np.float32) + np.float32(0.5) for n in shape), indexing="ij")
+        rel = [axis - np.float32(c) for axis, c in zip(axes[::-1], self.position)]  # x first
         if self.radius is not None:
-            return rx * rx + ry * ry <= np.float32(self.radius) * np.float32(self.radius)
-        ex, ey = np.float32(self.extent[0]), np.float32(self.extent[1])
-        return (np.abs(rx) <= ex) & (np.abs(ry) <= ey)
+            squared = rel[0] * rel[0]
+            for r in rel[1:]:
+                squared = squared + r * r
+            return squared <= np.float32(self.radius) * np.float32(self.radius)
+        inside = np.ones(tuple(shape), bool)
+        for r, e in zip(rel, self.extent):
+            inside &= np.abs(r) <= np.float32(e)
+        return inside
 
-    def bounding_box(self, width: int, height: int) -> tuple[int, int, int, int]:
-        """(x0, y0, x1, y1): the cells that may be covered, clipped to the grid."""
-        (cx, cy), (ex, ey) = self.position, self.extent
-        x0, y0 = max(0, math.floor(cx - ex) - 1), max(0, math.floor(cy - ey) - 1)
-        x1, y1 = min(width, math.ceil(cx + ex) + 1), min(height, math.ceil(cy + ey) + 1)
-        return x0, y0, x1, y1
+    def bounding_box(self, shape) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """(first, end) cells, x first, that may be covered, clipped to the grid."""
+        sides = tuple(reversed(shape))
+        first = tuple(max(0, math.floor(c - e) - 1) for c, e in zip(self.position, self.extent))
+        end = tuple(min(n, math.ceil(c + e) + 1) for c, e, n in zip(self.position, self.extent, sides))
+        return first, end
 
-    def tiles(self, width: int, height: int) -> tuple[int, int]:
-        """(tiles per row, tiles in all) of the bounding box."""
-        x0, y0, x1, y1 = self.bounding_box(width, height)
-        across = max(1, -(-(x1 - x0) // TILE))
-        return across, across * max(1, -(-(y1 - y0) // TILE))
+    def tiles(self, shape) -> tuple[tuple[int, ...], int]:
+        """(work-group tiles along each axis, tiles in all) of the bounding box."""
+        first, end = self.bounding_box(shape)
+        across = tuple(max(1, -(-(b - a) // t)) for a, b, t in zip(first, end, WORKGROUP[self.dims]))
+        return across, math.prod(across)
 
     def pass_kind(self, cells: int) -> tuple[int, float]:
         """(kind, amount) as the emit pass reads them, for an emitter over ``cells`` fluid cells."""
@@ -93,25 +117,33 @@ class Emitter:
         return reference.SINK_DRAIN, 0.0
 
 
-def ledger_slots(emitters: list[Emitter], width: int, height: int) -> list[tuple[int, int]]:
+def ledger_slots(emitters: list[Emitter], shape) -> list[tuple[int, int]]:
     """(first ledger slot, tiles) of every emitter."""
     slots, first = [], 0
     for e in emitters:
-        count = e.tiles(width, height)[1]
+        count = e.tiles(shape)[1]
         slots.append((first, count))
         first += count
     return slots
 
 
+def _padded(values, fill=0.0) -> tuple:
+    """A 2D or 3D vector as the table's three components."""
+    return (*values, *(fill,) * (3 - len(values)))
+
+
 def table(emitters: list[Emitter], solid: np.ndarray) -> np.ndarray:
     """The emit pass's table, one row an emitter."""
-    height, width = solid.shape
+    shape = solid.shape
     rows = np.zeros(len(emitters), TABLE_DTYPE)
-    for row, e, (slot, _) in zip(rows, emitters, ledger_slots(emitters, width, height)):
-        kind, amount = e.pass_kind(int((e.covers(width, height) & ~solid).sum()))
-        x0, y0, _, _ = e.bounding_box(width, height)
-        row["shape"] = (*e.position, *e.extent)
-        row["motion"] = (*e.velocity, amount, kind)
-        row["colour"] = (*e.colour, CIRCLE if e.radius is not None else RECTANGLE)
-        row["tiles"] = (x0, y0, e.tiles(width, height)[0], slot)
+    for row, e, (slot, _) in zip(rows, emitters, ledger_slots(emitters, shape)):
+        kind, amount = e.pass_kind(int((e.covers(shape) & ~solid).sum()))
+        first, _ = e.bounding_box(shape)
+        across, _ = e.tiles(shape)
+        row["centre"] = (*_padded(e.position), CIRCLE if e.radius is not None else RECTANGLE)
+        row["extent"] = (*_padded(e.extent), amount)
+        row["motion"] = (*_padded(e.velocity), kind)
+        row["colour"] = (*e.colour, 0.0)
+        row["tiles"] = (*_padded(first, 0), slot)
+        row["across"] = (*_padded(across, 1), 0)
     return rows

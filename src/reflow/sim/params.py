@@ -21,6 +21,7 @@ EQUATIONS_OF_STATE = ("tait", "moroz")
 STENCIL_RADII = (1, 2)
 PIPELINES = ("fused", "separate")
 STORAGES = ("fp32", "packed")
+DIMENSIONS = (2, 3)
 
 MIN_DIFFUSION_RADIUS = 0.01
 MAX_DIFFUSION_RADIUS = 0.49
@@ -54,7 +55,8 @@ class Params:
         Kinematic viscosity ``nu`` (cells^2 per unit time), Morris's
         Laplacian form. Explicit, so ``viscosity * dt <= kernel_radius^2 / 8``.
     gravity:
-        Acceleration ``(gx, gy)``; ``(0, -g)`` points down.
+        Acceleration ``(gx, gy)`` (2D) or ``(gx, gy, gz)`` (3D); ``(0, -g)`` points down. In 3D
+        a pair means ``(gx, gy, 0)``.
     density_estimator:
         ``"kernel"``: SPH sum ``sum_j m_j W(|x_i - x_j|, h)``;
         ``"cell"``: the cell's own mass, as in Moroz's and the thesis's shaders.
@@ -66,8 +68,9 @@ class Params:
         once); ``"separate"``: one dispatch a stage (density, forces, reintegration). The same
         physics either way.
     storage:
-        ``"fp32"``: 32 bytes a cell; ``"packed"``: 16 (16-bit offsets and velocities, fp32 mass
-        so conservation stays exact, 10-bit colour), see ``shaders/include/layout.glsl``.
+        ``"fp32"``: 32 bytes a cell (48 in 3D); ``"packed"``: 16 (20 in 3D): 16-bit offsets and
+        velocities, fp32 mass so conservation stays exact, 10-bit colour; see
+        ``shaders/include/layout.glsl``.
     max_speed:
         Per-component speed clamp. ``None`` means the largest speed the
         invariant ``dt * max_speed + diffusion_radius <= stencil_radius``
@@ -88,12 +91,12 @@ class Params:
     max_speed: float | None = None
     pipeline: str = "separate"
     storage: str = "fp32"
-    dim: int = field(default=2, repr=False)
+    dim: int = field(default=2, repr=False)  # set by the Simulation from its grid
 
     def __post_init__(self):
         set_ = lambda name, value: object.__setattr__(self, name, value)
-        if self.dim != 2:
-            raise fail("dim", self.dim, "only 2 dimensions are supported")
+        if isinstance(self.dim, bool) or self.dim not in DIMENSIONS:
+            raise fail("dim", self.dim, "the grid has 2 or 3 dimensions")
         if isinstance(self.stencil_radius, bool) or self.stencil_radius not in STENCIL_RADII:
             raise fail("stencil_radius", self.stencil_radius, "choose 1 (3x3 stencil) or 2 (5x5 stencil)")
         set_("stencil_radius", int(self.stencil_radius))
@@ -116,10 +119,15 @@ class Params:
         set_("exponent", in_range("exponent", self.exponent, 1.0, MAX_EXPONENT))
         viscosity_limit = self.kernel_radius**2 / 8.0 / self.dt
         set_("viscosity", in_range("viscosity", self.viscosity, 0.0, viscosity_limit))
-        set_("gravity", vector("gravity", self.gravity, self.dim, -MAX_MAGNITUDE, MAX_MAGNITUDE))
+        gravity = self.gravity
+        if self.dim == 3 and isinstance(gravity, (tuple, list)) and len(gravity) == 2:
+            gravity = (*gravity, 0.0)
+        set_("gravity", vector("gravity", gravity, self.dim, -MAX_MAGNITUDE, MAX_MAGNITUDE))
         choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)
         choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
         choice("pipeline", self.pipeline, PIPELINES)
+        if self.dim == 3 and self.pipeline == "fused":
+            raise fail("pipeline", self.pipeline, "the fused pipeline is 2D only; in 3D choose 'separate'")
         choice("storage", self.storage, STORAGES)
         largest = self.largest_speed
         if self.max_speed is None:

@@ -5,12 +5,14 @@ Every function here has a twin of the same name in ``reflow/shaders/`` (kernels 
 ``include/boxes.glsl``); read them side by side. The GLSL evaluates one cell per
 invocation; these evaluate whole grids at once, one stencil offset at a time.
 
-Arrays follow reflow's conventions: ``[y, x]`` indexing, vectors ``(x, y)`` in the
-last axis. Positions are *offsets* from the cell centre, in ``[-0.5, 0.5]``.
+Arrays follow reflow's conventions: ``[y, x]`` indexing in 2D and ``[z, y, x]`` in 3D,
+vectors ``(x, y[, z])`` in the last axis. Positions are *offsets* from the cell centre, in
+``[-0.5, 0.5]``. The dimension is the length of the offset vectors.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,8 +33,8 @@ MIN_DISTANCE = 1e-6
 
 @dataclass
 class State:
-    """One particle per cell. ``offset`` and ``velocity`` are (H, W, 2), ``mass`` (H, W),
-    ``colour`` (H, W, 3); ``solid`` (H, W) bool marks obstacle cells."""
+    """One particle per cell. ``offset`` and ``velocity`` are (H, W, 2) (3D: (D, H, W, 3)), ``mass``
+    (H, W), ``colour`` (H, W, 3); ``solid`` (H, W) bool marks obstacle cells."""
 
     offset: np.ndarray
     velocity: np.ndarray
@@ -46,36 +48,47 @@ class State:
         )
 
 
-def stencil(radius: int):
-    """Integer offsets ``(dx, dy)`` of the (2R+1)^2 stencil, row by row, as the shaders loop."""
-    return [(dx, dy) for dy in range(-radius, radius + 1) for dx in range(-radius, radius + 1)]
+def stencil(radius: int, dims: int = 2):
+    """Integer offsets ``(dx, dy[, dz])`` of the (2R+1)^dims stencil, x fastest, as the shaders
+    loop (``stencil_offset`` in include/grid.glsl)."""
+    span = range(-radius, radius + 1)
+    return [tuple(reversed(d)) for d in itertools.product(span, repeat=dims)]
 
 
 def neighbour(padded: np.ndarray, d, radius: int, shape) -> np.ndarray:
     """The field of the neighbour at offset ``d`` of every cell (padded by ``radius``)."""
-    h, w = shape
-    dx, dy = d
-    return padded[radius + dy : radius + dy + h, radius + dx : radius + dx + w]
+    return padded[tuple(slice(radius + k, radius + k + n) for k, n in zip(reversed(d), shape))]
 
 
-def pad(field: np.ndarray, radius: int, value) -> np.ndarray:
-    widths = [(radius, radius), (radius, radius)] + [(0, 0)] * (field.ndim - 2)
+def pad(field: np.ndarray, radius: int, value, dims: int = 2) -> np.ndarray:
+    widths = [(radius, radius)] * dims + [(0, 0)] * (field.ndim - dims)
     return np.pad(field, widths, constant_values=value)
+
+
+def cell_centres(shape) -> np.ndarray:
+    """Absolute centres ``(x, y[, z])`` of the cells of a grid of ``shape`` (``[y, x]`` or ``[z, y, x]``)."""
+    axes = np.meshgrid(*(np.arange(n) + 0.5 for n in shape), indexing="ij")
+    return np.stack(axes[::-1], axis=-1)
 
 
 # --- SPH kernels (include/sph.glsl) -------------------------------------------------
 
 
-def kernel_w(dist, h):
-    """Wendland C2 kernel in 2D, support ``h``: ``7/(pi h^2) (1-q)^4 (1+4q)``."""
+def kernel_norm(h, dims: int = 2):
+    """The Wendland C2 kernel's normalisation: ``7/(pi h^2)`` in 2D, ``21/(2 pi h^3)`` in 3D."""
+    return 21.0 / (2.0 * np.pi * h**3) if dims == 3 else 7.0 / (np.pi * h * h)
+
+
+def kernel_w(dist, h, dims: int = 2):
+    """Wendland C2 kernel, support ``h``: ``kernel_norm(h) (1-q)^4 (1+4q)``."""
     q = np.minimum(dist / h, 1.0)
-    return 7.0 / (np.pi * h * h) * (1.0 - q) ** 4 * (1.0 + 4.0 * q)
+    return kernel_norm(h, dims) * (1.0 - q) ** 4 * (1.0 + 4.0 * q)
 
 
-def kernel_dw(dist, h):
+def kernel_dw(dist, h, dims: int = 2):
     """``dW/dr`` of :func:`kernel_w` (<= 0)."""
     q = np.minimum(dist / h, 1.0)
-    return 7.0 / (np.pi * h * h) * (-20.0 * q * (1.0 - q) ** 3) / h
+    return kernel_norm(h, dims) * (-20.0 * q * (1.0 - q) ** 3) / h
 
 
 def equation_of_state(rho, p: Params):
@@ -101,13 +114,12 @@ def viscosity_term(nu, rho_i, rho_j, m_j, x_ij, grad, v_ij, h):
 # --- passes ---------------------------------------------------------------------------
 
 
-def brush_force(position, velocity, brush, brush_velocity):
+def brush_force(position, velocity, centre, radius, strength, brush_velocity):
     """The mouse brush: relaxes the velocity towards the drag's at ``strength`` per unit time,
-    with a smooth ``(1 - q^2)^2`` falloff over ``radius``. ``brush = (x, y, radius, strength)``."""
-    cx, cy, radius, strength = brush
+    with a smooth ``(1 - q^2)^2`` falloff over ``radius`` around ``centre``."""
     if strength <= 0:
         return np.zeros_like(velocity)
-    q2 = ((position[..., 0] - cx) ** 2 + (position[..., 1] - cy) ** 2) / (radius * radius)
+    q2 = np.sum((position - np.asarray(centre, float)) ** 2, axis=-1) / (radius * radius)
     w = np.where(q2 < 1.0, (1.0 - q2) ** 2, 0.0)
     return (strength * w)[..., None] * (np.asarray(brush_velocity, float) - velocity)
 
@@ -117,25 +129,23 @@ def density(state: State, p: Params) -> np.ndarray:
     m = state.mass.astype(np.float64)
     if p.density_estimator == "cell":
         return m
-    radius = p.stencil_radius
-    shape = m.shape
-    o_pad = pad(state.offset.astype(np.float64), radius, 0.0)
-    m_pad = pad(m, radius, 0.0)
+    radius, shape, dims = p.stencil_radius, m.shape, m.ndim
     o_i = state.offset.astype(np.float64)
+    o_pad = pad(o_i, radius, 0.0, dims)
+    m_pad = pad(m, radius, 0.0, dims)
     rho = np.zeros(shape)
-    for d in stencil(radius):
+    for d in stencil(radius, dims):
         x_ij = o_i - (np.array(d, float) + neighbour(o_pad, d, radius, shape))
         dist = np.sqrt(np.sum(x_ij * x_ij, axis=-1))
-        rho += neighbour(m_pad, d, radius, shape) * kernel_w(dist, p.kernel_radius)
+        rho += neighbour(m_pad, d, radius, shape) * kernel_w(dist, p.kernel_radius, dims)
     return np.where(m > 0, rho, 0.0)
 
 
 def forces(state: State, p: Params, force_field: np.ndarray | None = None, brush=None) -> np.ndarray:
     """The forces pass: returns the new velocity of every cell (after walls and clamp).
-    ``force_field`` (H, W, 2) is an acceleration added to gravity; ``brush`` is
-    ``((x, y, radius, strength), (vx, vy))``, see :func:`brush_force`."""
-    radius = p.stencil_radius
-    shape = state.mass.shape
+    ``force_field`` (shape of the grid, then the vector) is an acceleration added to gravity;
+    ``brush`` is ``(centre, radius, strength, velocity)``, see :func:`brush_force`."""
+    radius, shape, dims = p.stencil_radius, state.mass.shape, state.mass.ndim
     h = p.kernel_radius
     o_i = state.offset.astype(np.float64)
     v_i = state.velocity.astype(np.float64)
@@ -145,16 +155,15 @@ def forces(state: State, p: Params, force_field: np.ndarray | None = None, brush
     rho_i = np.maximum(rho, floor)
     p_i = equation_of_state(rho, p)
 
-    o_pad, v_pad = pad(o_i, radius, 0.0), pad(v_i, radius, 0.0)
-    m_pad, rho_pad = pad(m_i, radius, 0.0), pad(rho, radius, 0.0)
+    o_pad, v_pad = pad(o_i, radius, 0.0, dims), pad(v_i, radius, 0.0, dims)
+    m_pad, rho_pad = pad(m_i, radius, 0.0, dims), pad(rho, radius, 0.0, dims)
     accel = np.broadcast_to(np.array(p.gravity, float), v_i.shape).copy()
     if force_field is not None:
         accel += force_field
     if brush is not None:
-        ys, xs = np.mgrid[0 : shape[0], 0 : shape[1]] + 0.5
-        accel += brush_force(np.stack([xs, ys], axis=-1) + o_i, v_i, *brush)
-    for d in stencil(radius):
-        if d == (0, 0):
+        accel += brush_force(cell_centres(shape) + o_i, v_i, *brush)
+    for d in stencil(radius, dims):
+        if not any(d):
             continue
         m_j = neighbour(m_pad, d, radius, shape)
         rho_j_raw = neighbour(rho_pad, d, radius, shape)
@@ -163,13 +172,13 @@ def forces(state: State, p: Params, force_field: np.ndarray | None = None, brush
         dist = np.sqrt(np.sum(x_ij * x_ij, axis=-1))
         interacts = (m_j > 0) & (dist > MIN_DISTANCE) & (dist < h)
         safe = np.where(interacts, dist, 1.0)
-        grad = (np.where(interacts, kernel_dw(safe, h), 0.0) / safe)[..., None] * x_ij
+        grad = (np.where(interacts, kernel_dw(safe, h, dims), 0.0) / safe)[..., None] * x_ij
         accel += pressure_term(p_i, rho_i, equation_of_state(rho_j_raw, p), rho_j, m_j, grad)
         v_ij = v_i - neighbour(v_pad, d, radius, shape)
         accel += viscosity_term(p.viscosity, rho_i, rho_j, m_j, x_ij, grad, v_ij, h)
 
     displacement = clamp_displacement(p.dt * (v_i + p.dt * accel), p)
-    displacement = confine_to_fluid(o_i, displacement, pad(state.solid, radius, True), p)
+    displacement = confine_to_fluid(o_i, displacement, pad(state.solid, radius, True, dims), p)
     velocity = displacement / p.dt
     return np.where((m_i > 0)[..., None], velocity, 0.0)
 
@@ -201,9 +210,9 @@ def confine_to_fluid(offset, displacement, solid_padded, p: Params):
     """
     radius = p.stencil_radius
     r = p.diffusion_radius
-    shape = offset.shape[:-1]
+    shape, dims = offset.shape[:-1], offset.shape[-1]
     s = displacement.copy()
-    offsets = [d for d in stencil(radius) if d != (0, 0)]
+    offsets = [d for d in stencil(radius, dims) if any(d)]
     solid_of = {d: neighbour(solid_padded, d, radius, shape) for d in offsets}
 
     def wall_limit(n, axis):
@@ -213,20 +222,22 @@ def confine_to_fluid(offset, displacement, solid_padded, p: Params):
         return n[axis] + 0.5 + r - offset[..., axis] + SAFETY_MARGIN
 
     for n in offsets:  # 1: in line with the cell
-        axes = [a for a in range(2) if n[a] != 0]
+        axes = [a for a in range(dims) if n[a] != 0]
         if len(axes) == 1:
             a = axes[0]
             bound = wall_limit(n, a)
             clipped = np.minimum(s[..., a], bound) if n[a] > 0 else np.maximum(s[..., a], bound)
             s[..., a] = np.where(solid_of[n], clipped, s[..., a])
-    for n in offsets:  # 2: off the axes
-        if n[0] == 0 or n[1] == 0:
+    for n in offsets:  # 2: off the axes, along the cheapest axis (the first of equals)
+        axes = [a for a in range(dims) if n[a] != 0]
+        if len(axes) < 2:
             continue
         hit = solid_of[n] & box_overlaps_cell(offset + s - r, offset + s + r, n)
-        limit_x, limit_y = wall_limit(n, 0), wall_limit(n, 1)
-        x_is_cheaper = np.abs(s[..., 0] - limit_x) <= np.abs(s[..., 1] - limit_y)
-        s[..., 0] = np.where(hit & x_is_cheaper, limit_x, s[..., 0])
-        s[..., 1] = np.where(hit & ~x_is_cheaper, limit_y, s[..., 1])
+        limits = {a: wall_limit(n, a) for a in axes}
+        costs = np.stack([np.abs(s[..., a] - limits[a]) for a in axes], axis=-1)
+        cheapest = np.argmin(costs, axis=-1)
+        for i, a in enumerate(axes):
+            s[..., a] = np.where(hit & (cheapest == i), limits[a], s[..., a])
     touching = np.zeros(shape, bool)  # 3: the fallback
     for n in offsets:
         touching |= solid_of[n] & box_overlaps_cell(offset + s - r, offset + s + r, n)
@@ -259,24 +270,27 @@ def box_overlap(centre, k, r):
 
 def reintegrate(state: State, velocity: np.ndarray, p: Params) -> State:
     """The reintegration pass: move every particle by ``dt*v``, spread it over its box, gather."""
-    radius = p.stencil_radius
-    shape = state.mass.shape
+    radius, shape, dims = p.stencil_radius, state.mass.shape, state.mass.ndim
     r = p.diffusion_radius
     moved = state.offset.astype(np.float64) + p.dt * velocity
     pads = [
-        pad(a, radius, 0.0) for a in (moved, velocity, state.mass.astype(np.float64), state.colour.astype(np.float64))
+        pad(a, radius, 0.0, dims)
+        for a in (moved, velocity, state.mass.astype(np.float64), state.colour.astype(np.float64))
     ]
     mass = np.zeros(shape)
-    weighted_offset = np.zeros(shape + (2,))
-    weighted_velocity = np.zeros(shape + (2,))
+    weighted_offset = np.zeros(shape + (dims,))
+    weighted_velocity = np.zeros(shape + (dims,))
     weighted_colour = np.zeros(shape + (3,))
-    for d in stencil(radius):
+    for d in stencil(radius, dims):
         centre_j, v_j, m_j, c_j = (neighbour(a, d, radius, shape) for a in pads)
-        fx, mx = box_overlap(centre_j[..., 0], -d[0], r)
-        fy, my = box_overlap(centre_j[..., 1], -d[1], r)
-        share = fx * fy * m_j
+        fraction = np.ones(shape)
+        middle = np.zeros(shape + (dims,))
+        for axis in range(dims):
+            f, middle[..., axis] = box_overlap(centre_j[..., axis], -d[axis], r)
+            fraction = fraction * f
+        share = fraction * m_j
         mass += share
-        weighted_offset += share[..., None] * np.stack([mx, my], axis=-1)
+        weighted_offset += share[..., None] * middle
         weighted_velocity += share[..., None] * v_j
         weighted_colour += share[..., None] * c_j
     filled = mass > 0
@@ -295,13 +309,14 @@ def reintegrate(state: State, velocity: np.ndarray, p: Params) -> State:
 SOURCE_RATE, SOURCE_FILL, SINK_RATE, SINK_DRAIN = 0, 1, 2, 3
 
 
-def emit(state: State, kind: int, covered: np.ndarray, amount: float, velocity=(0.0, 0.0), colour=(0.0, 0.0, 0.0)):
+def emit(state: State, kind: int, covered: np.ndarray, amount: float, velocity=None, colour=(0.0, 0.0, 0.0)):
     """Apply one emitter to the fluid cells it ``covered``; returns (new state, change of total mass).
 
     Sources add ``amount`` a cell (``SOURCE_RATE``) or fill up to ``amount`` (``SOURCE_FILL``), give their
     cells the source's velocity and mix colour by mass; sinks remove up to ``amount`` a cell
     (``SINK_RATE``) or everything (``SINK_DRAIN``)."""
     new = state.copy()
+    velocity = np.zeros(state.velocity.shape[-1]) if velocity is None else np.asarray(velocity, float)
     cells = covered & ~state.solid
     m = state.mass
     if kind in (SOURCE_RATE, SOURCE_FILL):
@@ -312,7 +327,7 @@ def emit(state: State, kind: int, covered: np.ndarray, amount: float, velocity=(
         mixed_offset = m[..., None] * state.offset / safe
         new.colour = np.where((cells & (after > 0))[..., None], mixed_colour, state.colour)
         new.offset = np.where((cells & (after > 0))[..., None], mixed_offset, state.offset)
-        new.velocity = np.where(cells[..., None], np.asarray(velocity, float), state.velocity)
+        new.velocity = np.where(cells[..., None], velocity, state.velocity)
     else:
         after = np.maximum(m - amount, 0.0) if kind == SINK_RATE else np.zeros_like(m)
     new.mass = np.where(cells, after, m)

@@ -8,6 +8,7 @@ allocated when the simulation is built or its discrete options change.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import moderngl
 import numpy as np
@@ -17,13 +18,12 @@ from ..gpu.shaders import set_uniforms
 from ..gpu.timing import gpu_seconds
 from ..render.colormap import COLORMAP_NAMES, glsl_samples
 from . import reference, storage
-from .emitters import TILE, Emitter, ledger_slots, table
+from .emitters import WORKGROUP, Emitter, ledger_slots, table
 from .params import SAFETY_MARGIN, Params, field_names
 from .validate import array, choice, describe, fail, in_range, integer, vector
 
-WORKGROUP = TILE  # local size of every 2D pass (include/grid.glsl)
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
-LARGEST_BUFFER_ELEMENT = 16  # bytes per cell of the largest single buffer (a vec4)
+MOMENTS = 7  # the diagnostics reduction's row: mass, kinetic energy, momentum x, y, z, max speed, filled cells
 RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
 #: The colour map of each mode but "colour" (which draws the dye) unless one is given.
 DEFAULT_COLORMAPS = {"density": "inferno", "speed": "inferno", "vorticity": "coolwarm", "pressure": "inferno"}
@@ -39,38 +39,58 @@ class UnknownParameterError(TypeError, ValueError):
 
 
 class Simulation:
-    """A 2D reintegration-tracking SPH fluid on a ``width`` x ``height`` grid.
+    """A reintegration-tracking SPH fluid on a ``width`` x ``height`` grid, or in 3D on a
+    ``width`` x ``height`` x ``depth`` grid of voxels.
 
-    ``Simulation(w, h, stiffness=0.3)`` or ``Simulation(w, h, Params(...))``; keyword
-    parameters override those of a given :class:`Params`. Arrays are indexed
-    ``[y, x]`` with row 0 at the bottom; vectors are ``(x, y)``; positions are
-    absolute grid coordinates (cell ``(i, j)`` spans ``[i, i+1] x [j, j+1]``).
+    ``Simulation(w, h, stiffness=0.3)``, ``Simulation(w, h, Params(...))`` or
+    ``Simulation(w, h, d, ...)``; keyword parameters override those of a given
+    :class:`Params`. Arrays are indexed ``[y, x]`` (3D: ``[z, y, x]``) with row 0 at the
+    bottom; vectors are ``(x, y)`` (``(x, y, z)``), y up; positions are absolute grid
+    coordinates (cell ``(i, j)`` spans ``[i, i+1] x [j, j+1]``).
     """
 
     def __init__(
-        self, width: int, height: int, params: Params | None = None, *, ctx: moderngl.Context | None = None, **kwargs
+        self,
+        width: int,
+        height: int,
+        depth: int | None = None,
+        params: Params | None = None,
+        *,
+        ctx: moderngl.Context | None = None,
+        **kwargs,
     ):
+        if isinstance(depth, (Params, dict)):  # Simulation(w, h, Params(...)): a 2D grid
+            depth, params = None, depth
         self.ctx = ctx or get_context()
         info = self.ctx.info
-        largest_side = int(info["GL_MAX_COMPUTE_WORK_GROUP_COUNT"][0]) * WORKGROUP
-        self.width = integer("width", width, 1, largest_side)
-        self.height = integer("height", height, 1, largest_side)
-        cells = self.width * self.height
-        max_block = int(info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
-        if cells * LARGEST_BUFFER_ELEMENT > max_block:
-            raise ValueError(
-                f"width x height = {self.width} x {self.height} = {cells} cells is not allowed on "
-                f"{info['GL_RENDERER']}: its largest storage buffer ({max_block} bytes) holds at most "
-                f"{max_block // LARGEST_BUFFER_ELEMENT} cells"
-            )
+        self.dimensions = 2 if depth is None else 3
+        workgroup = WORKGROUP[self.dimensions]
+        names = ("width", "height", "depth")
+        sides = [width, height] + ([] if depth is None else [depth])
+        self.grid_size = tuple(
+            integer(name, side, 1, int(info["GL_MAX_COMPUTE_WORK_GROUP_COUNT"][axis]) * workgroup[axis])
+            for axis, (name, side) in enumerate(zip(names, sides))
+        )
+        self.width, self.height = self.grid_size[:2]
+        self.depth = None if depth is None else self.grid_size[2]
+        self.shape = self.grid_size[::-1]  # of every array: [y, x] or [z, y, x]
+        self.cells = math.prod(self.grid_size)
         self._params = self._make_params(params, kwargs)
+        largest_element = storage.motion_bytes(self._params.storage, self.dimensions)
+        max_block = int(info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
+        if self.cells * largest_element > max_block:
+            raise ValueError(
+                f"{' x '.join(names[: self.dimensions])} = {' x '.join(map(str, self.grid_size))} = {self.cells} "
+                f"cells is not allowed on {info['GL_RENDERER']}: its largest storage buffer ({max_block} bytes) "
+                f"holds at most {max_block // largest_element} cells of the {self._params.storage} storage"
+            )
         self._programs: dict[str, moderngl.ComputeShader] = {}
         self._emitters: list[Emitter] = []
         self._emitter_slots: list[tuple[int, int]] = []  # (first ledger slot, tiles) per emitter
         self._removed_by_obstacles = 0.0
-        self._solid = np.zeros((self.height, self.width), bool)
+        self._solid = np.zeros(self.shape, bool)
         self._force_field: np.ndarray | None = None
-        self._brush = ((0.0, 0.0, 1.0, 0.0), (0.0, 0.0))  # (x, y, radius, strength), velocity
+        self._brush = self._no_brush()
         self._retired = {"source": 0.0, "sink": 0.0}  # ledger totals of removed emitters
         self._force_buffer: moderngl.Buffer | None = None
         self.step_count = 0
@@ -80,14 +100,16 @@ class Simulation:
         self._motion: list[moderngl.Buffer] = []
         self._matter: list[moderngl.Buffer] = []
         self._solid_buffer = self._density = None
-        zeros = np.zeros((self.height, self.width, 4), np.float32)
-        self._allocate(zeros, zeros)
+        self._allocate(
+            np.zeros(self.shape + (2 * self.dimensions,), np.float32), np.zeros(self.shape + (4,), np.float32)
+        )
         self._emitter_buffer: moderngl.Buffer | None = None
         self._ledger: moderngl.Buffer | None = None
-        self._reduce_groups = min(REDUCE_GROUPS, -(-cells // (WORKGROUP * WORKGROUP)))
-        self._partials = self.ctx.buffer(reserve=self._reduce_groups * 6 * 8)
+        self._reduce_groups = min(REDUCE_GROUPS, -(-self.cells // math.prod(workgroup)))
+        self._partials = self.ctx.buffer(reserve=self._reduce_groups * MOMENTS * 8)
         self._pixels: moderngl.Buffer | None = None
-        self._groups = (-(-self.width // WORKGROUP), -(-self.height // WORKGROUP), 1)
+        groups = [-(-n // t) for n, t in zip(self.grid_size, workgroup)]
+        self._groups = tuple(groups + [1] * (3 - len(groups)))
         self._build_programs()
 
     # --- storage ------------------------------------------------------------------
@@ -97,11 +119,13 @@ class Simulation:
         for buffer in (*self._motion, *self._matter, self._solid_buffer, self._density):
             if buffer is not None:
                 buffer.release()
-        p, cells = self._params, self.width * self.height
+        p, cells = self._params, self.cells
         packed = p.storage == "packed"
-        # packed cells live in the motion buffers alone, with their obstacle flags
-        self._motion = [self.ctx.buffer(reserve=cells * 16) for _ in range(2)]
-        self._matter = [self.ctx.buffer(reserve=4 if packed else cells * 16) for _ in range(2)]
+        motion_bytes = storage.motion_bytes(p.storage, self.dimensions)
+        matter_bytes = storage.state_bytes(p.storage, self.dimensions) - motion_bytes
+        # packed 2D cells live in the motion buffers alone, with their obstacle flags
+        self._motion = [self.ctx.buffer(reserve=cells * motion_bytes) for _ in range(2)]
+        self._matter = [self.ctx.buffer(reserve=max(cells * matter_bytes, 4)) for _ in range(2)]
         # which of the two motion and the two matter buffers hold the state now
         self._motion_now, self._matter_now = 0, 0
         self._solid_buffer = (
@@ -114,24 +138,25 @@ class Simulation:
     def memory_bytes_per_cell(params: Params) -> int:
         """GPU memory a cell: two copies of the state, obstacle flags and the density buffer if used."""
         s = params.storage
-        return 2 * storage.state_bytes(s) + storage.obstacle_bytes(s) + (4 if _has_density_pass(params) else 0)
+        return (
+            2 * storage.state_bytes(s, params.dim) + storage.obstacle_bytes(s) + (4 if _has_density_pass(params) else 0)
+        )
 
     def bytes_per_cell_step(self) -> int:
         """Compulsory memory traffic of one step (without sources), bytes a cell: each cell's data
         read once and written once a pass; the neighbours' reads are taken to hit the cache."""
         p = self._params
-        state, obstacles = storage.state_bytes(p.storage), storage.obstacle_bytes(p.storage)
+        state, obstacles = storage.state_bytes(p.storage, p.dim), storage.obstacle_bytes(p.storage)
         kernel = p.density_estimator == "kernel"
         if p.pipeline == "fused":
             return state + obstacles + state
         density = state + 4 if kernel else 0
-        forces = state + obstacles + (4 if kernel else 0) + 16  # writes the motion, or the whole packed cell
+        forces = state + obstacles + (4 if kernel else 0) + storage.motion_bytes(p.storage, p.dim)
         return density + forces + 2 * state
 
     # --- parameters ---------------------------------------------------------------
 
-    @staticmethod
-    def _make_params(params: Params | None, changes: dict) -> Params:
+    def _make_params(self, params: Params | None, changes: dict) -> Params:
         known = set(field_names())
         unknown = sorted(set(changes) - known)
         if unknown:
@@ -143,8 +168,10 @@ class Simulation:
         if params is not None and not isinstance(params, Params):
             raise fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
         if params is None:
-            return Params(**changes)
-        return params.replace(**changes) if changes else params
+            return Params(**changes, dim=self.dimensions)
+        if changes or params.dim != self.dimensions:
+            return params.replace(**changes, dim=self.dimensions)
+        return params
 
     @property
     def params(self) -> Params:
@@ -178,6 +205,7 @@ class Simulation:
         constants), for programs of one's own such as the viewer's, which read the state likewise."""
         p = self._params
         return {
+            "DIMENSIONS": self.dimensions,
             "STENCIL_RADIUS": p.stencil_radius,
             "DENSITY_ESTIMATOR_KERNEL": int(p.density_estimator == "kernel"),
             "EQUATION_OF_STATE_TAIT": int(p.equation_of_state == "tait"),
@@ -195,7 +223,7 @@ class Simulation:
 
     def _build_programs(self):
         defines = self.shader_defines()
-        names = ["emit", "reduce", "render"]
+        names = ["emit", "reduce"] + (["render"] if self.dimensions == 2 else [])
         if self._params.pipeline == "fused":
             names.append("fused")
         else:
@@ -207,7 +235,7 @@ class Simulation:
         """The values of every pass's uniforms."""
         p = self._params
         return {
-            "grid_size": (self.width, self.height),
+            "grid_size": self.grid_size,
             "dt": p.dt,
             "diffusion_radius": p.diffusion_radius,
             "kernel_radius": p.kernel_radius,
@@ -218,8 +246,9 @@ class Simulation:
             "gravity": p.gravity,
             "max_reach": min(p.dt * p.max_speed, p.stencil_radius - p.diffusion_radius - SAFETY_MARGIN),
             "velocity_scale": self._velocity_scale(p),
-            "brush": self._brush[0],
-            "brush_velocity": self._brush[1],
+            "brush_centre": self._brush[0],
+            "brush_shape": self._brush[1],
+            "brush_velocity": self._brush[2],
             "filled_threshold": 0.0,
         }
 
@@ -320,33 +349,48 @@ class Simulation:
     # --- state in and out ---------------------------------------------------------
 
     def _read_raw(self) -> tuple[np.ndarray, np.ndarray]:
-        """The state as (motion, matter), two (H, W, 4) float32 arrays (see sim/storage.py)."""
-        shape = (self.height, self.width, 4)
-        if self._params.storage == "packed":
-            words = np.frombuffer(self._motion[self._motion_now].read(), np.uint32).reshape(shape)
+        """The state as (motion, matter) float32 arrays: (..., 2 * dimensions) and (..., 4),
+        see sim/storage.py."""
+        dims, packed = self.dimensions, self._params.storage == "packed"
+        motion = self._motion[self._motion_now].read()
+        if packed:
+            words = np.frombuffer(motion, np.uint32).reshape(self.shape + (4,))
+            if dims == 3:
+                colour = np.frombuffer(self._matter[self._matter_now].read(), np.uint32).reshape(self.shape + (1,))
+                words = np.concatenate([words, colour], axis=-1)
             return storage.unpack(words, self._velocity_scale(self._params))
-        motion = np.frombuffer(self._motion[self._motion_now].read(), np.float32).reshape(shape)
-        matter = np.frombuffer(self._matter[self._matter_now].read(), np.float32).reshape(shape)
+        matter = np.frombuffer(self._matter[self._matter_now].read(), np.float32).reshape(self.shape + (4,))
+        motion = np.frombuffer(motion, np.float32).reshape(self.shape + (4 * (dims - 1),))
+        if dims == 3:  # (offset, 0, velocity, 0)
+            motion = np.concatenate([motion[..., 0:3], motion[..., 4:7]], axis=-1)
         return motion, matter
 
     def _write_raw(self, motion: np.ndarray, matter: np.ndarray) -> None:
+        dims = self.dimensions
         if self._params.storage == "packed":
             words = storage.pack(motion, matter, self._solid, self._velocity_scale(self._params))
-            self._motion[self._motion_now].write(words.tobytes())
-        else:
-            self._motion[self._motion_now].write(np.ascontiguousarray(motion, np.float32).tobytes())
-            self._matter[self._matter_now].write(np.ascontiguousarray(matter, np.float32).tobytes())
+            self._motion[self._motion_now].write(np.ascontiguousarray(words[..., :4]).tobytes())
+            if dims == 3:
+                self._matter[self._matter_now].write(np.ascontiguousarray(words[..., 4]).tobytes())
+            return
+        if dims == 3:
+            padded = np.zeros(self.shape + (8,), np.float32)
+            padded[..., 0:3], padded[..., 4:7] = motion[..., 0:3], motion[..., 3:6]
+            motion = padded
+        self._motion[self._motion_now].write(np.ascontiguousarray(motion, np.float32).tobytes())
+        self._matter[self._matter_now].write(np.ascontiguousarray(matter, np.float32).tobytes())
 
     def _centres(self) -> np.ndarray:
-        ys, xs = np.mgrid[0 : self.height, 0 : self.width]
-        return np.stack([xs, ys], axis=-1) + 0.5
+        return reference.cell_centres(self.shape)
 
     def read(self) -> dict[str, np.ndarray]:
-        """The state: ``position`` (H, W, 2) float64, ``velocity`` (H, W, 2), ``mass`` (H, W), ``colour`` (H, W, 3)."""
+        """The state: ``position`` (H, W, 2) float64, ``velocity`` (H, W, 2), ``mass`` (H, W), ``colour``
+        (H, W, 3); in 3D (D, H, W, 3), (D, H, W, 3), (D, H, W), (D, H, W, 3)."""
         motion, matter = self._read_raw()
+        dims = self.dimensions
         return {
-            "position": self._centres() + motion[..., 0:2].astype(np.float64),
-            "velocity": motion[..., 2:4].copy(),
+            "position": self._centres() + motion[..., :dims].astype(np.float64),
+            "velocity": motion[..., dims:].copy(),
             "mass": matter[..., 0].copy(),
             "colour": matter[..., 1:4].copy(),
         }
@@ -356,55 +400,59 @@ class Simulation:
 
         Mass must be >= 0 and absent from obstacle cells, colour in [0, 1], and each
         position inside its own cell."""
-        h, w = self.height, self.width
+        shape, dims = self.shape, self.dimensions
         updates = {}
         if mass is not None:
-            updates["mass"] = array("mass", mass, (h, w), 0.0, 1e30)
+            updates["mass"] = array("mass", mass, shape, 0.0, 1e30)
             inside = self._solid & (updates["mass"] > 0)
             if inside.any():
                 where = tuple(int(i) for i in np.argwhere(inside)[0])
                 raise fail(
                     "mass",
                     describe(mass),
-                    f"obstacle cells hold no mass; {int(inside.sum())} do, first at [y, x] = {where}",
+                    f"obstacle cells hold no mass; {int(inside.sum())} do, first at {self._index_name} = {where}",
                 )
         if velocity is not None:
-            updates["velocity"] = array("velocity", velocity, (h, w, 2), -1e6, 1e6)
+            updates["velocity"] = array("velocity", velocity, shape + (dims,), -1e6, 1e6)
         if colour is not None:
-            updates["colour"] = array("colour", colour, (h, w, 3), 0.0, 1.0)
+            updates["colour"] = array("colour", colour, shape + (3,), 0.0, 1.0)
         if position is not None:
-            absolute = array("position", position, (h, w, 2))
+            absolute = array("position", position, shape + (dims,))
             offset = absolute - self._centres()
             outside = np.any(np.abs(offset) > 0.5, axis=-1)
             if outside.any():
-                j, i = (int(k) for k in np.argwhere(outside)[0])
+                where = tuple(int(k) for k in np.argwhere(outside)[0])
                 raise fail(
                     "position",
                     describe(position),
-                    f"each position must lie in its own cell [i, i+1] x [j, j+1]; {int(outside.sum())} do not, "
-                    f"first at [y, x] = ({j}, {i}): {tuple(absolute[j, i])}",
+                    f"each position must lie in its own cell [i, i+1] x [j, j+1]{' x [k, k+1]' * (dims == 3)}; "
+                    f"{int(outside.sum())} do not, first at {self._index_name} = {where}: {tuple(absolute[where])}",
                 )
             updates["offset"] = offset
         motion, matter = (a.copy() for a in self._read_raw())
         if "offset" in updates:
-            motion[..., 0:2] = updates["offset"]
+            motion[..., :dims] = updates["offset"]
         if "velocity" in updates:
-            motion[..., 2:4] = updates["velocity"]
+            motion[..., dims:] = updates["velocity"]
         if "mass" in updates:
             matter[..., 0] = updates["mass"]
         if "colour" in updates:
             matter[..., 1:4] = updates["colour"]
         self._write_raw(motion, matter)
 
+    @property
+    def _index_name(self) -> str:
+        return "[y, x]" if self.dimensions == 2 else "[z, y, x]"
+
     def set_obstacles(self, mask) -> None:
-        """Mark solid cells from a boolean (H, W) array. Fluid already there is removed and
-        counted in :meth:`removed_mass`."""
+        """Mark solid cells from a boolean array of the grid's shape. Fluid already there is
+        removed and counted in :meth:`removed_mass`."""
         array = np.asarray(mask)
-        if array.dtype.kind not in "biu" or array.shape != (self.height, self.width):
+        if array.dtype.kind not in "biu" or array.shape != self.shape:
             raise fail(
                 "mask",
                 describe(mask),
-                f"expected a boolean array of shape {(self.height, self.width)} (indexed [y, x])",
+                f"expected a boolean array of shape {self.shape} (indexed {self._index_name})",
             )
         if array.dtype.kind != "b" and not np.isin(array, (0, 1)).all():
             raise fail("mask", describe(mask), "expected booleans (or 0/1)")
@@ -421,46 +469,58 @@ class Simulation:
             self._upload_emitters()
 
     def set_force_field(self, field) -> None:
-        """An acceleration field (H, W, 2), added to gravity in every cell, or None to remove it."""
+        """An acceleration field (H, W, 2) (3D: (D, H, W, 3)), added to gravity in every cell, or None
+        to remove it."""
         if self._force_buffer is not None:
             self._force_buffer.release()
             self._force_buffer = None
         if field is None:
             self._force_field = None
         else:
-            shape = (self.height, self.width, 2)
+            shape = self.shape + (self.dimensions,)
             self._force_field = array("force_field", field, shape, -1e6, 1e6).astype(np.float32)
-            self._force_buffer = self.ctx.buffer(self._force_field.tobytes())
+            padded = self._force_field  # a vec4 a cell in 3D (include/layout.glsl)
+            if self.dimensions == 3:
+                padded = np.concatenate([padded, np.zeros(self.shape + (1,), np.float32)], axis=-1)
+            self._force_buffer = self.ctx.buffer(np.ascontiguousarray(padded).tobytes())
         self._build_programs()
 
-    def set_brush(self, position=None, radius: float = 8.0, velocity=(0.0, 0.0), strength: float = 0.2) -> None:
+    def _no_brush(self):
+        zero = (0.0,) * self.dimensions
+        return zero, (1.0, 0.0), zero
+
+    def set_brush(self, position=None, radius: float = 8.0, velocity=None, strength: float = 0.2) -> None:
         """The mouse brush: within ``radius`` of ``position`` the velocity relaxes towards
-        ``velocity`` at ``strength`` per unit time (smooth falloff); ``position=None`` lifts it."""
+        ``velocity`` (default: at rest) at ``strength`` per unit time (smooth falloff);
+        ``position=None`` lifts it."""
         if position is None:
-            self._brush = ((0.0, 0.0, 1.0, 0.0), (0.0, 0.0))
+            self._brush = self._no_brush()
         else:
-            x, y = vector("position", position, 2, -1e6, 1e6)
+            dims = self.dimensions
+            centre = vector("position", position, dims, -1e6, 1e6)
             radius = in_range("radius", radius, 0.0, 1e6, low_open=True)
             strength = in_range("strength", strength, 0.0, 1.0 / self._params.dt)
-            self._brush = ((x, y, radius, strength), vector("velocity", velocity, 2, -1e6, 1e6))
+            velocity = vector("velocity", (0.0,) * dims if velocity is None else velocity, dims, -1e6, 1e6)
+            self._brush = (centre, (radius, strength), velocity)
         self._upload_uniforms()
 
     @property
     def force_field(self) -> np.ndarray | None:
-        """Copy of the (H, W, 2) acceleration field, or None."""
+        """Copy of the acceleration field, or None."""
         return None if self._force_field is None else self._force_field.copy()
 
     @property
     def obstacles(self) -> np.ndarray:
-        """Copy of the (H, W) boolean obstacle mask."""
+        """Copy of the boolean obstacle mask (the grid's shape)."""
         return self._solid.copy()
 
     # --- sources and sinks --------------------------------------------------------
 
     def add_source(
-        self, position, radius=None, *, size=None, velocity=(0.0, 0.0), colour=(1.0, 1.0, 1.0), rate=None, density=None
+        self, position, radius=None, *, size=None, velocity=None, colour=(1.0, 1.0, 1.0), rate=None, density=None
     ) -> Emitter:
-        """Add a circular (``radius``) or rectangular (``size=(w, h)``) source centred at ``position``.
+        """Add a circular (``radius``) or rectangular (``size=(w, h)``) source centred at ``position``;
+        in 3D a sphere or a box (``size=(w, h, d)``).
 
         Give at most one of ``rate`` (mass per step, spread evenly over its fluid cells)
         or ``density`` (each cell is filled up to this mass every step); with neither, it
@@ -470,25 +530,25 @@ class Simulation:
             raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
         if rate is None and density is None:
             density = self._params.rest_density
-        emitter = Emitter.make("source", position, radius, size, velocity, colour, rate, density)
+        emitter = Emitter.make("source", position, radius, size, velocity, colour, rate, density, self.dimensions)
         return self._add_emitter(emitter)
 
     def add_sink(self, position, radius=None, *, size=None, rate=None) -> Emitter:
         """Add a circular or rectangular sink: removes ``rate`` mass per step spread over its
         cells (never more than they hold), or everything in them when ``rate`` is None."""
-        emitter = Emitter.make("sink", position, radius, size, rate=rate)
+        emitter = Emitter.make("sink", position, radius, size, rate=rate, dims=self.dimensions)
         return self._add_emitter(emitter)
 
     def _add_emitter(self, emitter: Emitter) -> Emitter:
-        if not (emitter.covers(self.width, self.height) & ~self._solid).any():
+        if not (emitter.covers(self.shape) & ~self._solid).any():
             raise fail(
                 "position",
                 emitter.position,
-                f"the {emitter.kind} covers no fluid cell of the {self.width} x {self.height} grid",
+                f"the {emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} grid",
             )
         old = self._read_ledger()
         self._emitters.append(emitter)
-        self._emitter_slots = ledger_slots(self._emitters, self.width, self.height)
+        self._emitter_slots = ledger_slots(self._emitters, self.shape)
         first, count = self._emitter_slots[-1]
         ledger = np.zeros(first + count, np.float64)
         ledger[: old.size] = old
@@ -521,15 +581,15 @@ class Simulation:
         first, count = self._emitter_slots[index]
         self._retired[emitter.kind] += float(ledger[first : first + count].sum())
         self._emitters.pop(index)
-        self._emitter_slots = ledger_slots(self._emitters, self.width, self.height)
+        self._emitter_slots = ledger_slots(self._emitters, self.shape)
         self._ledger.release()
         kept = np.concatenate([ledger[:first], ledger[first + count :]])
         self._ledger = self.ctx.buffer(kept.tobytes()) if kept.size else None
         if self._emitters:
             self._upload_emitters()
 
-    def paint(self, position, radius: float, *, colour=(1.0, 1.0, 1.0), density=None, velocity=(0.0, 0.0)) -> float:
-        """Fill a disc with fluid up to ``density`` (default: the rest density) now; returns the
+    def paint(self, position, radius: float, *, colour=(1.0, 1.0, 1.0), density=None, velocity=None) -> float:
+        """Fill a disc (a ball in 3D) with fluid up to ``density`` (default: the rest density) now; returns the
         mass added, which :meth:`injected_mass` counts."""
         emitter = self.add_source(position, radius, velocity=velocity, colour=colour, density=density)
         before = self._retired["source"]
@@ -559,16 +619,16 @@ class Simulation:
         self._partials.bind_to_storage_buffer(6)
         self._programs["reduce"].run(self._reduce_groups, 1, 1)
         self._barrier()
-        rows = np.frombuffer(self._partials.read(), np.float64).reshape(self._reduce_groups, 6)
+        rows = np.frombuffer(self._partials.read(), np.float64).reshape(self._reduce_groups, MOMENTS)
         sums = rows.sum(axis=0)
         return {
             "step": self.step_count,
             "time": self.time,
             "mass": float(sums[0]),
             "kinetic_energy": float(sums[1]),
-            "momentum": (float(sums[2]), float(sums[3])),
-            "max_speed": float(rows[:, 4].max()),
-            "filled_fraction": float(sums[5]) / (self.width * self.height),
+            "momentum": tuple(float(m) for m in sums[2 : 2 + self.dimensions]),
+            "max_speed": float(rows[:, 5].max()),
+            "filled_fraction": float(sums[6]) / self.cells,
             "injected": self.injected_mass(),
             "removed": self.removed_mass(),
         }
@@ -580,8 +640,8 @@ class Simulation:
         """``sum 1/2 m |v|^2``."""
         return self.diagnostics()["kinetic_energy"]
 
-    def momentum(self) -> tuple[float, float]:
-        """``sum m v`` as (x, y)."""
+    def momentum(self) -> tuple[float, ...]:
+        """``sum m v`` as (x, y) or (x, y, z)."""
         return self.diagnostics()["momentum"]
 
     # --- rendering ----------------------------------------------------------------
@@ -685,8 +745,8 @@ class Simulation:
     @classmethod
     def from_snapshot(cls, snapshot: dict, *, ctx: moderngl.Context | None = None) -> Simulation:
         """The simulation of a :meth:`snapshot`: stepping it gives bit for bit what the original would."""
-        height, width = snapshot["solid"].shape
-        sim = cls(width, height, Params(**snapshot["params"]), ctx=ctx)
+        sides = snapshot["solid"].shape[::-1]  # (width, height[, depth])
+        sim = cls(*sides[:2], sides[2] if len(sides) == 3 else None, Params(**snapshot["params"]), ctx=ctx)
         sim._solid = snapshot["solid"].astype(bool)
         if sim._params.storage == "fp32":
             sim._solid_buffer.write(sim._solid.astype(np.uint32).tobytes())
@@ -695,7 +755,7 @@ class Simulation:
             sim.set_force_field(snapshot["force_field"])
         if snapshot["emitters"]:
             sim._emitters = [Emitter.make(**e) for e in snapshot["emitters"]]
-            sim._emitter_slots = ledger_slots(sim._emitters, width, height)
+            sim._emitter_slots = ledger_slots(sim._emitters, sim.shape)
             sim._ledger = sim.ctx.buffer(np.ascontiguousarray(snapshot["ledger"], np.float64).tobytes())
             sim._upload_emitters()
         sim.step_count = int(snapshot["step_count"])
@@ -734,4 +794,5 @@ class Simulation:
                 buffer.release()
 
     def __repr__(self) -> str:
-        return f"Simulation({self.width}, {self.height}, step={self.step_count}, params={self._params})"
+        sides = ", ".join(map(str, self.grid_size))
+        return f"Simulation({sides}, step={self.step_count}, params={self._params})"

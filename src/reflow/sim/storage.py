@@ -1,8 +1,8 @@
 """The host's twin of shaders/include/layout.glsl: how a cell's state is laid out in GPU
 buffers, packed from and unpacked to float arrays.
 
-Both layouts present the state as two (H, W, 4) float arrays: ``motion`` (offset x, y,
-velocity x, y) and ``matter`` (mass, colour r, g, b).
+Every layout presents the state as two float arrays: ``motion`` (offset, then velocity:
+4 values a cell in 2D, 6 in 3D) and ``matter`` (mass, colour r, g, b).
 """
 
 from __future__ import annotations
@@ -12,9 +12,17 @@ import numpy as np
 SOLID_FLAG = np.uint32(1 << 30)
 
 
-def state_bytes(storage: str) -> int:
+def state_bytes(storage: str, dims: int = 2) -> int:
     """Bytes of one copy of a cell's state."""
-    return 16 if storage == "packed" else 32
+    if storage == "packed":
+        return 16 if dims == 2 else 20
+    return 32 if dims == 2 else 48
+
+
+def motion_bytes(storage: str, dims: int = 2) -> int:
+    """Bytes a cell of the motion buffer (offset and velocity; the whole packed 2D cell),
+    which the forces pass writes."""
+    return 32 if dims == 3 and storage == "fp32" else 16
 
 
 def obstacle_bytes(storage: str) -> int:
@@ -36,30 +44,58 @@ def _snorm16(values):
     return (np.round(np.clip(values, -1.0, 1.0) * 32767.0).astype(np.int32) & 0xFFFF).astype(np.uint32)
 
 
-def pack(motion: np.ndarray, matter: np.ndarray, solid: np.ndarray, scale: float) -> np.ndarray:
-    """(H, W, 4) uint32 words of the packed layout."""
-    offset = _unorm(motion[..., 0:2].astype(np.float64) + 0.5, 16)
-    velocity = _snorm16(motion[..., 2:4].astype(np.float64) / scale)
+def _signed(q):
+    return np.maximum(q.astype(np.uint16).astype(np.int16).astype(np.float64) / 32767.0, -1.0)
+
+
+def _colour_word(matter, solid):
     colour = _unorm(matter[..., 1:4].astype(np.float64), 10)
-    words = np.empty(motion.shape[:-1] + (4,), np.uint32)
+    return colour[..., 0] | (colour[..., 1] << 10) | (colour[..., 2] << 20) | np.where(solid, SOLID_FLAG, 0)
+
+
+def _colour(word):
+    return np.stack([((word >> (10 * c)) & 1023) / 1023.0 for c in range(3)], axis=-1)
+
+
+def pack(motion: np.ndarray, matter: np.ndarray, solid: np.ndarray, scale: float) -> np.ndarray:
+    """uint32 words of the packed layout: (H, W, 4) in 2D; (D, H, W, 5) in 3D, the motion's
+    uvec4 then the matter's word."""
+    dims = motion.shape[-1] // 2
+    offset = _unorm(motion[..., :dims].astype(np.float64) + 0.5, 16)
+    velocity = _snorm16(motion[..., dims:].astype(np.float64) / scale)
+    mass = matter[..., 0].astype(np.float32).view(np.uint32)
+    words = np.empty(motion.shape[:-1] + (4 if dims == 2 else 5,), np.uint32)
     words[..., 0] = offset[..., 0] | (offset[..., 1] << 16)
-    words[..., 1] = velocity[..., 0] | (velocity[..., 1] << 16)
-    words[..., 2] = matter[..., 0].astype(np.float32).view(np.uint32)
-    words[..., 3] = colour[..., 0] | (colour[..., 1] << 10) | (colour[..., 2] << 20) | np.where(solid, SOLID_FLAG, 0)
+    if dims == 2:
+        words[..., 1] = velocity[..., 0] | (velocity[..., 1] << 16)
+        words[..., 2] = mass
+        words[..., 3] = _colour_word(matter, solid)
+    else:
+        words[..., 1] = offset[..., 2] | (velocity[..., 0] << 16)
+        words[..., 2] = velocity[..., 1] | (velocity[..., 2] << 16)
+        words[..., 3] = mass
+        words[..., 4] = _colour_word(matter, solid)
     return words
 
 
 def unpack(words: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
     """(motion, matter) float32 arrays of packed words, as the shaders decode them."""
+    dims = 2 if words.shape[-1] == 4 else 3
     low, high = words & 0xFFFF, words >> 16
-    motion = np.empty(words.shape, np.float32)
+    motion = np.empty(words.shape[:-1] + (2 * dims,), np.float32)
+    matter = np.empty(words.shape[:-1] + (4,), np.float32)
     motion[..., 0] = low[..., 0] / 65535.0 - 0.5
     motion[..., 1] = high[..., 0] / 65535.0 - 0.5
-    signed = lambda q: np.maximum(q.astype(np.int16).astype(np.float64) / 32767.0, -1.0)
-    motion[..., 2] = signed(low[..., 1]) * scale
-    motion[..., 3] = signed(high[..., 1]) * scale
-    matter = np.empty(words.shape, np.float32)
-    matter[..., 0] = words[..., 2].view(np.float32)
-    for channel in range(3):
-        matter[..., 1 + channel] = ((words[..., 3] >> (10 * channel)) & 1023) / 1023.0
+    if dims == 2:
+        motion[..., 2] = _signed(low[..., 1]) * scale
+        motion[..., 3] = _signed(high[..., 1]) * scale
+        mass, colour = words[..., 2], words[..., 3]
+    else:
+        motion[..., 2] = low[..., 1] / 65535.0 - 0.5
+        motion[..., 3] = _signed(high[..., 1]) * scale
+        motion[..., 4] = _signed(low[..., 2]) * scale
+        motion[..., 5] = _signed(high[..., 2]) * scale
+        mass, colour = words[..., 3], words[..., 4]
+    matter[..., 0] = np.ascontiguousarray(mass).view(np.float32)
+    matter[..., 1:4] = _colour(colour)
     return motion, matter

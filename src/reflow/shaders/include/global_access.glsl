@@ -2,12 +2,12 @@
 // In the reintegration pass the motion buffer bound as input is the forces pass's output,
 // so moved_at is the same load.
 
-Cell state_at(ivec2 cell) {
-    return in_domain(cell) ? load_cell(cell) : Cell(vec2(0.0), vec2(0.0), 0.0, vec3(0.0));
+Cell state_at(ivecD cell) {
+    return in_domain(cell) ? load_cell(cell) : Cell(vecD(0.0), vecD(0.0), 0.0, vec3(0.0));
 }
 
-bool solid_at(ivec2 cell) { return is_solid(cell); }
+bool solid_at(ivecD cell) { return is_solid(cell); }
 
-float density_at(ivec2 cell) { return load_density(cell); }
+float density_at(ivecD cell) { return load_density(cell); }
 
-Cell moved_at(ivec2 cell) { return state_at(cell); }
+Cell moved_at(ivecD cell) { return state_at(cell); }

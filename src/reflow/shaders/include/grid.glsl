@@ -1,32 +1,96 @@
-// The grid: cell indexing, the domain, obstacles and the stencil.
-// STENCIL_RADIUS (R) is a compile-time constant so that every stencil loop unrolls.
+// The grid: cell indexing, the domain, obstacles and the stencil, in DIMENSIONS = 2 or 3.
+// vecD and ivecD are the vectors of the grid's dimension, so that the physics is written
+// once for both. STENCIL_RADIUS (R) is a compile-time constant so that stencil loops unroll.
 
 #define STENCIL_WIDTH (2 * STENCIL_RADIUS + 1)
-
+#if DIMENSIONS == 3
+#define vecD vec3
+#define ivecD ivec3
+#define STENCIL_CELLS (STENCIL_WIDTH * STENCIL_WIDTH * STENCIL_WIDTH)
+uniform ivec3 grid_size;
+#else
+#define vecD vec2
+#define ivecD ivec2
+#define STENCIL_CELLS (STENCIL_WIDTH * STENCIL_WIDTH)
 uniform ivec2 grid_size;
+#endif
 
-bool in_domain(ivec2 cell) {
-    return all(greaterThanEqual(cell, ivec2(0))) && all(lessThan(cell, grid_size));
+bool in_domain(ivecD cell) {
+    return all(greaterThanEqual(cell, ivecD(0))) && all(lessThan(cell, grid_size));
 }
 
-uint cell_index(ivec2 cell) {
+// Cells are stored x fastest, then y, then z.
+uint cell_index(ivecD cell) {
+#if DIMENSIONS == 3
+    return (uint(cell.z) * uint(grid_size.y) + uint(cell.y)) * uint(grid_size.x) + uint(cell.x);
+#else
     return uint(cell.y) * uint(grid_size.x) + uint(cell.x);
+#endif
 }
 
-// Bit of stencil offset d in a mask of the (2R+1)^2 neighbourhood.
-uint stencil_bit(ivec2 d) {
-    return 1u << uint((d.y + STENCIL_RADIUS) * STENCIL_WIDTH + (d.x + STENCIL_RADIUS));
+uint cell_count() {
+#if DIMENSIONS == 3
+    return uint(grid_size.x) * uint(grid_size.y) * uint(grid_size.z);
+#else
+    return uint(grid_size.x) * uint(grid_size.y);
+#endif
 }
+
+ivecD cell_at_index(uint i) {
+    uint w = uint(grid_size.x), h = uint(grid_size.y);
+#if DIMENSIONS == 3
+    return ivec3(i % w, (i / w) % h, i / (w * h));
+#else
+    return ivec2(i % w, i / w);
+#endif
+}
+
+// Offset k of the stencil, x fastest: the order in which every stencil loop visits them.
+ivecD stencil_offset(int k) {
+    ivecD d;
+    d.x = k % STENCIL_WIDTH - STENCIL_RADIUS;
+    d.y = (k / STENCIL_WIDTH) % STENCIL_WIDTH - STENCIL_RADIUS;
+#if DIMENSIONS == 3
+    d.z = k / (STENCIL_WIDTH * STENCIL_WIDTH) - STENCIL_RADIUS;
+#endif
+    return d;
+}
+
+const int STENCIL_CENTRE = STENCIL_CELLS / 2;  // the offset 0
+
+// A set of stencil offsets (e.g. the solid neighbours), one bit an offset.
+#if STENCIL_CELLS <= 32
+#define StencilMask uint
+#define EMPTY_MASK 0u
+bool mask_has(uint mask, int k) { return (mask & (1u << uint(k))) != 0u; }
+uint mask_with(uint mask, int k) { return mask | (1u << uint(k)); }
+#else
+#define StencilMask uvec4
+#define EMPTY_MASK uvec4(0u)
+bool mask_has(uvec4 mask, int k) { return (mask[k >> 5] & (1u << uint(k & 31))) != 0u; }
+uvec4 mask_with(uvec4 mask, int k) {
+    mask[k >> 5] |= 1u << uint(k & 31);
+    return mask;
+}
+#endif
 
 #if FRAGMENT_PASS
 // A pass of the thesis's pipeline (bench/fragment.py): a full-screen draw, one fragment a cell.
 ivec2 this_cell() { return ivec2(gl_FragCoord.xy); }
 #elif !defined(FRAGMENT_STAGE)  // the compute passes; the viewer's fragment shader finds its cell itself
+#if DIMENSIONS == 3
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 4) in;
+#else
 layout(local_size_x = 16, local_size_y = 16) in;
+#endif
 
-// The invocation's cell, or ivec2(-1) for the invocations past the grid's edge.
-ivec2 this_cell() {
+// The invocation's cell, or ivecD(-1) for the invocations past the grid's edge.
+ivecD this_cell() {
+#if DIMENSIONS == 3
+    ivec3 cell = ivec3(gl_GlobalInvocationID);
+#else
     ivec2 cell = ivec2(gl_GlobalInvocationID.xy);
-    return in_domain(cell) ? cell : ivec2(-1);
+#endif
+    return in_domain(cell) ? cell : ivecD(-1);
 }
 #endif

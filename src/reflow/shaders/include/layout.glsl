@@ -2,15 +2,21 @@
 // A pass reads the *_in buffers and writes the *_out ones; one that defines
 // STATE_IN_PLACE (sources and sinks) changes the *_in buffers where they are.
 // Its numpy twin (packing and unpacking on the host) is reflow/sim/storage.py.
+// In 2D:
 //   fp32:   two vec4 a cell, motion = (offset.xy, velocity.xy), matter = (mass, colour.rgb),
 //           obstacles in a buffer of their own (32 + 4 bytes a cell);
 //   packed: one uvec4 a cell (16 bytes): offset as unorm16 pairs, velocity as snorm16 pairs
 //           of +-velocity_scale, mass as fp32 (so mass conservation stays exact), colour as
 //           10-10-10 unorm with the obstacle flag in bit 30.
+// In 3D:
+//   fp32:   motion = two vec4 a cell (offset.xyz, 0), (velocity.xyz, 0); matter and obstacles
+//           as in 2D (48 + 4 bytes a cell);
+//   packed: motion = one uvec4 (offset.xy, offset.z | velocity.x, velocity.yz as 16-bit pairs,
+//           mass as fp32), matter = one uint (colour and obstacle flag as in 2D): 20 bytes.
 
 struct Cell {
-    vec2 offset;    // position relative to the cell centre, in [-0.5, 0.5]
-    vec2 velocity;  // cells per unit time
+    vecD offset;    // position relative to the cell centre, in [-0.5, 0.5]
+    vecD velocity;  // cells per unit time
     float mass;
     vec3 colour;    // mass-weighted RGB
 };
@@ -46,17 +52,9 @@ void store_cell(ivec2 cell, Cell c) {
 void store_moved(ivec2 cell, Cell moved) { motion_fragment = vec4(moved.offset, moved.velocity); }
 
 #elif STORAGE_PACKED
-#ifdef STATE_IN_PLACE
-layout(std430, binding = 0) restrict buffer StateIn { uvec4 state_in[]; };
-#define state_out state_in
-#else
-layout(std430, binding = 0) restrict readonly buffer StateIn { uvec4 state_in[]; };
-layout(std430, binding = 2) restrict writeonly buffer StateOut { uvec4 state_out[]; };
-#endif
+const uint SOLID_FLAG = 1u << 30;
 
 uniform float velocity_scale;  // stencil_radius / dt: no clamped velocity component is larger
-
-const uint SOLID_FLAG = 1u << 30;
 
 uint pack_colour(vec3 c) {
     uvec3 q = uvec3(round(clamp(c, 0.0, 1.0) * 1023.0));
@@ -66,6 +64,59 @@ uint pack_colour(vec3 c) {
 vec3 unpack_colour(uint w) {
     return vec3(uvec3(w, w >> 10, w >> 20) & 1023u) / 1023.0;
 }
+
+#if DIMENSIONS == 3
+#ifdef STATE_IN_PLACE
+layout(std430, binding = 0) restrict buffer MotionIn { uvec4 motion_in[]; };
+layout(std430, binding = 1) restrict buffer MatterIn { uint matter_in[]; };
+#define motion_out motion_in
+#define matter_out matter_in
+#else
+layout(std430, binding = 0) restrict readonly buffer MotionIn { uvec4 motion_in[]; };
+layout(std430, binding = 1) restrict readonly buffer MatterIn { uint matter_in[]; };
+layout(std430, binding = 2) restrict writeonly buffer MotionOut { uvec4 motion_out[]; };
+layout(std430, binding = 3) restrict writeonly buffer MatterOut { uint matter_out[]; };
+#endif
+
+bool is_solid(ivec3 cell) {
+    return !in_domain(cell) || (matter_in[cell_index(cell)] & SOLID_FLAG) != 0u;
+}
+
+float load_mass(ivec3 cell) {
+    return in_domain(cell) ? uintBitsToFloat(motion_in[cell_index(cell)].w) : 0.0;
+}
+
+Cell load_cell(ivec3 cell) {
+    uint i = cell_index(cell);
+    uvec4 q = motion_in[i];
+    vec2 offset_xy = unpackUnorm2x16(q.x) - 0.5;
+    float offset_z = unpackUnorm2x16(q.y).x - 0.5;
+    vec3 velocity = vec3(unpackSnorm2x16(q.y).y, unpackSnorm2x16(q.z)) * velocity_scale;
+    return Cell(vec3(offset_xy, offset_z), velocity, uintBitsToFloat(q.w), unpack_colour(matter_in[i]));
+}
+
+// The forces stage's result: only the motion changes.
+void store_moved(ivec3 cell, Cell moved) {
+    vec3 v = moved.velocity / velocity_scale;
+    motion_out[cell_index(cell)] = uvec4(packUnorm2x16(moved.offset.xy + 0.5),
+                                         (packUnorm2x16(vec2(moved.offset.z + 0.5, 0.0)) & 0xFFFFu)
+                                             | (packSnorm2x16(vec2(0.0, v.x)) & 0xFFFF0000u),
+                                         packSnorm2x16(v.yz), floatBitsToUint(moved.mass));
+}
+
+void store_cell(ivec3 cell, Cell c) {
+    store_moved(cell, c);
+    uint i = cell_index(cell);
+    matter_out[i] = pack_colour(c.colour) | (matter_in[i] & SOLID_FLAG);
+}
+#else
+#ifdef STATE_IN_PLACE
+layout(std430, binding = 0) restrict buffer StateIn { uvec4 state_in[]; };
+#define state_out state_in
+#else
+layout(std430, binding = 0) restrict readonly buffer StateIn { uvec4 state_in[]; };
+layout(std430, binding = 2) restrict writeonly buffer StateOut { uvec4 state_out[]; };
+#endif
 
 bool is_solid(ivec2 cell) {
     return !in_domain(cell) || (state_in[cell_index(cell)].w & SOLID_FLAG) != 0u;
@@ -89,6 +140,7 @@ void store_cell(ivec2 cell, Cell c) {
 
 // The forces stage's result: the whole cell with its new velocity.
 void store_moved(ivec2 cell, Cell moved) { store_cell(cell, moved); }
+#endif
 
 #else
 #ifdef STATE_IN_PLACE
@@ -105,28 +157,38 @@ layout(std430, binding = 3) restrict writeonly buffer MatterOut { vec4 matter_ou
 layout(std430, binding = 4) restrict readonly buffer Solid { uint solid[]; };
 
 // Outside the domain counts as solid: the border is a wall.
-bool is_solid(ivec2 cell) {
+bool is_solid(ivecD cell) {
     return !in_domain(cell) || solid[cell_index(cell)] != 0u;
 }
 
-float load_mass(ivec2 cell) {
+float load_mass(ivecD cell) {
     return in_domain(cell) ? matter_in[cell_index(cell)].x : 0.0;
 }
 
-Cell load_cell(ivec2 cell) {
-    vec4 motion = motion_in[cell_index(cell)];
-    vec4 matter = matter_in[cell_index(cell)];
-    return Cell(motion.xy, motion.zw, matter.x, matter.yzw);
-}
-
-void store_cell(ivec2 cell, Cell c) {
-    motion_out[cell_index(cell)] = vec4(c.offset, c.velocity);
-    matter_out[cell_index(cell)] = vec4(c.mass, c.colour);
+Cell load_cell(ivecD cell) {
+    uint i = cell_index(cell);
+    vec4 matter = matter_in[i];
+#if DIMENSIONS == 3
+    return Cell(motion_in[2u * i].xyz, motion_in[2u * i + 1u].xyz, matter.x, matter.yzw);
+#else
+    return Cell(motion_in[i].xy, motion_in[i].zw, matter.x, matter.yzw);
+#endif
 }
 
 // The forces stage's result: only the motion changes.
-void store_moved(ivec2 cell, Cell moved) {
-    motion_out[cell_index(cell)] = vec4(moved.offset, moved.velocity);
+void store_moved(ivecD cell, Cell moved) {
+    uint i = cell_index(cell);
+#if DIMENSIONS == 3
+    motion_out[2u * i] = vec4(moved.offset, 0.0);
+    motion_out[2u * i + 1u] = vec4(moved.velocity, 0.0);
+#else
+    motion_out[i] = vec4(moved.offset, moved.velocity);
+#endif
+}
+
+void store_cell(ivecD cell, Cell c) {
+    store_moved(cell, c);
+    matter_out[cell_index(cell)] = vec4(c.mass, c.colour);
 }
 #endif
 
@@ -140,11 +202,15 @@ layout(std430, binding = 5) restrict buffer Density { float density[]; };
 #define density_at_index(cell) density[cell_index(cell)]
 #endif
 #if FORCE_FIELD
-// A user's acceleration field, one vec2 a cell, added to gravity.
+// A user's acceleration field, added to gravity: one vecD a cell (a vec4 in 3D: std430 pads vec3s).
+#if DIMENSIONS == 3
+layout(std430, binding = 8) restrict readonly buffer ForceField { vec4 force_field[]; };
+#else
 layout(std430, binding = 8) restrict readonly buffer ForceField { vec2 force_field[]; };
 #endif
+#endif
 
-float load_density(ivec2 cell) {
+float load_density(ivecD cell) {
 #if DENSITY_ESTIMATOR_KERNEL
     return in_domain(cell) ? density_at_index(cell) : 0.0;
 #else
@@ -153,15 +219,19 @@ float load_density(ivec2 cell) {
 }
 
 #if !STORAGE_TEXTURES
-void store_density(ivec2 cell, float rho) {
+void store_density(ivecD cell, float rho) {
     density[cell_index(cell)] = rho;
 }
 #endif
 
-vec2 load_force(ivec2 cell) {
+vecD load_force(ivecD cell) {
 #if FORCE_FIELD
-    return force_field[cell_index(cell)];
+#if DIMENSIONS == 3
+    return force_field[cell_index(cell)].xyz;
 #else
-    return vec2(0.0);
+    return force_field[cell_index(cell)];
+#endif
+#else
+    return vecD(0.0);
 #endif
 }

@@ -3,18 +3,27 @@
 
 const float PI = 3.14159265358979;
 
-// Wendland C2 kernel in 2D with support h: 7/(pi h^2) (1-q)^4 (1+4q).
+// The Wendland C2 kernel's normalisation with support h: 7/(pi h^2) in 2D, 21/(2 pi h^3) in 3D.
+float kernel_norm(float h) {
+#if DIMENSIONS == 3
+    return 21.0 / (2.0 * PI * h * h * h);
+#else
+    return 7.0 / (PI * h * h);
+#endif
+}
+
+// Wendland C2 kernel with support h: kernel_norm(h) (1-q)^4 (1+4q).
 float kernel_w(float dist, float h) {
     float q = min(dist / h, 1.0);
     float t = 1.0 - q;
-    return 7.0 / (PI * h * h) * (t * t) * (t * t) * (1.0 + 4.0 * q);
+    return kernel_norm(h) * (t * t) * (t * t) * (1.0 + 4.0 * q);
 }
 
 // dW/dr of kernel_w (<= 0).
 float kernel_dw(float dist, float h) {
     float q = min(dist / h, 1.0);
     float t = 1.0 - q;
-    return 7.0 / (PI * h * h) * (-20.0 * q * t * t * t) / h;
+    return kernel_norm(h) * (-20.0 * q * t * t * t) / h;
 }
 
 uniform float rest_density;
@@ -32,12 +41,12 @@ float equation_of_state(float rho) {
 }
 
 // Symmetric pressure acceleration of one pair: -m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W.
-vec2 pressure_term(float p_i, float rho_i, float p_j, float rho_j, float m_j, vec2 grad) {
+vecD pressure_term(float p_i, float rho_i, float p_j, float rho_j, float m_j, vecD grad) {
     return -(m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j))) * grad;
 }
 
 // Morris's viscosity of one pair: nu m_j (1/rho_i + 1/rho_j) (x.gradW)/(r^2+eta^2) v_ij.
-vec2 viscosity_term(float nu, float rho_i, float rho_j, float m_j, vec2 x_ij, vec2 grad, vec2 v_ij, float h) {
+vecD viscosity_term(float nu, float rho_i, float rho_j, float m_j, vecD x_ij, vecD grad, vecD v_ij, float h) {
     float weight = nu * m_j * (1.0 / rho_i + 1.0 / rho_j) * dot(x_ij, grad)
                  / (dot(x_ij, x_ij) + VISCOSITY_SOFTENING * h * h);
     return weight * v_ij;
@@ -45,11 +54,11 @@ vec2 viscosity_term(float nu, float rho_i, float rho_j, float m_j, vec2 x_ij, ve
 
 // The mouse brush: relaxes the velocity towards the drag's at `strength` per unit time,
 // with a smooth (1 - q^2)^2 falloff over `radius`.
-vec2 brush_force(vec2 position, vec2 velocity, vec4 brush, vec2 brush_velocity) {
-    if (brush.w <= 0.0) return vec2(0.0);
-    vec2 d = position - brush.xy;
-    float q2 = dot(d, d) / (brush.z * brush.z);
-    if (q2 >= 1.0) return vec2(0.0);
+vecD brush_force(vecD position, vecD velocity, vecD centre, float radius, float strength, vecD brush_velocity) {
+    if (strength <= 0.0) return vecD(0.0);
+    vecD d = position - centre;
+    float q2 = dot(d, d) / (radius * radius);
+    if (q2 >= 1.0) return vecD(0.0);
     float w = (1.0 - q2) * (1.0 - q2);
-    return brush.w * w * (brush_velocity - velocity);
+    return strength * w * (brush_velocity - velocity);
 }

@@ -1,10 +1,10 @@
 // The stages of a step for one cell, written against four accessors that the pass
 // including this file defines first, so that the separate passes (global memory) and
 // the fused pass (a shared-memory tile) run the very same physics:
-//   Cell state_at(ivec2 cell)     the cell at the start of the step (empty outside the grid)
-//   bool solid_at(ivec2 cell)     an obstacle, or outside the grid
-//   float density_at(ivec2 cell)  its density (the SPH sum, or its mass for "cell")
-//   Cell moved_at(ivec2 cell)     the cell after the forces stage (its new velocity)
+//   Cell state_at(ivecD cell)     the cell at the start of the step (empty outside the grid)
+//   bool solid_at(ivecD cell)     an obstacle, or outside the grid
+//   float density_at(ivecD cell)  its density (the SPH sum, or its mass for "cell")
+//   Cell moved_at(ivecD cell)     the cell after the forces stage (its new velocity)
 #include "include/sph.glsl"
 #include "include/walls.glsl"
 #include "include/boxes.glsl"
@@ -12,20 +12,20 @@
 uniform float dt;
 uniform float kernel_radius;
 uniform float viscosity;
-uniform vec2 gravity;
-uniform vec4 brush;           // centre.xy, radius, strength (0: no brush)
-uniform vec2 brush_velocity;
+uniform vecD gravity;
+uniform vecD brush_centre;
+uniform vec2 brush_shape;  // radius, strength (0: no brush)
+uniform vecD brush_velocity;
 
-const Cell EMPTY_CELL = Cell(vec2(0.0), vec2(0.0), 0.0, vec3(0.0));
+const Cell EMPTY_CELL = Cell(vecD(0.0), vecD(0.0), 0.0, vec3(0.0));
 
 // rho_i = sum_j m_j W(|x_i - x_j|, h), for a cell with mass.
-float sph_density(ivec2 cell, Cell me) {
+float sph_density(ivecD cell, Cell me) {
     float rho = 0.0;
-    for (int dy = -STENCIL_RADIUS; dy <= STENCIL_RADIUS; dy++)
-    for (int dx = -STENCIL_RADIUS; dx <= STENCIL_RADIUS; dx++) {
-        ivec2 d = ivec2(dx, dy);
+    for (int k = 0; k < STENCIL_CELLS; k++) {
+        ivecD d = stencil_offset(k);
         Cell them = state_at(cell + d);
-        vec2 x_ij = me.offset - (vec2(d) + them.offset);
+        vecD x_ij = me.offset - (vecD(d) + them.offset);
         rho += them.mass * kernel_w(length(x_ij), kernel_radius);
     }
     return rho;
@@ -33,52 +33,57 @@ float sph_density(ivec2 cell, Cell me) {
 
 // The forces stage ("simulation"): SPH pressure and viscosity, gravity, the force field and
 // the brush; then the speed clamp and the walls. The new velocity of a cell with mass.
-vec2 forces_velocity(ivec2 cell, Cell me) {
+vecD forces_velocity(ivecD cell, Cell me) {
     float h = kernel_radius;
     float floor_rho = DENSITY_FLOOR * rest_density;
     float rho = density_at(cell);
     float rho_i = max(rho, floor_rho);
     float p_i = equation_of_state(rho);
-    vec2 accel = gravity + load_force(cell)
-               + brush_force(vec2(cell) + 0.5 + me.offset, me.velocity, brush, brush_velocity);
-    uint solid_bits = 0u;
-    for (int dy = -STENCIL_RADIUS; dy <= STENCIL_RADIUS; dy++)
-    for (int dx = -STENCIL_RADIUS; dx <= STENCIL_RADIUS; dx++) {
-        ivec2 d = ivec2(dx, dy);
-        ivec2 other = cell + d;
-        if (solid_at(other)) { solid_bits |= stencil_bit(d); continue; }
-        if (dx == 0 && dy == 0) continue;
+    vecD accel = gravity + load_force(cell)
+               + brush_force(vecD(cell) + 0.5 + me.offset, me.velocity, brush_centre, brush_shape.x, brush_shape.y,
+                             brush_velocity);
+    StencilMask solid_cells = EMPTY_MASK;
+    for (int k = 0; k < STENCIL_CELLS; k++) {
+        ivecD d = stencil_offset(k);
+        ivecD other = cell + d;
+        if (solid_at(other)) { solid_cells = mask_with(solid_cells, k); continue; }
+        if (k == STENCIL_CENTRE) continue;
         Cell them = state_at(other);
-        vec2 x_ij = me.offset - (vec2(d) + them.offset);
+        vecD x_ij = me.offset - (vecD(d) + them.offset);
         float dist = length(x_ij);
         if (them.mass <= 0.0 || dist <= MIN_DISTANCE || dist >= h) continue;
-        vec2 grad = kernel_dw(dist, h) / dist * x_ij;
+        vecD grad = kernel_dw(dist, h) / dist * x_ij;
         float rho_raw = density_at(other);
         float rho_j = max(rho_raw, floor_rho);
         accel += pressure_term(p_i, rho_i, equation_of_state(rho_raw), rho_j, them.mass, grad);
         accel += viscosity_term(viscosity, rho_i, rho_j, them.mass, x_ij, grad, me.velocity - them.velocity, h);
     }
-    vec2 displacement = clamp_displacement(dt * (me.velocity + dt * accel));
-    return confine_to_fluid(me.offset, displacement, solid_bits) / dt;
+    vecD displacement = clamp_displacement(dt * (me.velocity + dt * accel));
+    return confine_to_fluid(me.offset, displacement, solid_cells) / dt;
 }
 
 // Reintegration: the parts of the neighbours' moved boxes that overlap this cell: mass,
 // and mass-weighted position, velocity and colour.
-Cell gather(ivec2 cell) {
+Cell gather(ivecD cell) {
     float mass = 0.0;
-    vec2 weighted_offset = vec2(0.0);
-    vec2 weighted_velocity = vec2(0.0);
+    vecD weighted_offset = vecD(0.0);
+    vecD weighted_velocity = vecD(0.0);
     vec3 weighted_colour = vec3(0.0);
-    for (int dy = -STENCIL_RADIUS; dy <= STENCIL_RADIUS; dy++)
-    for (int dx = -STENCIL_RADIUS; dx <= STENCIL_RADIUS; dx++) {
-        Cell them = moved_at(cell + ivec2(dx, dy));
+    for (int k = 0; k < STENCIL_CELLS; k++) {
+        ivecD d = stencil_offset(k);
+        Cell them = moved_at(cell + d);
         if (them.mass <= 0.0) continue;
-        vec2 centre = them.offset + dt * them.velocity;
-        vec2 x = box_overlap(centre.x, float(-dx), diffusion_radius);
-        vec2 y = box_overlap(centre.y, float(-dy), diffusion_radius);
-        float share = x[0] * y[0] * them.mass;
+        vecD centre = them.offset + dt * them.velocity;
+        float fraction = 1.0;
+        vecD middle;
+        for (int axis = 0; axis < DIMENSIONS; axis++) {
+            vec2 overlap = box_overlap(centre[axis], float(-d[axis]), diffusion_radius);
+            fraction *= overlap[0];
+            middle[axis] = overlap[1];
+        }
+        float share = fraction * them.mass;
         mass += share;
-        weighted_offset += share * vec2(x[1], y[1]);
+        weighted_offset += share * middle;
         weighted_velocity += share * them.velocity;
         weighted_colour += share * them.colour;
     }
