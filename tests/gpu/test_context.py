@@ -14,6 +14,8 @@ def test_context_is_gl43_and_described():
     assert info["software"] == context.is_software(info["renderer"])
     width, height = info["largest_grid"]
     assert width * height <= info["largest_cells"] and width > 0
+    edge = info["largest_volume"][0]
+    assert edge**3 <= info["largest_voxels"] < (edge + 1) ** 3
 
 
 def test_software_renderers_are_recognised():

@@ -26,4 +26,9 @@ def run(args) -> int:
     print(
         f"largest grid    {width} x {height} ({info['largest_cells']:,} cells at {info['bytes_per_cell']} bytes a cell)"
     )
+    edge = info["largest_volume"][0]
+    print(
+        f"largest volume  {edge} x {edge} x {edge} ({info['largest_voxels']:,} voxels at {info['bytes_per_voxel']} "
+        "bytes a voxel, packed storage)"
+    )
     return 0

@@ -155,20 +155,25 @@ def _memory(ctx: moderngl.Context) -> tuple[int, str]:
 
 
 def device_info(ctx: moderngl.Context | None = None) -> dict:
-    """Renderer, vendor, version, software or not, memory and the largest square grid that fits."""
+    """Renderer, vendor, version, software or not, memory, and the largest square grid and cube
+    of voxels that fit with the default parameters (the packed storage in 3D)."""
     from ..sim import Params, Simulation
     from ..sim.storage import motion_bytes
-
-    params = Params()
-    bytes_per_cell = Simulation.memory_bytes_per_cell(params)
 
     ctx = ctx or get_context()
     memory, source = _memory(ctx)
     max_block = int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
-    cells = max_block // motion_bytes(params.storage)  # the largest single buffer
-    if memory:
-        cells = min(cells, memory // bytes_per_cell)
-    side = int(cells**0.5)
+
+    def largest(params: Params) -> tuple[int, int]:
+        """(cells, bytes a cell): limited by the largest single buffer and by the memory."""
+        per_cell = Simulation.memory_bytes_per_cell(params)
+        cells = max_block // motion_bytes(params.storage, params.dim)
+        return (min(cells, memory // per_cell) if memory else cells), per_cell
+
+    cells, bytes_per_cell = largest(Params())
+    voxels, bytes_per_voxel = largest(Params(dim=3, storage="packed"))
+    side, edge = int(cells**0.5), int(round(voxels ** (1 / 3)))
+    edge -= edge**3 > voxels
     return {
         "renderer": ctx.info["GL_RENDERER"],
         "vendor": ctx.info["GL_VENDOR"],
@@ -180,4 +185,7 @@ def device_info(ctx: moderngl.Context | None = None) -> dict:
         "bytes_per_cell": bytes_per_cell,
         "largest_grid": (side, side),
         "largest_cells": int(cells),
+        "bytes_per_voxel": bytes_per_voxel,
+        "largest_volume": (edge, edge, edge),
+        "largest_voxels": int(voxels),
     }
