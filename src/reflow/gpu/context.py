@@ -172,7 +172,7 @@ def device_info(ctx: moderngl.Context | None = None) -> dict:
 
     cells, bytes_per_cell = largest(Params())
     voxels, bytes_per_voxel = largest(Params(dim=3, storage="packed"))
-    side, edge = int(cells**0.5), int(round(voxels ** (1 / 3)))
+    side, edge = int(cells**0.5), round(voxels ** (1 / 3))
     edge -= edge**3 > voxels
     return {
         "renderer": ctx.info["GL_RENDERER"],
