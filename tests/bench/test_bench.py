@@ -8,7 +8,7 @@ import pytest
 import reflow
 from reflow.bench import VARIANTS
 from reflow.bench.fragment import FragmentPipeline
-from reflow.bench.measure import FRAGMENT_VARIANTS
+from reflow.bench.measure import FILL_BATCH, FILL_TARGET, FRAGMENT_VARIANTS, copy_bandwidth, fill, measure
 from reflow.bench.report import compare, markdown
 from reflow.cli import main
 from reflow.sim import reference
@@ -33,12 +33,15 @@ RESULT_FIELDS = {
     "copy_gbps",
     "bandwidth_fraction",
     "filled_fraction",
+    "fill_steps",
+    "fill_seconds",
+    "fill_fraction",
     "memory_bytes_per_cell",
 }
 
 
 def test_bench_json_has_every_field(capsys):
-    assert main(["bench", "--sizes", "64x64", "--steps", "20", "--json"]) == 0
+    assert main(["bench", "--sizes", "64x64", "--steps", "20", "--fill-seconds", "1", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report) >= {
         "device",
@@ -46,6 +49,8 @@ def test_bench_json_has_every_field(capsys):
         "copy_gbps",
         "copy_bytes",
         "steps",
+        "fill_target",
+        "fill_seconds_cap",
         "skipped_sizes",
         "largest_grid",
         "results",
@@ -57,7 +62,31 @@ def test_bench_json_has_every_field(capsys):
         assert set(r) == RESULT_FIELDS
         assert r["steps"] == 20 and r["cells"] == 64 * 64 and r["steps_per_second"] > 0
         assert set(r["gpu_ms"]) >= {"forces", "reintegrate"} and r["bytes_per_cell_step"] > 0
+    assert report["fill_target"] == FILL_TARGET and report["fill_seconds_cap"] == 1.0
+    thesis, full = (next(r for r in report["results"] if r["case"] == case) for case in ("thesis", "full"))
+    # 64x64 does not fill in a second on every renderer: then the cap is what stopped it
+    assert thesis["fill_steps"] > 0 and thesis["fill_steps"] % FILL_BATCH == 0
+    assert thesis["fill_fraction"] >= FILL_TARGET or thesis["fill_seconds"] >= 1.0
+    assert full["fill_steps"] == 0 and full["fill_seconds"] == 0.0 and full["fill_fraction"] == 1.0
     assert "| thesis | default | 64x64 |" in markdown(report)
+
+
+def test_thesis_case_is_timed_on_the_filled_domain():
+    ctx = reflow.Simulation(1, 1).ctx
+    filled = fill(32, 24, ctx, max_seconds=120.0)
+    assert filled.fraction >= FILL_TARGET and filled.steps > 0
+    copy_gbps = copy_bandwidth(ctx, 1 << 20)[0]
+    for variant in ("default", "fused-packed"):  # every variant starts from the one filled state
+        r = measure("thesis", variant, 32, 24, 20, ctx, copy_gbps, filled).as_dict()
+        assert (r["fill_steps"], r["fill_fraction"]) == (filled.steps, filled.fraction)
+        assert r["filled_fraction"] > 0.9  # the sources keep it full while it is timed
+
+
+def test_filling_stops_at_its_cap():
+    ctx = reflow.Simulation(1, 1).ctx
+    assert fill(256, 192, ctx, max_seconds=0.0).steps == 0
+    capped = fill(256, 192, ctx, max_seconds=0.5)
+    assert 0 < capped.fraction < FILL_TARGET and capped.seconds >= 0.5
 
 
 def test_sizes_that_do_not_fit_are_skipped(capsys):

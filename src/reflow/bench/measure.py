@@ -49,6 +49,24 @@ VARIANTS = {
 }
 FRAGMENT_VARIANTS = ("thesis-fragment",)  # full-domain case only: the fragment pipeline has no sources
 TIMED_STEPS = 5  # steps timed pass by pass; the median is reported
+WARM_UP_STEPS = 20  # at most: compile, allocate, page in
+#: The thesis case is timed once this fraction of the fluid cells holds mass (the sources' jets
+#: leave a few cells near the walls empty for a while, so "every cell" is taken as 99 %).
+FILL_TARGET = 0.99
+FILL_BATCH = 100  # steps between two looks at the fill (each look reads the diagnostics back)
+#: Default cap on the filling's wall-clock time: the sources' inflow grows with the grid's side
+#: and its area with the side squared, so the large grids are timed before they are full.
+FILL_SECONDS = 60.0
+
+
+@dataclass
+class Fill:
+    """The thesis scene stepped until (nearly) full: the state every variant's timed steps start from."""
+
+    snapshot: dict  # Simulation.snapshot() of the filled state, with the scene's own parameters
+    steps: int
+    seconds: float
+    fraction: float  # of the fluid cells holding mass when the filling stopped
 
 
 @dataclass
@@ -69,6 +87,9 @@ class Result:
     copy_gbps: float
     bandwidth_fraction: float
     filled_fraction: float
+    fill_steps: int  # steps run to fill the domain before the warm-up and the timed steps (0: full case)
+    fill_seconds: float
+    fill_fraction: float  # of the fluid cells holding mass when the warm-up began
     memory_bytes_per_cell: int
     cells: int = field(init=False)
 
@@ -101,10 +122,31 @@ def copy_bandwidth(ctx, nbytes: int, repeats: int = 5) -> tuple[float, str]:
         target.release()
 
 
-def _simulation(case: str, width: int, height: int, changes: dict, ctx) -> Simulation:
+def fluid_fill(sim: Simulation) -> float:
+    """Fraction of the fluid (not obstacle) cells that hold mass."""
+    fluid = int((~sim.obstacles).sum())
+    return sim.diagnostics()["filled_fraction"] * sim.width * sim.height / fluid
+
+
+def fill(width: int, height: int, ctx, max_seconds: float = FILL_SECONDS) -> Fill:
+    """The thesis's experiment as the thesis ran it: the two-sources scene stepped until every
+    fluid cell holds mass (FILL_TARGET of them), or until ``max_seconds`` of stepping have passed.
+    The fill is looked at between batches of FILL_BATCH steps, never inside the step loop."""
+    sim = build(resolve("two-sources"), size=(width, height), ctx=ctx)
+    try:
+        start = time.perf_counter()
+        fraction = fluid_fill(sim)
+        while fraction < FILL_TARGET and time.perf_counter() - start < max_seconds:
+            sim.step(FILL_BATCH)
+            fraction = fluid_fill(sim)  # reads back, so the clock above sees the GPU's work done
+        return Fill(sim.snapshot(), sim.step_count, time.perf_counter() - start, fraction)
+    finally:
+        sim.release()
+
+
+def _simulation(case: str, width: int, height: int, changes: dict, ctx, filled: Fill | None) -> Simulation:
     if case == "thesis":
-        scene = resolve("two-sources")
-        sim = build(scene, size=(width, height), ctx=ctx)
+        sim = Simulation.from_snapshot(filled.snapshot, ctx=ctx)
         if changes:
             sim.set_params(**changes)
         return sim
@@ -118,11 +160,26 @@ def _timed_step(passes, ctx) -> dict[str, float]:
     return {name: gpu_seconds(ctx, run)[0] * 1e3 for name, run in passes()}
 
 
-def measure(case: str, variant: str, width: int, height: int, steps: int, ctx, copy_gbps: float) -> Result:
-    sim = _simulation(case, width, height, VARIANTS[variant], ctx)
+def measure(
+    case: str,
+    variant: str,
+    width: int,
+    height: int,
+    steps: int,
+    ctx,
+    copy_gbps: float,
+    filled: Fill | None = None,
+    fill_seconds: float = FILL_SECONDS,
+) -> Result:
+    """One (case, variant, size). The thesis case starts from ``filled`` (filled here if not given)
+    with the variant's parameters applied to it; the full case from every cell holding mass."""
+    if case == "thesis" and filled is None:
+        filled = fill(width, height, ctx, fill_seconds)
+    sim = _simulation(case, width, height, VARIANTS[variant], ctx, filled)
     stepper = FragmentPipeline(sim) if variant in FRAGMENT_VARIANTS else sim
     try:
-        stepper.step(min(steps, 20))  # warm up: compile, allocate, page in
+        fill_fraction = filled.fraction if filled else fluid_fill(sim)
+        stepper.step(min(steps, WARM_UP_STEPS))
         ctx.finish()
         start = time.perf_counter()
         stepper.step(steps)
@@ -152,6 +209,9 @@ def measure(case: str, variant: str, width: int, height: int, steps: int, ctx, c
             copy_gbps=copy_gbps,
             bandwidth_fraction=achieved / copy_gbps if copy_gbps > 0 else float("nan"),
             filled_fraction=sim.diagnostics()["filled_fraction"],
+            fill_steps=filled.steps if filled else 0,
+            fill_seconds=filled.seconds if filled else 0.0,
+            fill_fraction=fill_fraction,
             memory_bytes_per_cell=Simulation.memory_bytes_per_cell(sim.params),
         )
     finally:
@@ -164,8 +224,17 @@ def fits(width: int, height: int, info: dict) -> bool:
     return width * height <= info["largest_cells"]
 
 
-def run(sizes=DEFAULT_SIZES, steps: int = 200, cases=CASES, variants=("default",), ctx=None, progress=None) -> dict:
-    """Every (case, variant, size) that fits; returns the device, the copy bandwidth and the results."""
+def run(
+    sizes=DEFAULT_SIZES,
+    steps: int = 200,
+    cases=CASES,
+    variants=("default",),
+    ctx=None,
+    progress=None,
+    fill_seconds: float = FILL_SECONDS,
+) -> dict:
+    """Every (case, variant, size) that fits; returns the device, the copy bandwidth and the results.
+    The thesis case fills each size once; every variant is timed from that filled state."""
     from ..gpu import get_context
 
     ctx = ctx or get_context()
@@ -179,8 +248,14 @@ def run(sizes=DEFAULT_SIZES, steps: int = 200, cases=CASES, variants=("default",
     jobs = [
         (c, v, w, h) for c in cases for v in variants for w, h in runnable if c == "full" or v not in FRAGMENT_VARIANTS
     ]
+    fills: dict[tuple[int, int], Fill] = {}
     for case, variant, width, height in jobs:
-        results.append(measure(case, variant, width, height, steps, ctx, copy_gbps).as_dict())
+        filled = None
+        if case == "thesis":
+            if (width, height) not in fills:
+                fills[width, height] = fill(width, height, ctx, fill_seconds)
+            filled = fills[width, height]
+        results.append(measure(case, variant, width, height, steps, ctx, copy_gbps, filled).as_dict())
         if progress is not None:
             progress(1)
     return {
@@ -189,6 +264,8 @@ def run(sizes=DEFAULT_SIZES, steps: int = 200, cases=CASES, variants=("default",
         "copy_gbps": copy_gbps,
         "copy_bytes": copy_bytes,
         "steps": steps,
+        "fill_target": FILL_TARGET,
+        "fill_seconds_cap": fill_seconds,
         "skipped_sizes": [f"{w}x{h}" for w, h in skipped],
         "largest_grid": max(((r["width"], r["height"]) for r in results), key=lambda s: s[0] * s[1], default=None),
         "results": results,

@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .arguments import grid_size, positive_int
+from ..bench.measure import FILL_SECONDS, FILL_TARGET
+from .arguments import grid_size, non_negative_float, positive_int
 
 
 def register(commands) -> None:
@@ -23,6 +24,14 @@ def register(commands) -> None:
         help="grid sizes (default: Table 1's and 2048², 4096², 8192²)",
     )
     parser.add_argument("--steps", type=positive_int, default=200, help="steps timed a run (default 200)")
+    parser.add_argument(
+        "--fill-seconds",
+        type=non_negative_float,
+        default=FILL_SECONDS,
+        metavar="S",
+        help=f"thesis case: step the sources until {FILL_TARGET * 100:g}%% of the cells hold mass, or for at most "
+        f"S seconds a size, before timing (default {FILL_SECONDS:g})",
+    )
     parser.add_argument("--case", choices=("thesis", "full", "both"), default="both", help="which experiment")
     parser.add_argument("--variants", action="store_true", help="run every variant, not only the default")
     parser.add_argument("--json", action="store_true", help="print the results as JSON instead of a table")
@@ -48,7 +57,7 @@ def run(args) -> int:
     variants = tuple(VARIANTS) if args.variants else ("default",)
     total = sum(1 for c in cases for v in variants if c == "full" or v not in FRAGMENT_VARIANTS) * len(sizes)
     with tqdm(total=total, desc="reflow bench", unit="run", disable=True if args.quiet or args.json else None) as bar:
-        report = bench(sizes, args.steps, cases, variants, progress=bar.update)
+        report = bench(sizes, args.steps, cases, variants, progress=bar.update, fill_seconds=args.fill_seconds)
     if args.json:
         print(json.dumps(report, indent=2))
     else:
