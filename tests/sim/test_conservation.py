@@ -16,6 +16,8 @@ VARIANTS = [
     {"diffusion_radius": 0.05},
     {"pipeline": "fused", "stencil_radius": 2},
     {"pipeline": "fused", "storage": "packed"},
+    {"pipeline": "blocked"},
+    {"pipeline": "blocked", "storage": "packed", "density_estimator": "cell", "equation_of_state": "moroz"},
 ]
 
 

@@ -14,6 +14,7 @@ from ..gpu import compute_program, device_info
 from ..gpu.timing import gpu_seconds
 from ..scene import build, resolve
 from ..sim import Simulation
+from ..sim.simulation import BLOCKED_STEPS
 from .fragment import FragmentPipeline
 
 #: The thesis's Table 1 (Intel UHD 620, OpenGL fragment passes): cells -> (fps range, ms reintegration, ms simulation).
@@ -44,6 +45,9 @@ VARIANTS = {
     "fused-cell-density": {"pipeline": "fused", "density_estimator": "cell", "equation_of_state": "moroz"},
     "packed": {"storage": "packed"},
     "fused-packed": {"pipeline": "fused", "storage": "packed"},
+    # two steps a dispatch over shared-memory tiles with a two-step halo (temporal blocking)
+    "blocked": {"pipeline": "blocked"},
+    "blocked-packed": {"pipeline": "blocked", "storage": "packed"},
     # the thesis's pipeline: fragment passes over two RGBA32F textures, a 5x5 stencil
     "thesis-fragment": {"stencil_radius": 2},
 }
@@ -156,8 +160,12 @@ def _simulation(case: str, width: int, height: int, changes: dict, ctx, filled: 
     return sim
 
 
-def _timed_step(passes, ctx) -> dict[str, float]:
-    return {name: gpu_seconds(ctx, run)[0] * 1e3 for name, run in passes()}
+def _timed_step(stepper, ctx) -> dict[str, float]:
+    """GPU ms of each pass of a step. The blocked pipeline's dispatch of BLOCKED_STEPS steps is
+    timed whole and shared out among them (its pass in ``passes()`` runs a single step)."""
+    if isinstance(stepper, Simulation) and stepper.params.pipeline == "blocked" and not stepper.emitters:
+        return {"blocked": gpu_seconds(ctx, lambda: stepper.step(BLOCKED_STEPS))[0] * 1e3 / BLOCKED_STEPS}
+    return {name: gpu_seconds(ctx, run)[0] * 1e3 for name, run in stepper.passes()}
 
 
 def measure(
@@ -185,7 +193,7 @@ def measure(
         stepper.step(steps)
         ctx.finish()
         seconds = time.perf_counter() - start
-        timed = [_timed_step(stepper.passes, ctx) for _ in range(TIMED_STEPS)]
+        timed = [_timed_step(stepper, ctx) for _ in range(TIMED_STEPS)]
         gpu_ms = {name: statistics.median(t[name] for t in timed) for name in timed[0]}
         gpu_ms_per_step = sum(gpu_ms.values())
         steps_per_second = steps / seconds

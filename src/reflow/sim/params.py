@@ -19,7 +19,7 @@ SAFETY_MARGIN = 1e-4
 DENSITY_ESTIMATORS = ("kernel", "cell")
 EQUATIONS_OF_STATE = ("tait", "moroz")
 STENCIL_RADII = (1, 2)
-PIPELINES = ("fused", "separate")
+PIPELINES = ("fused", "separate", "blocked")
 STORAGES = ("fp32", "packed")
 
 MIN_DIFFUSION_RADIUS = 0.01
@@ -63,8 +63,10 @@ class Params:
         ``"moroz"``: ``k rho (rho/rho0 - 1)``.
     pipeline:
         ``"fused"``: one dispatch a step over shared-memory tiles (the state is read and written
-        once); ``"separate"``: one dispatch a stage (density, forces, reintegration). The same
-        physics either way.
+        once); ``"separate"``: one dispatch a stage (density, forces, reintegration); ``"blocked"``:
+        two steps a dispatch over shared-memory tiles with a halo of two steps' stencils (the
+        state is read and written once every two steps; ``stencil_radius`` 1 only). The same
+        physics every way.
     storage:
         ``"fp32"``: 32 bytes a cell; ``"packed"``: 16 (16-bit offsets and velocities, fp32 mass
         so conservation stays exact, 10-bit colour), see ``shaders/include/layout.glsl``.
@@ -120,6 +122,13 @@ class Params:
         choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)
         choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
         choice("pipeline", self.pipeline, PIPELINES)
+        if self.pipeline == "blocked" and radius != 1:
+            raise fail(
+                "stencil_radius",
+                self.stencil_radius,
+                "pipeline = 'blocked' allows only 1: two steps of a 5x5 stencil need a 40x40 tile in "
+                "shared memory, 57 KiB, beyond the 32 KiB that GL promises",
+            )
         choice("storage", self.storage, STORAGES)
         largest = self.largest_speed
         if self.max_speed is None:

@@ -22,6 +22,7 @@ from .params import SAFETY_MARGIN, Params, field_names
 from .validate import array, choice, describe, fail, in_range, integer, vector
 
 WORKGROUP = TILE  # local size of every 2D pass (include/grid.glsl)
+BLOCKED_STEPS = 2  # steps a dispatch of the "blocked" pipeline (shaders/blocked.glsl's BLOCK_STEPS)
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
 LARGEST_BUFFER_ELEMENT = 16  # bytes per cell of the largest single buffer (a vec4)
 RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
@@ -117,13 +118,16 @@ class Simulation:
         return 2 * storage.state_bytes(s) + storage.obstacle_bytes(s) + (4 if _has_density_pass(params) else 0)
 
     def bytes_per_cell_step(self) -> int:
-        """Compulsory memory traffic of one step (without sources), bytes a cell: each cell's data
+        """Compulsory memory traffic of one step (without the emit pass), bytes a cell: each cell's data
         read once and written once a pass; the neighbours' reads are taken to hit the cache."""
         p = self._params
         state, obstacles = storage.state_bytes(p.storage), storage.obstacle_bytes(p.storage)
         kernel = p.density_estimator == "kernel"
-        if p.pipeline == "fused":
-            return state + obstacles + state
+        if p.pipeline in ("fused", "blocked"):
+            # the blocked pipeline moves a fused step's traffic once every BLOCKED_STEPS steps,
+            # or every step where sources or sinks make it dispatch one step at a time
+            blocked = p.pipeline == "blocked" and not self._emitters
+            return (state + obstacles + state) // (BLOCKED_STEPS if blocked else 1)
         density = state + 4 if kernel else 0
         forces = state + obstacles + (4 if kernel else 0) + 16  # writes the motion, or the whole packed cell
         return density + forces + 2 * state
@@ -196,11 +200,14 @@ class Simulation:
     def _build_programs(self):
         defines = self.shader_defines()
         names = ["emit", "reduce", "render"]
-        if self._params.pipeline == "fused":
-            names.append("fused")
+        if self._params.pipeline in ("fused", "blocked"):
+            names.append(self._params.pipeline)
         else:
             names += ["forces", "reintegrate"] + (["density"] if _has_density_pass(self._params) else [])
-        self._programs = {name: compute_program(self.ctx, f"{name}.glsl", defines) for name in names}
+        own = {"blocked": {"BLOCK_STEPS": BLOCKED_STEPS}}  # defines that one program alone takes
+        self._programs = {
+            name: compute_program(self.ctx, f"{name}.glsl", {**defines, **own.get(name, {})}) for name in names
+        }
         self._upload_uniforms()
 
     def uniform_values(self) -> dict[str, object]:
@@ -287,23 +294,45 @@ class Simulation:
         self._barrier()
         self._motion_now, self._matter_now = 1 - self._motion_now, 1 - self._matter_now
 
+    def _blocked(self, steps: int):
+        """``steps`` (1 ... BLOCKED_STEPS) steps in one dispatch."""
+        program = self._programs["blocked"]
+        program["block_steps"].value = steps
+        self._bind_state(motion_out=self._motion[1 - self._motion_now], matter_out=self._matter[1 - self._matter_now])
+        program.run(*self._groups)
+        self._barrier()
+        self._motion_now, self._matter_now = 1 - self._motion_now, 1 - self._matter_now
+
     def passes(self) -> list[tuple[str, callable]]:
-        """The passes of one step, in order, as (name, run) pairs."""
+        """The passes of one step, in order, as (name, run) pairs; the "blocked" pipeline's pass
+        here runs a single step (:meth:`step` runs BLOCKED_STEPS a dispatch where it can)."""
         passes = [("emit", self._emit)] if self._emitters else []
         if self._params.pipeline == "fused":
             return passes + [("fused", self._fused)]
+        if self._params.pipeline == "blocked":
+            return passes + [("blocked", lambda: self._blocked(1))]
         if "density" in self._programs:
             passes.append(("density", self._density_pass))
         return passes + [("forces", self._forces), ("reintegrate", self._reintegrate)]
 
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` steps on the GPU (emit, density, forces, reintegration); nothing is read back."""
+        """Advance ``n`` steps on the GPU (emit, density, forces, reintegration); nothing is read back.
+
+        The "blocked" pipeline runs BLOCKED_STEPS steps a dispatch and the remainder in one more;
+        with sources or sinks, which act between every two steps, it runs one step a dispatch."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise fail("n", n, "expected an integer number of steps >= 0")
-        passes = [run for _, run in self.passes()]
-        for _ in range(n):
-            for run in passes:
-                run()
+        if self._params.pipeline == "blocked" and not self._emitters:
+            blocks, rest = divmod(int(n), BLOCKED_STEPS)
+            for _ in range(blocks):
+                self._blocked(BLOCKED_STEPS)
+            if rest:
+                self._blocked(rest)
+        else:
+            passes = [run for _, run in self.passes()]
+            for _ in range(n):
+                for run in passes:
+                    run()
         self.step_count += n
         self.time += n * self._params.dt
 
