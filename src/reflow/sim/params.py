@@ -19,7 +19,7 @@ SAFETY_MARGIN = 1e-4
 DENSITY_ESTIMATORS = ("kernel", "cell")
 EQUATIONS_OF_STATE = ("tait", "moroz")
 STENCIL_RADII = (1, 2)
-PIPELINES = ("fused", "separate")
+PIPELINES = ("fused", "separate", "blocked")
 STORAGES = ("fp32", "packed")
 DIMENSIONS = (2, 3)
 
@@ -65,8 +65,10 @@ class Params:
         ``"moroz"``: ``k rho (rho/rho0 - 1)``.
     pipeline:
         ``"fused"``: one dispatch a step over shared-memory tiles (the state is read and written
-        once); ``"separate"``: one dispatch a stage (density, forces, reintegration). The same
-        physics either way.
+        once); ``"separate"``: one dispatch a stage (density, forces, reintegration); ``"blocked"``:
+        two steps a dispatch over shared-memory tiles with a halo of two steps' stencils (the
+        state is read and written once every two steps; ``stencil_radius`` 1 only). The same
+        physics every way.
     storage:
         ``"fp32"``: 32 bytes a cell (48 in 3D); ``"packed"``: 16 (20 in 3D): 16-bit offsets and
         velocities, fp32 mass so conservation stays exact, 10-bit colour; see
@@ -126,8 +128,15 @@ class Params:
         choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)
         choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
         choice("pipeline", self.pipeline, PIPELINES)
-        if self.dim == 3 and self.pipeline == "fused":
-            raise fail("pipeline", self.pipeline, "the fused pipeline is 2D only; in 3D choose 'separate'")
+        if self.dim == 3 and self.pipeline != "separate":
+            raise fail("pipeline", self.pipeline, f"the {self.pipeline} pipeline is 2D only; in 3D choose 'separate'")
+        if self.pipeline == "blocked" and radius != 1:
+            raise fail(
+                "stencil_radius",
+                self.stencil_radius,
+                "pipeline = 'blocked' allows only 1: two steps of a 5x5 stencil need a 40x40 tile in "
+                "shared memory, 57 KiB, beyond the 32 KiB that GL promises",
+            )
         choice("storage", self.storage, STORAGES)
         largest = self.largest_speed
         if self.max_speed is None:

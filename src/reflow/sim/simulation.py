@@ -22,6 +22,8 @@ from .emitters import WORKGROUP, Emitter, ledger_slots, table
 from .params import SAFETY_MARGIN, Params, field_names
 from .validate import array, choice, describe, fail, in_range, integer, vector
 
+#: Steps a dispatch of the pipelines that run whole steps in shaders/fused.glsl (its BLOCK_STEPS).
+STEPS_PER_DISPATCH = {"fused": 1, "blocked": 2}
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
 MOMENTS = 7  # the diagnostics reduction's row: mass, kinetic energy, momentum x, y, z, max speed, filled cells
 RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
@@ -143,13 +145,14 @@ class Simulation:
         )
 
     def bytes_per_cell_step(self) -> int:
-        """Compulsory memory traffic of one step (without sources), bytes a cell: each cell's data
+        """Compulsory memory traffic of one step (without the emit pass), bytes a cell: each cell's data
         read once and written once a pass; the neighbours' reads are taken to hit the cache."""
         p = self._params
         state, obstacles = storage.state_bytes(p.storage, p.dim), storage.obstacle_bytes(p.storage)
         kernel = p.density_estimator == "kernel"
-        if p.pipeline == "fused":
-            return state + obstacles + state
+        if p.pipeline in STEPS_PER_DISPATCH:
+            # a dispatch moves one fused step's traffic, one step a dispatch where sources or sinks act
+            return (state + obstacles + state) // (1 if self._emitters else STEPS_PER_DISPATCH[p.pipeline])
         density = state + 4 if kernel else 0
         forces = state + obstacles + (4 if kernel else 0) + storage.motion_bytes(p.storage, p.dim)
         return density + forces + 2 * state
@@ -224,8 +227,10 @@ class Simulation:
     def _build_programs(self):
         defines = self.shader_defines()
         names = ["emit", "reduce"] + (["render"] if self.dimensions == 2 else [])
-        if self._params.pipeline == "fused":
+        pipeline = self._params.pipeline
+        if pipeline in STEPS_PER_DISPATCH:
             names.append("fused")
+            defines["BLOCK_STEPS"] = STEPS_PER_DISPATCH[pipeline]
         else:
             names += ["forces", "reintegrate"] + (["density"] if _has_density_pass(self._params) else [])
         self._programs = {name: compute_program(self.ctx, f"{name}.glsl", defines) for name in names}
@@ -310,29 +315,44 @@ class Simulation:
         self._barrier()
         self._matter_now = 1 - self._matter_now
 
-    def _fused(self):
+    def _fused(self, steps: int = 1):
+        """``steps`` (1 ... STEPS_PER_DISPATCH) whole steps in one dispatch."""
+        program = self._programs["fused"]
+        program["block_steps"].value = steps
         self._bind_state(motion_out=self._motion[1 - self._motion_now], matter_out=self._matter[1 - self._matter_now])
-        self._programs["fused"].run(*self._groups)
+        program.run(*self._groups)
         self._barrier()
         self._motion_now, self._matter_now = 1 - self._motion_now, 1 - self._matter_now
 
     def passes(self) -> list[tuple[str, callable]]:
-        """The passes of one step, in order, as (name, run) pairs."""
+        """The passes of one step, in order, as (name, run) pairs; the "blocked" pipeline's pass
+        here runs a single step (:meth:`step` runs two a dispatch where it can)."""
         passes = [("emit", self._emit)] if self._emitters else []
-        if self._params.pipeline == "fused":
-            return passes + [("fused", self._fused)]
+        if self._params.pipeline in STEPS_PER_DISPATCH:
+            return passes + [(self._params.pipeline, self._fused)]
         if "density" in self._programs:
             passes.append(("density", self._density_pass))
         return passes + [("forces", self._forces), ("reintegrate", self._reintegrate)]
 
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` steps on the GPU (emit, density, forces, reintegration); nothing is read back."""
+        """Advance ``n`` steps on the GPU (emit, density, forces, reintegration); nothing is read back.
+
+        The "blocked" pipeline runs two steps a dispatch and the remainder in one more; with
+        sources or sinks, which act between every two steps, it runs one step a dispatch."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise fail("n", n, "expected an integer number of steps >= 0")
-        passes = [run for _, run in self.passes()]
-        for _ in range(n):
-            for run in passes:
-                run()
+        per_dispatch = STEPS_PER_DISPATCH.get(self._params.pipeline, 1)
+        if per_dispatch > 1 and not self._emitters:
+            blocks, rest = divmod(int(n), per_dispatch)
+            for _ in range(blocks):
+                self._fused(per_dispatch)
+            if rest:
+                self._fused(rest)
+        else:
+            passes = [run for _, run in self.passes()]
+            for _ in range(n):
+                for run in passes:
+                    run()
         self.step_count += n
         self.time += n * self._params.dt
 
