@@ -15,8 +15,12 @@ MINIMAL = "[grid]\nwidth = 32\nheight = 24\n"
 @pytest.mark.parametrize("name", sorted(builtin_scenes()))
 def test_builtin_scene_parses_and_runs(name):
     scene = resolve(name)
-    assert scene.steps > 0 and scene.outputs.video is not None
-    sim = build(scene, size=(64, 48))
+    if scene.dimensions == 2:
+        assert scene.steps > 0 and scene.outputs.video is not None
+        sim = build(scene, size=(64, 48))
+    else:  # no video of 3D scenes yet: their frames are for ParaView
+        assert scene.steps > 0 and scene.outputs.frames and scene.outputs.diagnostics is not None
+        sim = build(scene, size=(24, 20, 16))
     mass0 = sim.total_mass()
     sim.step(20)
     d = sim.diagnostics()
@@ -65,7 +69,7 @@ BAD_SCENES = [
     (MINIMAL + "[[fluid]]\nshape = 'blob'\n", "fluid[0].shape = 'blob' is not allowed: choose one of"),
     (
         MINIMAL + "[[fluid]]\nshape = 'circle'\nposition = [4, 4]\nsize = [2, 2]\n",
-        "fluid[0].shape = 'circle' is not allowed: a circle takes radius",
+        "fluid[0].shape = 'circle' is not allowed: a circle takes position, radius, not size",
     ),
     (MINIMAL + "[[fluid]]\nshape = 'image'\nfile = 'missing.png'\n", "fluid[0].file"),
     (MINIMAL + "[[obstacles]]\nshape = 'image'\nfile = 'x.png'\n", "no such image file"),

@@ -16,6 +16,19 @@ def grid_size(text: str) -> tuple[int, int]:
     return width, height
 
 
+def scene_size(text: str) -> tuple[int, ...]:
+    """Parse ``WxH`` or, for 3D scenes, ``WxHxD``."""
+    parts = text.lower().split("x")
+    if len(parts) not in (2, 3) or not all(p.strip().isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(
+            f"size = {text!r} is not allowed: expected WIDTHxHEIGHT, or WIDTHxHEIGHTxDEPTH in 3D, e.g. 64x48x32"
+        )
+    sides = tuple(int(p) for p in parts)
+    if min(sides) < 1:
+        raise argparse.ArgumentTypeError(f"size = {text!r} is not allowed: every side must be >= 1")
+    return sides
+
+
 def positive_int(text: str) -> int:
     if not text.strip().isdigit() or int(text) < 1:
         raise argparse.ArgumentTypeError(f"{text!r} is not allowed: expected an integer >= 1")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .arguments import grid_size, positive_int
+from .arguments import positive_int, scene_size
 
 
 def register(commands) -> None:
@@ -15,13 +15,13 @@ def register(commands) -> None:
     parser.add_argument("scene", nargs="?", help="scene file or built-in name (optional with --resume)")
     parser.add_argument("--resume", metavar="CHECKPOINT", help="continue from a checkpoint (.npz)")
     parser.add_argument("--steps", type=positive_int, help="total steps to reach (default: the scene's [run] steps)")
-    parser.add_argument("--size", type=grid_size, metavar="WxH", help="override the grid size")
+    parser.add_argument("--size", type=scene_size, metavar="WxH[xD]", help="override the grid size (WxHxD in 3D)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
-    from ..io.checkpoint import load
+    from ..io.checkpoint import describe_grid, load
     from ..scene import build, resolve
     from ..scene.run import run as run_scene
 
@@ -32,7 +32,14 @@ def run(args) -> int:
         scene = resolve(args.scene) if args.scene else sim.scene
         if scene is None:
             raise ValueError(f"checkpoint = {args.resume!r} is not allowed without a scene: its scene did not load")
+        if scene.dimensions != sim.dimensions:
+            raise ValueError(
+                f"checkpoint = {args.resume!r} is not allowed with {scene.name}: it holds a "
+                f"{describe_grid(sim.grid_size)} grid, the scene is {scene.dimensions}D"
+            )
         sim.scene = scene
+        if not args.quiet:
+            print(f"resuming {describe_grid(sim.grid_size)} grid at step {sim.step_count} from {args.resume}")
     else:
         scene = resolve(args.scene)
         sim = build(scene, size=args.size)
@@ -40,7 +47,7 @@ def run(args) -> int:
     d = run_scene(sim, scene, args.steps, progress=not args.quiet)
     error = d["mass"] - (mass0 + d["injected"] - d["removed"])
     print(
-        f"{scene.name}: {sim.step_count} steps on {sim.width}x{sim.height} ({sim.ctx.info['GL_RENDERER']}); "
+        f"{scene.name}: {sim.step_count} steps on {'x'.join(map(str, sim.grid_size))} ({sim.ctx.info['GL_RENDERER']}); "
         f"mass {d['mass']:.6g}, injected {d['injected']:.6g}, removed {d['removed']:.6g}, accounting error {error:.2e}"
     )
     return 0

@@ -34,6 +34,7 @@ def save(sim: Simulation, path) -> None:
         "reflow_version": __version__,
         "width": sim.width,
         "height": sim.height,
+        "depth": sim.depth,  # None in 2D
         **{key: snapshot[key] for key in RECORDS},
         "scene": None if scene is None else {"text": scene.text, "name": scene.name, "base": str(scene.base)},
     }
@@ -86,12 +87,29 @@ def read(path) -> tuple[dict, dict]:
             f"format version {meta.get('format_version')!r} (written by reflow {meta.get('reflow_version')}); "
             f"this reflow {__version__} reads version {FORMAT_VERSION}",
         )
-    shape = (meta["height"], meta["width"])
-    expected = {"motion": (*shape, 4), "matter": (*shape, 4), "solid": shape, "force_field": (*shape, 2)}
+    sides = grid_size(meta)
+    if not all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in sides):
+        raise _corrupt(path, f"its metadata is corrupted (grid {sides!r})")
+    shape, dims = sides[::-1], len(sides)
+    expected = {"motion": (*shape, 2 * dims), "matter": (*shape, 4), "solid": shape, "force_field": (*shape, dims)}
     for key, want in expected.items():
         if key in arrays and arrays[key].shape != want:
-            raise _corrupt(path, f"{key} has shape {arrays[key].shape}, expected {want}")
+            raise _corrupt(
+                path,
+                f"{key} has shape {arrays[key].shape}, expected {want} for its {describe_grid(sides)} grid",
+            )
     return meta, arrays
+
+
+def grid_size(meta: dict) -> tuple:
+    """(width, height) or (width, height, depth) of a checkpoint's metadata (2D files have no depth)."""
+    depth = meta.get("depth")
+    return (meta.get("width"), meta.get("height")) + (() if depth is None else (depth,))
+
+
+def describe_grid(sides) -> str:
+    """``"48 x 40 x 32 (3D)"``."""
+    return f"{' x '.join(map(str, sides))} ({len(sides)}D)"
 
 
 def load(path, *, ctx=None) -> Simulation:

@@ -31,6 +31,8 @@ COLUMNS = (
     "max_speed",
     "filled_fraction",
 )
+#: The columns of a 3D simulation's log: also ``momentum_z``.
+COLUMNS_3D = (*COLUMNS[: COLUMNS.index("momentum_y") + 1], "momentum_z", *COLUMNS[COLUMNS.index("momentum_y") + 1 :])
 #: Floor of the mass scale, so that an empty box still has a (tiny) tolerance.
 TINY_MASS = sys.float_info.min
 
@@ -41,7 +43,8 @@ class MassDriftWarning(UserWarning):
 
 class DiagnosticsLog:
     """Appends one CSV row of ``sim.diagnostics()`` per :meth:`record` to ``path`` (columns
-    :data:`COLUMNS`, header first) and checks the mass ledger.
+    :data:`COLUMNS`, or :data:`COLUMNS_3D` for a 3D simulation, header first) and checks the
+    mass ledger.
 
     The first record fixes the baseline: ``accounting_error = mass - (mass0 + injected - removed)``
     with ``injected`` and ``removed`` counted from their values at that record. The first time
@@ -69,12 +72,12 @@ class DiagnosticsLog:
         self._writer = None
         self._temporary: Path | None = None
         self._write_failed = False
+        self._columns: tuple[str, ...] | None = None  # fixed by the first record's simulation
 
     def __enter__(self) -> Self:
         handle, self._temporary = temporary_beside(self.path)
         self._file = os.fdopen(handle, "w", newline="", encoding="utf-8")
         self._writer = csv.writer(self._file, lineterminator="\n")
-        self._write(COLUMNS)
         return self
 
     def _write(self, row) -> None:
@@ -91,6 +94,13 @@ class DiagnosticsLog:
             raise RuntimeError("DiagnosticsLog.record() needs an open log: use `with DiagnosticsLog(path) as log:`")
         d = sim.diagnostics()
         mass, injected, removed = d["mass"], d["injected"], d["removed"]
+        columns = COLUMNS if len(d["momentum"]) == 2 else COLUMNS_3D
+        if self._columns is None:
+            self._write(columns)  # the header, once the simulation's dimensions are known
+            self._columns = columns
+        elif columns != self._columns:
+            dims = 3 if self._columns == COLUMNS_3D else 2
+            raise ValueError(f"sim = {sim!r} is not allowed: this log records a {dims}D simulation")
         if self._baseline is None:
             self._baseline = (mass, injected, removed)
         mass0, injected0, removed0 = self._baseline
@@ -104,13 +114,12 @@ class DiagnosticsLog:
             "removed": removed,
             "accounting_error": error,
             "kinetic_energy": d["kinetic_energy"],
-            "momentum_x": d["momentum"][0],
-            "momentum_y": d["momentum"][1],
+            **{f"momentum_{axis}": m for axis, m in zip("xyz", d["momentum"])},
             "max_speed": d["max_speed"],
             "filled_fraction": d["filled_fraction"],
         }
         # Written before the check, so the row is on disk even where warnings are made errors.
-        self._write([row[column] for column in COLUMNS])
+        self._write([row[column] for column in columns])
         self.records += 1
         scale = max(abs(mass), abs(mass0), TINY_MASS)
         if abs(error) <= self.tolerance * scale:  # false for NaN too, which is drift
@@ -146,32 +155,32 @@ class DiagnosticsLog:
 
     @staticmethod
     def read(path: str | os.PathLike) -> dict[str, np.ndarray]:
-        """The columns of a log written by :class:`DiagnosticsLog`, as numpy arrays (``step``
-        int64, the others float64). A file that is not such a log raises ValueError naming the
+        """The columns of a log written by :class:`DiagnosticsLog` (2D or 3D), as numpy arrays
+        (``step`` int64, the others float64). A file that is not such a log raises ValueError naming the
         file, the line and what is wrong; a missing file raises OSError."""
         path = Path(path)
-        values: dict[str, list] = {column: [] for column in COLUMNS}
+        expected = " or ".join(",".join(c) for c in (COLUMNS, COLUMNS_3D))
         try:
             with open(path, newline="", encoding="utf-8") as file:
                 reader = csv.reader(file)
                 header = next(reader, None)
                 if header is None:
-                    raise ValueError(f"{path} is empty: expected a diagnostics log with the header {','.join(COLUMNS)}")
-                if header != list(COLUMNS):
+                    raise ValueError(f"{path} is empty: expected a diagnostics log with the header {expected}")
+                if header not in (list(COLUMNS), list(COLUMNS_3D)):
                     shown = ",".join(header)
                     shown = shown if len(shown) <= 80 else shown[:77] + "..."
-                    raise ValueError(
-                        f"{path} is not a diagnostics log: its header is {shown!r}, expected {','.join(COLUMNS)!r}"
-                    )
+                    raise ValueError(f"{path} is not a diagnostics log: its header is {shown!r}, expected {expected}")
+                columns = tuple(header)
+                values: dict[str, list] = {column: [] for column in columns}
                 for fields in reader:
                     if not fields:
                         continue
                     where = f"{path}, line {reader.line_num}"
-                    if len(fields) != len(COLUMNS):
+                    if len(fields) != len(columns):
                         raise ValueError(
-                            f"{where}: {len(fields)} fields, expected {len(COLUMNS)} ({','.join(COLUMNS)})"
+                            f"{where}: {len(fields)} fields, expected {len(columns)} ({','.join(columns)})"
                         )
-                    for column, text in zip(COLUMNS, fields):
+                    for column, text in zip(columns, fields):
                         try:
                             values[column].append(int(text) if column == "step" else float(text))
                         except ValueError:

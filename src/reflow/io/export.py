@@ -2,7 +2,8 @@
 ``.pvd`` time series that ParaView opens.
 
 Each frame holds the chosen fields of :data:`reflow.render.fields.FIELDS`: the state as
-:meth:`Simulation.read` gives it, and fields derived from it by :mod:`reflow.render.fields`.
+:meth:`Simulation.read` gives it, and fields derived from it by :mod:`reflow.render.fields`;
+on 3D grids those of :data:`FIELDS_3D`.
 Every file is written atomically: a failed write never destroys the file it would have
 replaced.
 """
@@ -18,9 +19,13 @@ from pyevtk.hl import imageToVTK
 from pyevtk.vtk import VtkGroup
 
 from ..render.fields import compute, field_names
+from ..sim.validate import fail
 from .atomic import atomic_path
 
 DEFAULT_FIELDS = ("mass", "velocity", "colour")
+#: The fields that :mod:`reflow.render.fields` gives on 3D grids (density, pressure and
+#: vorticity are computed for 2D grids only).
+FIELDS_3D = ("mass", "velocity", "colour", "position", "speed", "solid")
 PVD_NAME = "reflow.pvd"
 
 
@@ -44,45 +49,51 @@ class _Frames:
     def write(self, sim) -> Path:
         """Write the next frame of ``sim`` (a :class:`reflow.Simulation`) and return its path.
         A frame whose write fails is written again by the next call."""
+        if sim.dimensions == 3:
+            for name in self.fields:
+                if name not in FIELDS_3D:
+                    raise fail("fields", name, f"a 3D simulation has the fields {', '.join(FIELDS_3D)}")
         data = compute(sim.read(), self.fields, sim.params, sim.obstacles)
         path = self.folder / f"frame_{self.frames:05d}{self.suffix}"
-        self._write(path, data, sim.step_count, sim.time)
+        self._write(path, data, sim.step_count, sim.time, sim.dimensions)
         self.frames += 1
         return path
 
-    def _write(self, path: Path, data: dict[str, np.ndarray], step: int, time: float) -> None:
+    def _write(self, path: Path, data: dict[str, np.ndarray], step: int, time: float, dims: int) -> None:
         raise NotImplementedError
 
 
 class NpzFrames(_Frames):
     """Compressed numpy frames: ``np.load(path)`` gives each field as :meth:`Simulation.read`
-    and :mod:`reflow.render.fields` give it (``[y, x]`` arrays, vectors ``(x, y)``), plus the
-    scalars ``step`` and ``time``."""
+    and :mod:`reflow.render.fields` give it (``[y, x]`` arrays, vectors ``(x, y)``; in 3D
+    ``[z, y, x]`` and ``(x, y, z)``), plus the scalars ``step`` and ``time``."""
 
     suffix = ".npz"
 
-    def _write(self, path, data, step, time):
+    def _write(self, path, data, step, time, dims):
         with atomic_path(path) as temporary, open(temporary, "wb") as file:
             np.savez_compressed(file, step=np.int64(step), time=np.float64(time), **data)
 
 
-def _vtk_cells(field: np.ndarray):
-    """A [y, x] field as pyevtk cell data: (W, H, 1) arrays, which it writes x fastest as VTK
-    wants; a vector field as a tuple of 3 components, z = 0 for (x, y) vectors."""
+def _vtk_cells(field: np.ndarray, dims: int):
+    """A [y, x] or [z, y, x] field as pyevtk cell data: (W, H, D) arrays (D = 1 in 2D), which it
+    writes x fastest as VTK wants; a vector field as a tuple of 3 components, z = 0 for (x, y)
+    vectors."""
     if field.dtype == bool:
         field = field.astype(np.uint8)  # VTK has no boolean arrays
-    if field.ndim == 2:
-        return np.ascontiguousarray(field.T)[..., None]
+    as_cells = lambda a: np.ascontiguousarray(a.T) if dims == 3 else np.ascontiguousarray(a.T)[..., None]
+    if field.ndim == dims:
+        return as_cells(field)
     components = [field[..., i] for i in range(field.shape[-1])]
     if len(components) == 2:
         components.append(np.zeros_like(components[0]))
-    return tuple(np.ascontiguousarray(c.T)[..., None] for c in components)
+    return tuple(as_cells(c) for c in components)
 
 
 class VtkFrames(_Frames):
     """VTK ImageData frames, ``frame_00000.vti``, ..., with one cell a grid cell (origin 0,
-    spacing 1 in x and y, so lengths are in cells; z collapsed, so filters see a 2D image)
-    holding the fields as cell data (vectors with z = 0); and ``reflow.pvd``, the time series
+    spacing 1, so lengths are in cells; in 2D z collapsed, so filters see a 2D image) holding
+    the fields as cell data (2D vectors with z = 0); and ``reflow.pvd``, the time series
     of every frame written so far with its ``time``, rewritten after each frame so that
     ParaView can open it at any time."""
 
@@ -92,13 +103,13 @@ class VtkFrames(_Frames):
         super().__init__(folder, fields)
         self._listed: list[tuple[str, float]] = []  # (file name, time) of each frame in the .pvd
 
-    def _write(self, path, data, step, time):
+    def _write(self, path, data, step, time, dims):
         with atomic_path(path) as temporary:
             imageToVTK(
                 str(temporary.with_suffix("")),  # pyevtk adds the suffix
                 origin=(0.0, 0.0, 0.0),
-                spacing=(1.0, 1.0, 0.0),  # a zero spacing tells pyevtk the image is flat in z
-                cellData={name: _vtk_cells(field) for name, field in data.items()},
+                spacing=(1.0, 1.0, 1.0 if dims == 3 else 0.0),  # a zero spacing: the image is flat in z
+                cellData={name: _vtk_cells(field, dims) for name, field in data.items()},
             )
         listed = [*self._listed, (path.name, time)]
         with atomic_path(self.folder / PVD_NAME) as temporary:

@@ -6,88 +6,182 @@ import numpy as np
 
 from ..io.images import fluid_from_image, load_image, obstacle_mask
 from ..sim import Simulation
-from .schema import Force, Scene, SceneError, Shape
+from ..sim.validate import describe, fail
+from . import sdf
+from .schema import Force, Obstacle, Primitive, Scene, SceneError, VoxelMask
 
 
 class _Units:
-    """Converts the scene's units to cells: ``"fraction"`` scales x by the width, y by the
-    height, and radii by the smaller side."""
+    """Converts the scene's units to cells: ``"fraction"`` scales each coordinate (and each
+    side of a box, and a cylinder's length) by the grid's side along it, and radii by the
+    smallest side."""
 
-    def __init__(self, scene: Scene, width: int, height: int):
+    def __init__(self, scene: Scene, sides: tuple[int, ...]):
         fraction = scene.units == "fraction"
-        self.sx, self.sy = (width, height) if fraction else (1.0, 1.0)
-        self.sr = min(width, height) if fraction else 1.0
+        self.scale = tuple(float(n) for n in sides) if fraction else (1.0,) * len(sides)
+        self.length_scale = float(min(sides)) if fraction else 1.0
 
-    def position(self, p):
-        return (p[0] * self.sx, p[1] * self.sy)
+    def position(self, p) -> tuple[float, ...]:
+        return tuple(v * s for v, s in zip(p, self.scale))
 
-    def size(self, s):
-        return (s[0] * self.sx, s[1] * self.sy)
+    size = position
 
-    def length(self, r):
-        return r * self.sr
+    def length(self, r: float) -> float:
+        return r * self.length_scale
 
+    def along(self, r: float, axis: int) -> float:
+        return r * self.scale[axis]
 
-def shape_mask(shape: Shape, units: _Units, width: int, height: int) -> np.ndarray:
-    """Cells whose centre lies in the shape."""
-    ys, xs = np.mgrid[0:height, 0:width] + 0.5
-    cx, cy = units.position(shape.position)
-    if shape.radius is not None:
-        r = units.length(shape.radius)
-        return (xs - cx) ** 2 + (ys - cy) ** 2 <= r * r
-    w, h = units.size(shape.size)
-    return (np.abs(xs - cx) <= w / 2) & (np.abs(ys - cy) <= h / 2)
+    def direction(self, normal) -> tuple[float, ...]:
+        """A plane's normal: stretching the axes by ``scale`` divides its components by it."""
+        return tuple(v / s for v, s in zip(normal, self.scale))
 
 
-def stir_field(force: Force, width: int, height: int, length_scale: float) -> np.ndarray:
-    """A smooth, divergence-free acceleration field: the curl of a sum of a few random
-    sinusoidal stream functions of about ``wavelength``, scaled to peak at ``strength``."""
+def distance(shape: Primitive, units: _Units, points: np.ndarray) -> np.ndarray:
+    """The signed distance of ``points`` (cells) to ``shape`` (in the scene's units)."""
+    kind = shape.kind
+    if kind in ("rectangle", "box"):
+        return sdf.box(points, units.position(shape.position), units.size(shape.size))
+    if kind in ("circle", "sphere"):
+        return sdf.sphere(points, units.position(shape.position), units.length(shape.radius))
+    if kind == "capsule":
+        return sdf.capsule(points, units.position(shape.start), units.position(shape.end), units.length(shape.radius))
+    if kind == "plane":
+        return sdf.plane(points, units.position(shape.position), units.direction(shape.normal))
+    axis = sdf.AXES[shape.axis]
+    if kind == "cylinder":
+        radius, length = units.length(shape.radius), units.along(shape.length, axis)
+        return sdf.cylinder(points, units.position(shape.position), radius, length, axis)
+    return sdf.torus(points, units.position(shape.position), units.length(shape.radius), units.length(shape.tube), axis)
+
+
+def shape_mask(shape: Primitive, units: _Units, grid_shape: tuple[int, ...]) -> np.ndarray:
+    """Cells (of a grid of ``grid_shape``, ``[y, x]`` or ``[z, y, x]``) whose centre lies in the shape."""
+    return sdf.inside(distance(shape, units, sdf.cell_centres(grid_shape)))
+
+
+def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], where: str) -> np.ndarray:
+    """The grid's cells that the mask file marks; errors name ``where`` (the obstacle's key path)."""
+    try:
+        data = np.load(mask.file, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as error:
+        raise fail(f"{where}.file", str(mask.file), f"not a numpy .npy file ({error})") from None
+    index = "[y, x]" if len(grid_shape) == 2 else "[z, y, x]"
+    if not isinstance(data, np.ndarray):  # an .npz archive
+        data.close()
+        raise fail(f"{where}.file", str(mask.file), "expected an .npy file holding one array, not an .npz archive")
+    if data.ndim != len(grid_shape) or data.dtype.kind not in "biuf":
+        raise fail(f"{where}.file", describe(data), f"expected a {len(grid_shape)}D boolean array indexed {index}")
+    if data.dtype.kind != "b" and not np.isin(data, (0, 1)).all():
+        raise fail(f"{where}.file", describe(data), "expected booleans or 0/1")
+    solid = data.astype(bool)
+    for axis in range(solid.ndim):
+        solid = np.repeat(solid, mask.scale, axis=axis)
+    if mask.position is None:
+        if solid.shape != grid_shape:
+            scaled = f" ({solid.shape} at scale {mask.scale})" if mask.scale > 1 else ""
+            raise fail(
+                f"{where}.file",
+                describe(data),
+                f"expected the grid's shape {grid_shape} (indexed {index}){scaled}, or a position to place it at",
+            )
+        return solid
+    corner = tuple(round(v) for v in units.position(mask.position))[::-1]  # [z, y, x] like the arrays
+    if any(c < 0 or c + n > side for c, n, side in zip(corner, solid.shape, grid_shape)):
+        raise fail(
+            f"{where}.position",
+            list(mask.position),
+            f"the mask{' at scale ' + str(mask.scale) if mask.scale > 1 else ''} spans {solid.shape} cells "
+            f"from {corner} (indexed {index}), beyond the grid's shape {grid_shape}",
+        )
+    placed = np.zeros(grid_shape, bool)
+    placed[tuple(slice(c, c + n) for c, n in zip(corner, solid.shape))] = solid
+    return placed
+
+
+def stir_field(force: Force, grid_shape: tuple[int, ...], length_scale: float) -> np.ndarray:
+    """A smooth, divergence-free acceleration field: the curl of a sum of a few random sinusoidal
+    vector potentials ``a sin(k.x + phase)`` of about ``wavelength`` (each curl is
+    ``(k x a) cos(k.x + phase)``; in 2D ``a`` is z, a stream function), scaled to peak at ``strength``."""
     rng = np.random.default_rng(force.seed)
-    ys, xs = np.mgrid[0:height, 0:width] + 0.5
-    ax = np.zeros((height, width))
-    ay = np.zeros((height, width))
+    points = sdf.cell_centres(grid_shape)
+    dims = points.shape[-1]
+    field = np.zeros(points.shape)
     k0 = 2 * np.pi / (force.wavelength * length_scale)
     for _ in range(4):
-        angle, phase = rng.uniform(0, 2 * np.pi, 2)
-        kx, ky = k0 * np.cos(angle), k0 * np.sin(angle)
+        if dims == 2:
+            angle, phase = rng.uniform(0, 2 * np.pi, 2)
+            k, potential = np.array([np.cos(angle), np.sin(angle), 0.0]), np.array([0.0, 0.0, 1.0])
+        else:
+            k, potential = (v / np.linalg.norm(v) for v in rng.normal(size=(2, 3)))
+            phase = rng.uniform(0, 2 * np.pi)
         amplitude = rng.uniform(0.5, 1.0)
-        wave = amplitude * np.cos(kx * xs + ky * ys + phase)  # d/dx and d/dy of sin(k.x + phase)
-        ax += ky * wave  # d psi / dy
-        ay -= kx * wave  # -d psi / dx
-    field = np.stack([ax, ay], axis=-1)
+        k = k0 * k
+        wave = amplitude * np.cos(points @ k[:dims] + phase)
+        field += wave[..., None] * np.cross(k, potential)[:dims]
     peak = np.abs(field).max()
     return field * (force.strength / peak) if peak > 0 else field
 
 
-def build(scene: Scene, size: tuple[int, int] | None = None, ctx=None) -> Simulation:
-    """A Simulation set up as ``scene`` describes; ``size`` overrides the grid (scenes in
-    ``"fraction"`` units scale with it)."""
-    width, height = size or (scene.width, scene.height)
-    units = _Units(scene, width, height)
-    sim = Simulation(width, height, scene.params, ctx=ctx)
+def _grid_size(scene: Scene, size) -> tuple[int, ...]:
+    if size is None:
+        return scene.grid_size
+    sides = tuple(size)
+    if len(sides) != scene.dimensions:
+        wanted = "WxH" if scene.dimensions == 2 else "WxHxD"
+        raise SceneError(
+            f"{scene.name}: size = {'x'.join(map(str, sides))} is not allowed: the scene is {scene.dimensions}D, "
+            f"give {wanted}"
+        )
+    return sides
+
+
+def obstacle_cells(o: Obstacle, units: _Units, grid_shape: tuple[int, ...], where: str) -> np.ndarray:
+    """The cells an obstacle makes solid."""
+    if o.picture is not None:
+        height, width = grid_shape
+        rgba = _image(o.picture.file, width, height, where)
+        solid = obstacle_mask(rgba, o.select, o.threshold, o.colour, invert=False)
+    elif o.mask is not None:
+        solid = voxel_mask(o.mask, units, grid_shape, where)
+    else:
+        solid = shape_mask(o.area, units, grid_shape)
+    for removed in o.subtract:
+        solid &= ~shape_mask(removed, units, grid_shape)
+    return ~solid if o.invert else solid
+
+
+def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None) -> Simulation:
+    """A Simulation set up as ``scene`` describes; ``size`` overrides the grid, ``(w, h)`` or
+    ``(w, h, d)`` as the scene has (scenes in ``"fraction"`` units scale with it)."""
+    sides = _grid_size(scene, size)
+    units = _Units(scene, sides)
+    sim = Simulation(*sides[:2], sides[2] if len(sides) == 3 else None, scene.params, ctx=ctx)
+    shape, dims = sim.shape, sim.dimensions
     rest = scene.params.rest_density
     try:
-        solid = np.zeros((height, width), bool)
+        solid = np.zeros(shape, bool)
         for i, o in enumerate(scene.obstacles):
-            where = f"obstacles[{i}]"
-            if o.picture is not None:
-                rgba = _image(o.picture.file, width, height, f"{scene.name}: {where}")
-                solid |= obstacle_mask(rgba, o.select, o.threshold, o.colour, o.invert)
-            else:
-                solid |= shape_mask(o.area, units, width, height)
+            try:
+                solid |= obstacle_cells(o, units, shape, f"obstacles[{i}]")
+            except ValueError as error:
+                raise SceneError(f"{scene.name}: {error}") from None
         sim.set_obstacles(solid)
 
-        mass = np.zeros((height, width))
-        momentum = np.zeros((height, width, 2))
-        dye = np.zeros((height, width, 3))
+        mass = np.zeros(shape)
+        momentum = np.zeros(shape + (dims,))
+        dye = np.zeros(shape + (3,))
         for i, f in enumerate(scene.fluid):
             density = f.density or rest
             if f.picture is not None:
-                rgba = _image(f.picture.file, width, height, f"{scene.name}: fluid[{i}]")
+                try:
+                    rgba = _image(f.picture.file, sides[0], sides[1], f"fluid[{i}]")
+                except ValueError as error:
+                    raise SceneError(f"{scene.name}: {error}") from None
                 m, colour = fluid_from_image(rgba, f.mass, density)
             else:
-                inside = np.ones((height, width), bool) if f.area is None else shape_mask(f.area, units, width, height)
-                m, colour = np.where(inside, density, 0.0), np.broadcast_to(np.array(f.colour), (height, width, 3))
+                inside = np.ones(shape, bool) if f.area is None else shape_mask(f.area, units, shape)
+                m, colour = np.where(inside, density, 0.0), np.broadcast_to(np.array(f.colour), shape + (3,))
             mass += m
             momentum += m[..., None] * np.array(f.velocity)
             dye += m[..., None] * colour
@@ -117,7 +211,7 @@ def build(scene: Scene, size: tuple[int, int] | None = None, ctx=None) -> Simula
                     raise SceneError(f"{scene.name}: {group}[{i}].{error}") from None
 
         if scene.force.kind == "stir" and scene.force.strength > 0:
-            sim.set_force_field(stir_field(scene.force, width, height, units.sr if scene.units == "fraction" else 1.0))
+            sim.set_force_field(stir_field(scene.force, shape, units.length_scale))
     except BaseException:
         sim.release()
         raise
@@ -125,8 +219,9 @@ def build(scene: Scene, size: tuple[int, int] | None = None, ctx=None) -> Simula
     return sim
 
 
-def _image(file, width, height, where):
+def _image(file, width, height, where) -> np.ndarray:
+    """The picture resampled to the grid; a ValueError names ``where``."""
     try:
         return load_image(file, (width, height))
     except ValueError as error:
-        raise SceneError(f"{where}.{error}") from None
+        raise ValueError(f"{where}.{error}") from None

@@ -13,18 +13,34 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..io.export import DEFAULT_FIELDS, FIELDS_3D
 from ..render.fields import FIELDS
 from ..sim.params import Params, field_names
 from ..sim.simulation import RENDER_MODES
 from ..sim.validate import choice, fail, in_range, integer, vector
 
 UNITS = ("cells", "fraction")
-REGION_SHAPES = ("rectangle", "circle", "image", "all")
-OBSTACLE_SHAPES = ("rectangle", "circle", "image")
+#: The keys each shape of :mod:`reflow.scene.sdf` takes; rectangle and circle are box and sphere.
+PRIMITIVE_KEYS = {
+    "rectangle": ("position", "size"),
+    "box": ("position", "size"),
+    "circle": ("position", "radius"),
+    "sphere": ("position", "radius"),
+    "capsule": ("start", "end", "radius"),
+    "plane": ("position", "normal"),
+    "cylinder": ("position", "radius", "length", "axis"),
+    "torus": ("position", "radius", "tube", "axis"),
+}
+PRIMITIVES = tuple(PRIMITIVE_KEYS)
+PRIMITIVES_3D_ONLY = ("cylinder", "torus")
+REGION_SHAPES = (*PRIMITIVES, "image", "all")
+OBSTACLE_SHAPES = (*PRIMITIVES, "image", "mask")
 FORCES = ("none", "stir")
 FRAME_FORMATS = ("npz", "vti")
 MAX_SIDE = 1 << 20
 MAX_STEPS = 10**12
+#: What the components of a vector are called, by the scene's dimensions.
+COMPONENTS = {2: "[x, y]", 3: "[x, y, z]"}
 
 
 class SceneError(ValueError):
@@ -105,6 +121,38 @@ def _vec(n, low=-1e6, high=1e6):
     return lambda name, value: vector(name, value, n, low, high)
 
 
+def _point(dims, low=-1e6, high=1e6):
+    """A vector of the scene's dimensions; a wrong length says which the scene is."""
+
+    def check(name, value):
+        if isinstance(value, list) and len(value) != dims:
+            why = "it has grid.depth" if dims == 3 else "give grid.depth for a 3D scene"
+            raise fail(name, value, f"expected {dims} numbers {COMPONENTS[dims]}: the scene is {dims}D ({why})")
+        return vector(name, value, dims, low, high)
+
+    return check
+
+
+def _sides(dims):
+    def check(name, value):
+        sides = _point(dims, 0.0, 1e6)(name, value)
+        if min(sides) <= 0:
+            raise fail(name, value, "every side must be > 0")
+        return sides
+
+    return check
+
+
+def _direction(dims):
+    def check(name, value):
+        direction = _point(dims)(name, value)
+        if not any(direction):
+            raise fail(name, value, "a normal must not be zero")
+        return direction
+
+    return check
+
+
 def _strings(choices):
     def check(name, value):
         if not isinstance(value, list) or not value:
@@ -119,24 +167,73 @@ _POSITIVE = _range(0.0, 1e6, low_open=True)
 
 @dataclass(frozen=True)
 class Shape:
-    """A circle (``radius``) or a rectangle (``size``) centred at ``position``, in the scene's units."""
+    """A circle or sphere (``radius``) or a rectangle or box (``size``) centred at ``position``, in
+    the scene's units: the shape of a source or sink."""
 
-    position: tuple[float, float]
+    position: tuple[float, ...]
     radius: float | None = None
-    size: tuple[float, float] | None = None
+    size: tuple[float, ...] | None = None
 
     @staticmethod
-    def read(t: _Table, required: bool = True) -> Shape | None:
-        position = t.take("position", _vec(2), None if not required else dataclasses.MISSING)
+    def read(t: _Table, dims: int) -> Shape:
+        position = t.take("position", _point(dims))
         radius = t.take("radius", _POSITIVE, None)
-        size = t.take("size", _vec(2, 0.0, 1e6), None)
-        if position is None and radius is None and size is None:
-            return None
+        size = t.take("size", _sides(dims), None)
         if (radius is None) == (size is None):
-            raise fail(t.name("radius"), radius, "give exactly one of radius (a circle) or size = [w, h] (a rectangle)")
-        if size is not None and min(size) <= 0:
-            raise fail(t.name("size"), list(size), "both sides must be > 0")
+            sides = "[w, h]" if dims == 2 else "[w, h, d]"
+            raise fail(
+                t.name("radius"), radius, f"give exactly one of radius (a circle) or size = {sides} (a rectangle)"
+            )
         return Shape(position, radius, size)
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """A signed-distance shape of :mod:`reflow.scene.sdf` in the scene's units; the keys its
+    ``kind`` does not take (:data:`PRIMITIVE_KEYS`) are None."""
+
+    kind: str
+    position: tuple[float, ...] | None = None  # the centre; a point on a plane
+    size: tuple[float, ...] | None = None
+    radius: float | None = None  # of a sphere, cylinder or capsule; a torus's ring
+    length: float | None = None  # a cylinder's, along its axis
+    axis: str | None = None  # "x", "y" or "z"
+    tube: float | None = None  # a torus's thickness (radius of its tube)
+    start: tuple[float, ...] | None = None  # a capsule's segment
+    end: tuple[float, ...] | None = None
+    normal: tuple[float, ...] | None = None  # a plane's, pointing out of the solid
+
+    @staticmethod
+    def read(t: _Table, kind: str, dims: int) -> Primitive:
+        if kind in PRIMITIVES_3D_ONLY and dims == 2:
+            shapes = ", ".join(repr(k) for k in PRIMITIVES if k not in PRIMITIVES_3D_ONLY)
+            raise fail(t.name("shape"), kind, f"a 3D shape (give grid.depth); in 2D choose one of {shapes}")
+        keys = PRIMITIVE_KEYS[kind]
+        for key in t.data:
+            if key not in keys and any(key in others for others in PRIMITIVE_KEYS.values()):
+                raise fail(t.name("shape"), kind, f"a {kind} takes {', '.join(keys)}, not {key}")
+        checks = {
+            "position": _point(dims),
+            "size": _sides(dims),
+            "radius": _POSITIVE,
+            "length": _POSITIVE,
+            "axis": _choice(("x", "y", "z")),
+            "tube": _POSITIVE,
+            "start": _point(dims),
+            "end": _point(dims),
+            "normal": _direction(dims),
+        }
+        defaults = {"axis": "y"}
+        return Primitive(
+            kind, **{key: t.take(key, checks[key], defaults.get(key, dataclasses.MISSING)) for key in keys}
+        )
+
+
+def _primitive(t: _Table, shapes: tuple[str, ...], dims: int) -> Primitive:
+    """A ``[[...]]`` table holding a primitive and nothing else."""
+    primitive = Primitive.read(t, t.take("shape", _choice(shapes), "rectangle"), dims)
+    t.done()
+    return primitive
 
 
 @dataclass(frozen=True)
@@ -146,36 +243,51 @@ class Picture:
     file: Path
 
 
-def _picture(t: _Table, base: Path) -> Picture:
+def _existing_file(t: _Table, base: Path, what: str) -> Path:
     file = base / t.take("file", _string)
     if not file.is_file():
-        raise fail(t.name("file"), str(file), "no such image file")
-    return Picture(file)
+        raise fail(t.name("file"), str(file), f"no such {what} file")
+    return file
+
+
+def _picture(t: _Table, base: Path, dims: int) -> Picture:
+    if dims == 3:
+        raise fail(t.name("shape"), "image", "pictures are 2D only; in a 3D scene use a shape, or for obstacles a mask")
+    return Picture(_existing_file(t, base, "image"))
+
+
+@dataclass(frozen=True)
+class VoxelMask:
+    """A boolean array in a ``.npy`` file (indexed like the grid, ``[y, x]`` or ``[z, y, x]``, row 0
+    at the bottom; bool or 0/1): each element ``scale`` cells a side, its first element at the cell
+    ``position`` (in the scene's units). Without ``position`` it must cover the grid exactly."""
+
+    file: Path
+    position: tuple[float, ...] | None
+    scale: int
 
 
 @dataclass(frozen=True)
 class FluidRegion:
     shape: str
-    area: Shape | None
+    area: Primitive | None  # None: a picture, or "all"
     picture: Picture | None
     density: float | None  # None: the rest density
-    velocity: tuple[float, float]
+    velocity: tuple[float, ...]
     colour: tuple[float, float, float]
     mass: str  # images only: where the mass comes from
 
     @staticmethod
-    def read(t: _Table, base: Path) -> FluidRegion:
+    def read(t: _Table, base: Path, dims: int) -> FluidRegion:
         shape = t.take("shape", _choice(REGION_SHAPES), "rectangle")
-        area = Shape.read(t) if shape in ("rectangle", "circle") else None
-        if area is not None and (area.radius is not None) != (shape == "circle"):
-            raise fail(t.name("shape"), shape, "a circle takes radius, a rectangle takes size = [w, h]")
-        picture = _picture(t, base) if shape == "image" else None
+        area = Primitive.read(t, shape, dims) if shape in PRIMITIVES else None
+        picture = _picture(t, base, dims) if shape == "image" else None
         region = FluidRegion(
             shape,
             area,
             picture,
             t.take("density", _POSITIVE, None),
-            t.take("velocity", _vec(2), (0.0, 0.0)),
+            t.take("velocity", _point(dims), (0.0,) * dims),
             t.take("colour", _vec(3, 0.0, 1.0), (1.0, 1.0, 1.0)),
             t.take("mass", _choice(("alpha", "brightness", "uniform")), "alpha") if shape == "image" else "alpha",
         )
@@ -187,20 +299,20 @@ class FluidRegion:
 class Emitter:
     kind: str  # "source" or "sink"
     area: Shape
-    velocity: tuple[float, float]
+    velocity: tuple[float, ...]
     colour: tuple[float, float, float]
     rate: float | None
     density: float | None
 
     @staticmethod
-    def read(t: _Table, kind: str) -> Emitter:
-        area = Shape.read(t)
+    def read(t: _Table, kind: str, dims: int) -> Emitter:
+        area = Shape.read(t, dims)
         if kind == "source":
-            velocity = t.take("velocity", _vec(2), (0.0, 0.0))
+            velocity = t.take("velocity", _point(dims), (0.0,) * dims)
             colour = t.take("colour", _vec(3, 0.0, 1.0), (1.0, 1.0, 1.0))
             density = t.take("density", _POSITIVE, None)
         else:
-            velocity, colour, density = (0.0, 0.0), (0.0, 0.0, 0.0), None
+            velocity, colour, density = (0.0,) * dims, (0.0, 0.0, 0.0), None
         rate = t.take("rate", _range(0.0, 1e9, low_open=True), None)
         if rate is not None and density is not None:
             raise fail(
@@ -212,21 +324,31 @@ class Emitter:
 
 @dataclass(frozen=True)
 class Obstacle:
+    """Solid cells: one shape, a picture's selected pixels or a voxel mask, less the cells of the
+    ``subtract`` shapes, all of it inverted (everything else is solid) if ``invert``."""
+
     shape: str
-    area: Shape | None
+    area: Primitive | None
     picture: Picture | None
     select: str
     threshold: float
     colour: tuple[float, float, float] | None
     invert: bool
+    subtract: tuple[Primitive, ...] = ()
+    mask: VoxelMask | None = None
 
     @staticmethod
-    def read(t: _Table, base: Path) -> Obstacle:
+    def read(t: _Table, base: Path, dims: int) -> Obstacle:
         shape = t.take("shape", _choice(OBSTACLE_SHAPES), "rectangle")
-        area = Shape.read(t) if shape != "image" else None
-        if area is not None and (area.radius is not None) != (shape == "circle"):
-            raise fail(t.name("shape"), shape, "a circle takes radius, a rectangle takes size = [w, h]")
-        picture = _picture(t, base) if shape == "image" else None
+        area = Primitive.read(t, shape, dims) if shape in PRIMITIVES else None
+        picture = _picture(t, base, dims) if shape == "image" else None
+        mask = None
+        if shape == "mask":
+            mask = VoxelMask(
+                _existing_file(t, base, ".npy mask"),
+                t.take("position", _point(dims), None),
+                t.take("scale", _int(1, MAX_SIDE), 1),
+            )
         select = t.take("select", _choice(("dark", "alpha", "colour")), "dark") if picture else "dark"
         obstacle = Obstacle(
             shape,
@@ -235,7 +357,9 @@ class Obstacle:
             select,
             t.take("threshold", _range(0.0, 2.0), 0.5) if picture else 0.5,
             t.take("colour", _vec(3, 0.0, 1.0), None) if picture else None,
-            t.take("invert", _bool, False) if picture else False,
+            t.take("invert", _bool, False),
+            tuple(_primitive(s, PRIMITIVES, dims) for s in t.tables("subtract")),
+            mask,
         )
         if select == "colour" and obstacle.colour is None:
             raise fail(t.name("colour"), None, 'select = "colour" needs colour = [r, g, b]')
@@ -303,12 +427,19 @@ class Outputs:
     checkpoints: CheckpointOutput | None = None
 
     @staticmethod
-    def read(t: _Table | None) -> Outputs:
+    def read(t: _Table | None, dims: int) -> Outputs:
         if t is None:
             return Outputs()
         every = _int(1, MAX_STEPS)
         video = diagnostics = checkpoints = None
         if (v := t.table("video")) is not None:
+            if dims == 3:  # the one place that refuses video of 3D scenes: remove it with the 3D renderer
+                raise fail(
+                    v.path,
+                    v.data,
+                    "video of 3D scenes needs Simulation.render in 3D, which this reflow does not have yet; "
+                    'write [[output.frames]] with format = "vti" and view them in ParaView',
+                )
             video = VideoOutput(
                 v.take("file", _string),
                 v.take("mode", _choice(RENDER_MODES), "colour"),
@@ -324,7 +455,7 @@ class Outputs:
                     f.take("format", _choice(FRAME_FORMATS)),
                     f.take("folder", _string),
                     f.take("every", every, 100),
-                    f.take("fields", _strings(FIELDS), ("mass", "velocity", "colour")),
+                    f.take("fields", _strings(FIELDS if dims == 2 else FIELDS_3D), DEFAULT_FIELDS),
                 )
             )
             f.done()
@@ -348,6 +479,7 @@ class Scene:
 
     width: int
     height: int
+    depth: int | None = None  # None: a 2D scene
     units: str = "cells"
     params: Params = field(default_factory=Params)
     steps: int = 1000
@@ -359,18 +491,27 @@ class Scene:
     outputs: Outputs = field(default_factory=Outputs)
     name: str = "scene"
     text: str = ""  # the TOML it was read from, kept in checkpoints
-    base: Path = Path(".")  # the folder image paths are relative to
+    base: Path = Path(".")  # the folder image and mask paths are relative to
+
+    @property
+    def dimensions(self) -> int:
+        return 2 if self.depth is None else 3
+
+    @property
+    def grid_size(self) -> tuple[int, ...]:
+        """(width, height) or (width, height, depth)."""
+        return (self.width, self.height) if self.depth is None else (self.width, self.height, self.depth)
 
 
-def _params(t: _Table | None) -> Params:
+def _params(t: _Table | None, dims: int) -> Params:
     if t is None:
-        return Params()
+        return Params(dim=dims)
     values = {key: t.take(key, lambda name, value: value) for key in list(t.data) if key in field_names()}
     t.done(known=field_names())
     if isinstance(values.get("gravity"), list):
         values["gravity"] = tuple(values["gravity"])
     try:
-        return Params(**values)
+        return Params(**values, dim=dims)
     except ValueError as error:
         raise ValueError(f"params.{error}") from None
 
@@ -382,9 +523,11 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
         top = _Table(data, "")
         grid = top.table("grid")
         if grid is None:
-            raise fail("grid", None, "a scene needs a [grid] table with width and height")
+            raise fail("grid", None, "a scene needs a [grid] table with width and height (and depth in 3D)")
         width = grid.take("width", _int(1, MAX_SIDE))
         height = grid.take("height", _int(1, MAX_SIDE))
+        depth = grid.take("depth", _int(1, MAX_SIDE), None)
+        dims = 2 if depth is None else 3
         units = grid.take("units", _choice(UNITS), "cells")
         grid.done()
         run = top.table("run")
@@ -394,15 +537,16 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
         scene = Scene(
             width=width,
             height=height,
+            depth=depth,
             units=units,
-            params=_params(top.table("params")),
+            params=_params(top.table("params"), dims),
             steps=steps,
-            fluid=tuple(FluidRegion.read(t, base) for t in top.tables("fluid")),
-            sources=tuple(Emitter.read(t, "source") for t in top.tables("sources")),
-            sinks=tuple(Emitter.read(t, "sink") for t in top.tables("sinks")),
-            obstacles=tuple(Obstacle.read(t, base) for t in top.tables("obstacles")),
+            fluid=tuple(FluidRegion.read(t, base, dims) for t in top.tables("fluid")),
+            sources=tuple(Emitter.read(t, "source", dims) for t in top.tables("sources")),
+            sinks=tuple(Emitter.read(t, "sink", dims) for t in top.tables("sinks")),
+            obstacles=tuple(Obstacle.read(t, base, dims) for t in top.tables("obstacles")),
             force=Force.read(top.table("force")),
-            outputs=Outputs.read(top.table("output")),
+            outputs=Outputs.read(top.table("output"), dims),
             name=name,
             text=text,
             base=base,
