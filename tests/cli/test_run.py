@@ -2,6 +2,7 @@
 
 import imageio.v3 as iio
 import numpy as np
+import pytest
 from PIL import Image
 
 from reflow.cli import main
@@ -84,7 +85,7 @@ def test_run_errors(tmp_path, monkeypatch, capsys):
 def test_scenes_lists_the_builtins(capsys):
     assert main(["scenes"]) == 0
     out = capsys.readouterr().out
-    for name in ("two-sources", "dam-break", "image", "obstacles", "mixing"):
+    for name in ("two-sources", "dam-break", "image", "obstacles", "mixing", "two-sources-3d", "dam-break-3d"):
         assert name in out
     assert main(["scenes", "--show", "dam-break"]) == 0
     assert "[grid]" in capsys.readouterr().out
@@ -121,3 +122,78 @@ def test_animate_with_a_chosen_force_field(tmp_path, capsys):
     np.save(tmp_path / "wrong.npy", np.zeros((5, 5, 2)))
     assert main([*args, "--force", str(tmp_path / "wrong.npy"), "--quiet"]) == 2
     assert "force_field" in capsys.readouterr().err
+
+
+SCENE_3D = """
+[grid]
+width = 40
+height = 32
+depth = 24
+units = "fraction"
+[params]
+gravity = [0.0, -0.01]
+[run]
+steps = 40
+[[fluid]]
+shape = "box"
+position = [0.25, 0.3, 0.5]
+size = [0.5, 0.6, 1.0]
+[[sources]]
+position = [0.1, 0.8, 0.5]
+radius = 0.1
+velocity = [0.3, 0.0, 0.0]
+[[obstacles]]
+shape = "sphere"
+position = [0.7, 0.3, 0.5]
+radius = 0.2
+[output.diagnostics]
+file = "out/run.csv"
+every = 10
+[[output.frames]]
+format = "vti"
+folder = "out/vti"
+every = 20
+[output.checkpoints]
+folder = "out/ckpt"
+every = 20
+"""
+
+
+def test_run_a_3d_scene_at_another_size_and_resume_exactly(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.toml").write_text(SCENE_3D)
+    assert main(["run", "s.toml", "--size", "20x16x12", "--quiet"]) == 0
+    assert "40 steps on 20x16x12" in capsys.readouterr().out
+    log = DiagnosticsLog.read("out/run.csv")
+    assert list(log["step"]) == [0, 10, 20, 30, 40] and "momentum_z" in log
+    assert np.abs(log["accounting_error"]).max() < 1e-5 * log["mass"].max()
+    assert sorted(p.name for p in (tmp_path / "out/vti").iterdir()) == [
+        "frame_00000.vti",
+        "frame_00001.vti",
+        "reflow.pvd",
+    ]
+    meta, final = read("out/ckpt/checkpoint_0000000040.npz")
+    assert (meta["width"], meta["height"], meta["depth"]) == (20, 16, 12) and final["solid"].any()
+    (tmp_path / "s.toml").write_text(SCENE_3D.replace("out/", "again/"))
+    assert main(["run", "s.toml", "--resume", "out/ckpt/checkpoint_0000000020.npz"]) == 0
+    assert "resuming 20 x 16 x 12 (3D) grid at step 20" in capsys.readouterr().out
+    _, again = read("again/ckpt/checkpoint_0000000040.npz")
+    for name in ("motion", "matter", "ledger"):
+        assert np.array_equal(final[name], again[name]), name
+
+
+def test_3d_run_errors(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "video.toml").write_text(SCENE_3D + "[output.video]\nfile = 'out/run.mp4'\n")
+    assert main(["run", "video.toml"]) == 2
+    assert "output.video = {'file': 'out/run.mp4'} is not allowed: video of 3D scenes needs" in capsys.readouterr().err
+    (tmp_path / "s.toml").write_text(SCENE_3D)
+    assert main(["run", "s.toml", "--size", "20x16"]) == 2
+    assert "size = 20x16 is not allowed: the scene is 3D, give WxHxD" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # argparse refuses it
+        main(["run", "s.toml", "--size", "20x16x12x2"])
+    assert "expected WIDTHxHEIGHT, or WIDTHxHEIGHTxDEPTH in 3D" in capsys.readouterr().err
+    assert main(["run", "s.toml", "--size", "16x12x10", "--steps", "20", "--quiet"]) == 0
+    (tmp_path / "flat.toml").write_text(SCENE)
+    assert main(["run", "flat.toml", "--resume", "out/ckpt/checkpoint_0000000020.npz"]) == 2
+    assert "it holds a 16 x 12 x 10 (3D) grid, the scene is 2D" in capsys.readouterr().err

@@ -109,3 +109,49 @@ def test_periodic_checkpoints_keep_the_newest(rng, tmp_path):
         "checkpoint_0000000040.npz",
         "checkpoint_0000000050.npz",
     ]
+
+
+def busy_simulation_3d(rng, **params):
+    sim = reflow.Simulation(14, 12, 10, **params)
+    random_state(sim, rng, fill=0.4)
+    sim.add_source((4.0, 7.0, 5.0), 2.0, velocity=(0.5, 0.0, 0.1), colour=(0, 1, 0), rate=1.0)
+    sim.add_sink((12.0, 2.0, 5.0), size=(3.0, 3.0, 4.0))
+    sim.set_force_field(rng.uniform(-0.01, 0.01, (10, 12, 14, 3)))
+    return sim
+
+
+@pytest.mark.parametrize("params", [{}, {"storage": "packed"}])
+def test_resumed_3d_run_is_bit_identical(rng, tmp_path, params):
+    sim = busy_simulation_3d(rng, **params)
+    sim.step(7)
+    sim.save(tmp_path / "mid.npz")
+    sim.step(20)
+    meta, _ = checkpoint.read(tmp_path / "mid.npz")
+    assert checkpoint.grid_size(meta) == (14, 12, 10)
+    resumed = reflow.Simulation.load(tmp_path / "mid.npz")
+    assert resumed.shape == (10, 12, 14) and resumed.step_count == 7 and resumed.params == sim.params
+    resumed.step(20)
+    a, b = sim.read(), resumed.read()
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+    assert resumed.injected_mass() == sim.injected_mass() and resumed.removed_mass() == sim.removed_mass()
+    assert np.array_equal(resumed.obstacles, sim.obstacles)
+    assert np.array_equal(resumed.force_field, sim.force_field)
+
+
+def test_inconsistent_3d_checkpoints_name_the_grid(rng, tmp_path):
+    path = tmp_path / "c.npz"
+    busy_simulation_3d(rng).save(path)
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    np.savez(path, **{**arrays, "motion": arrays["motion"][..., :4]})  # a 2D layout in a 3D file
+    with pytest.raises(
+        ValueError,
+        match=r"motion has shape \(10, 12, 14, 4\), expected \(10, 12, 14, 6\) for its 14 x 12 x 10 \(3D\) grid",
+    ):
+        checkpoint.load(path)
+    meta = json.loads(str(arrays["meta"]))
+    meta["depth"] = "ten"
+    np.savez(path, **{**arrays, "meta": np.array(json.dumps(meta))})
+    with pytest.raises(ValueError, match=r"its metadata is corrupted \(grid \(14, 12, 'ten'\)\)"):
+        checkpoint.load(path)

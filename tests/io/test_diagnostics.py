@@ -7,7 +7,7 @@ import pytest
 
 import reflow
 from reflow.io import DiagnosticsLog, MassDriftWarning
-from reflow.io.diagnostics import COLUMNS
+from reflow.io.diagnostics import COLUMNS, COLUMNS_3D
 from tests.conftest import random_state
 
 TOLERANCE = 1e-5
@@ -181,3 +181,22 @@ def test_read_rejects_binary(tmp_path):
     path.write_bytes(bytes(range(128, 256)))
     with pytest.raises(ValueError, match="not UTF-8 text"):
         DiagnosticsLog.read(path)
+
+
+def test_3d_logs_have_momentum_z(rng, tmp_path):
+    sim = reflow.Simulation(12, 10, 8)
+    random_state(sim, rng, fill=0.5, solid_fraction=0.0)
+    sim.write(velocity=np.broadcast_to([0.0, 0.0, 0.3], sim.shape + (3,)))
+    path = tmp_path / "run.csv"
+    with DiagnosticsLog(path) as log:
+        rows = record_every(log, sim, 5, 2)
+    assert path.read_text().splitlines()[0] == ",".join(COLUMNS_3D)
+    assert COLUMNS_3D.index("momentum_z") == COLUMNS.index("momentum_y") + 1
+    columns = DiagnosticsLog.read(path)
+    assert list(columns) == list(COLUMNS_3D)
+    np.testing.assert_array_equal(columns["momentum_z"], [row["momentum_z"] for row in rows])
+    assert columns["momentum_z"][0] == pytest.approx(0.3 * columns["mass"][0], rel=1e-5)  # every cell moves in z
+    with DiagnosticsLog(tmp_path / "other.csv") as log:
+        log.record(sim)
+        with pytest.raises(ValueError, match="this log records a 3D simulation"):
+            log.record(reflow.Simulation(4, 4))

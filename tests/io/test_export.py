@@ -180,3 +180,56 @@ def test_failed_vti_or_pvd_write_keeps_the_previous_files(sim, tmp_path, monkeyp
         frames.write(sim)
     assert read_pvd(tmp_path) == [("frame_00000.vti", 0.0), ("frame_00001.vti", 1.0), ("frame_00002.vti", 2.0)]
     assert cell_array(read_vti(tmp_path / "frame_00002.vti"), "mass").shape == (H, W)
+
+
+D = 5  # a 3D grid of W x H x D, every side different
+
+
+@pytest.fixture
+def sim3d(rng):
+    sim = reflow.Simulation(W, H, D)
+    random_state(sim, rng, fill=0.8, solid_fraction=0.1)
+    return sim
+
+
+def test_vti_frames_in_3d_read_back_with_vtk(sim3d, tmp_path):
+    mass = np.where(sim3d.obstacles, 0.0, 0.5)
+    solid = sim3d.obstacles
+    solid[3, 4, 7] = False
+    sim3d.set_obstacles(solid)
+    mass[3, 4, 7] = 3.0  # [z, y, x]: one cell to find
+    sim3d.write(mass=mass)
+    names = export.FIELDS_3D
+    expected = fields.compute(sim3d.read(), names, sim3d.params, sim3d.obstacles)
+    with VtkFrames(tmp_path, fields=names) as frames:
+        frames.write(sim3d)
+    image = read_vti(tmp_path / "frame_00000.vti")
+    assert image.GetDimensions() == (W + 1, H + 1, D + 1)  # points; one cell a voxel
+    assert image.GetNumberOfCells() == W * H * D
+    assert image.GetOrigin() == (0.0, 0.0, 0.0) and image.GetSpacing() == (1.0, 1.0, 1.0)
+    for name, field in expected.items():
+        values = vtk_to_numpy(image.GetCellData().GetArray(name))
+        got = values.reshape(D, H, W, -1) if values.ndim == 2 else values.reshape(D, H, W)
+        np.testing.assert_array_equal(got, field.astype(got.dtype), err_msg=name)  # velocity: all 3 components
+    cell_id = image.ComputeCellId([7, 4, 3])  # VTK's (i, j, k) is reflow's [z, y, x] reversed
+    assert image.GetCellData().GetArray("mass").GetValue(cell_id) == 3.0
+    assert image.GetCell(cell_id).GetBounds() == (7.0, 8.0, 4.0, 5.0, 3.0, 4.0)
+    assert read_pvd(tmp_path) == [("frame_00000.vti", 0.0)]
+
+
+def test_npz_frames_in_3d(sim3d, tmp_path):
+    state = sim3d.read()
+    with NpzFrames(tmp_path, fields=("mass", "velocity", "solid")) as frames:
+        path = frames.write(sim3d)
+    with np.load(path) as frame:
+        assert frame["velocity"].shape == (D, H, W, 3) and frame["solid"].shape == (D, H, W)
+        np.testing.assert_array_equal(frame["velocity"], state["velocity"])
+        np.testing.assert_array_equal(frame["solid"], sim3d.obstacles)
+
+
+@pytest.mark.parametrize("writer", [NpzFrames, VtkFrames])
+def test_2d_only_fields_are_refused_in_3d(sim3d, tmp_path, writer):
+    message = "fields = 'vorticity' is not allowed: a 3D simulation has the fields"
+    with writer(tmp_path, fields=("mass", "vorticity")) as frames, pytest.raises(ValueError, match=message):
+        frames.write(sim3d)
+    assert list(tmp_path.iterdir()) == []
