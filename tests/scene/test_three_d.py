@@ -134,20 +134,20 @@ def test_voxel_masks(tmp_path, masks):
         (
             "file = 'small.npy'",
             (
-                "obstacles[0].file = 'array of shape (2, 3, 4) and dtype bool' is not allowed: "
+                "small.npy' is not allowed: it holds an array of shape (2, 3, 4) and dtype bool; "
                 "expected the grid's shape (12, 16, 20) (indexed [z, y, x]), or a position"
             ),
         ),
         (
             "file = 'small.npy'\nposition = [18, 0, 0]\nscale = 2",
             (
-                "obstacles[0].position = [18.0, 0.0, 0.0] is not allowed: the mask at scale 2 spans (4, 6, 8) cells "
-                "from (0, 0, 18) (indexed [z, y, x]), beyond the grid's shape (12, 16, 20)"
+                "obstacles[0].position = [18.0, 0.0, 0.0] is not allowed: the mask ((4, 6, 8) at scale 2) "
+                "placed at [z, y, x] = (0, 0, 18) reaches beyond the grid's shape (12, 16, 20)"
             ),
         ),
-        ("file = 'twos.npy'", "obstacles[0].file = 'array of shape (12, 16, 20) and dtype int64' is not allowed: "),
+        ("file = 'twos.npy'", "twos.npy' is not allowed: it holds an array of shape (12, 16, 20) and dtype int64; "),
         ("file = 'flat.npy'", "expected a 3D boolean array indexed [z, y, x]"),
-        ("file = 'objects.npy'", "obstacles[0].file = '"),
+        ("file = 'objects.npy'", "objects.npy' is not allowed: cannot be read as a numpy .npy array"),
         ("file = 'archive.npz'", "not an .npz archive"),
         ("file = 'missing.npy'", "no such .npy mask file"),
         ("file = 'grid.npy'\nposition = [1, 2]", "obstacles[0].position = [1, 2] is not allowed: expected 3 numbers"),

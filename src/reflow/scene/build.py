@@ -55,35 +55,37 @@ def distance(shape: Primitive, units: _Units, points: np.ndarray) -> np.ndarray:
     return sdf.torus(points, units.position(shape.position), units.length(shape.radius), units.length(shape.tube), axis)
 
 
-def shape_mask(shape: Primitive, units: _Units, grid_shape: tuple[int, ...]) -> np.ndarray:
-    """Cells (of a grid of ``grid_shape``, ``[y, x]`` or ``[z, y, x]``) whose centre lies in the shape."""
-    return sdf.inside(distance(shape, units, sdf.cell_centres(grid_shape)))
+def shape_mask(shape: Primitive, units: _Units, centres: np.ndarray) -> np.ndarray:
+    """Cells whose centre (``centres``: :func:`sdf.cell_centres` of the grid) lies in the shape."""
+    return sdf.inside(distance(shape, units, centres))
 
 
 def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], where: str) -> np.ndarray:
     """The grid's cells that the mask file marks; errors name ``where`` (the obstacle's key path)."""
+    file = str(mask.file)
     try:
         data = np.load(mask.file, allow_pickle=False)
     except (OSError, ValueError, EOFError) as error:
-        raise fail(f"{where}.file", str(mask.file), f"not a numpy .npy file ({error})") from None
+        raise fail(f"{where}.file", file, f"cannot be read as a numpy .npy array ({error})") from None
     index = "[y, x]" if len(grid_shape) == 2 else "[z, y, x]"
     if not isinstance(data, np.ndarray):  # an .npz archive
         data.close()
-        raise fail(f"{where}.file", str(mask.file), "expected an .npy file holding one array, not an .npz archive")
+        raise fail(f"{where}.file", file, "expected an .npy file holding one array, not an .npz archive")
+    holds = f"it holds an {describe(data)}"
     if data.ndim != len(grid_shape) or data.dtype.kind not in "biuf":
-        raise fail(f"{where}.file", describe(data), f"expected a {len(grid_shape)}D boolean array indexed {index}")
+        raise fail(f"{where}.file", file, f"{holds}; expected a {len(grid_shape)}D boolean array indexed {index}")
     if data.dtype.kind != "b" and not np.isin(data, (0, 1)).all():
-        raise fail(f"{where}.file", describe(data), "expected booleans or 0/1")
+        raise fail(f"{where}.file", file, f"{holds}; expected booleans or 0/1")
     solid = data.astype(bool)
     for axis in range(solid.ndim):
         solid = np.repeat(solid, mask.scale, axis=axis)
+    scaled = f" ({solid.shape} at scale {mask.scale})" if mask.scale > 1 else ""
     if mask.position is None:
         if solid.shape != grid_shape:
-            scaled = f" ({solid.shape} at scale {mask.scale})" if mask.scale > 1 else ""
             raise fail(
                 f"{where}.file",
-                describe(data),
-                f"expected the grid's shape {grid_shape} (indexed {index}){scaled}, or a position to place it at",
+                file,
+                f"{holds}{scaled}; expected the grid's shape {grid_shape} (indexed {index}), or a position to place it",
             )
         return solid
     corner = tuple(round(v) for v in units.position(mask.position))[::-1]  # [z, y, x] like the arrays
@@ -91,8 +93,7 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
         raise fail(
             f"{where}.position",
             list(mask.position),
-            f"the mask{' at scale ' + str(mask.scale) if mask.scale > 1 else ''} spans {solid.shape} cells "
-            f"from {corner} (indexed {index}), beyond the grid's shape {grid_shape}",
+            f"the mask{scaled} placed at {index} = {corner} reaches beyond the grid's shape {grid_shape}",
         )
     placed = np.zeros(grid_shape, bool)
     placed[tuple(slice(c, c + n) for c, n in zip(corner, solid.shape))] = solid
@@ -136,8 +137,9 @@ def _grid_size(scene: Scene, size) -> tuple[int, ...]:
     return sides
 
 
-def obstacle_cells(o: Obstacle, units: _Units, grid_shape: tuple[int, ...], where: str) -> np.ndarray:
-    """The cells an obstacle makes solid."""
+def obstacle_cells(o: Obstacle, units: _Units, centres: np.ndarray, where: str) -> np.ndarray:
+    """The cells an obstacle makes solid (``centres``: :func:`sdf.cell_centres` of the grid)."""
+    grid_shape = centres.shape[:-1]
     if o.picture is not None:
         height, width = grid_shape
         rgba = _image(o.picture.file, width, height, where)
@@ -145,9 +147,9 @@ def obstacle_cells(o: Obstacle, units: _Units, grid_shape: tuple[int, ...], wher
     elif o.mask is not None:
         solid = voxel_mask(o.mask, units, grid_shape, where)
     else:
-        solid = shape_mask(o.area, units, grid_shape)
+        solid = shape_mask(o.area, units, centres)
     for removed in o.subtract:
-        solid &= ~shape_mask(removed, units, grid_shape)
+        solid &= ~shape_mask(removed, units, centres)
     return ~solid if o.invert else solid
 
 
@@ -159,11 +161,12 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None) -> Simula
     sim = Simulation(*sides[:2], sides[2] if len(sides) == 3 else None, scene.params, ctx=ctx)
     shape, dims = sim.shape, sim.dimensions
     rest = scene.params.rest_density
+    centres = sdf.cell_centres(shape)  # once: every shape is evaluated there
     try:
         solid = np.zeros(shape, bool)
         for i, o in enumerate(scene.obstacles):
             try:
-                solid |= obstacle_cells(o, units, shape, f"obstacles[{i}]")
+                solid |= obstacle_cells(o, units, centres, f"obstacles[{i}]")
             except ValueError as error:
                 raise SceneError(f"{scene.name}: {error}") from None
         sim.set_obstacles(solid)
@@ -180,7 +183,7 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None) -> Simula
                     raise SceneError(f"{scene.name}: {error}") from None
                 m, colour = fluid_from_image(rgba, f.mass, density)
             else:
-                inside = np.ones(shape, bool) if f.area is None else shape_mask(f.area, units, shape)
+                inside = np.ones(shape, bool) if f.area is None else shape_mask(f.area, units, centres)
                 m, colour = np.where(inside, density, 0.0), np.broadcast_to(np.array(f.colour), shape + (3,))
             mass += m
             momentum += m[..., None] * np.array(f.velocity)
