@@ -1,2 +1,7 @@
-"""numpy twins of the render shader: its colour maps (:mod:`.colormap`) and the fields
-derived from the state that it draws and :mod:`reflow.io.export` writes (:mod:`.fields`)."""
+"""numpy twins of the render shaders: their colour maps (:mod:`.colormap`) and the fields
+derived from the state that they draw and :mod:`reflow.io.export` writes (:mod:`.fields`);
+and the orbit camera of 3D pictures (:class:`Camera`)."""
+
+from .camera import Camera
+
+__all__ = ["Camera"]

@@ -1,8 +1,10 @@
 """Fields derived from the state, in numpy: twins of what the ``"vorticity"`` and
 ``"pressure"`` modes of ``render.glsl`` draw, and what :mod:`reflow.io.export` writes.
 
-They take the dict of :meth:`Simulation.read` (``[y, x]`` arrays, vectors ``(x, y)``)
-and are 0 wherever a cell holds no fluid (empty and obstacle cells).
+They take the dict of :meth:`Simulation.read` (``[y, x]`` arrays, vectors ``(x, y)``; the
+density, pressure and speed also ``[z, y, x]`` arrays of a 3D grid) and are 0 wherever a
+cell holds no fluid (empty and obstacle cells). :func:`plane` cuts the plane that
+:meth:`Simulation.render_slice` draws out of a 3D array, in the picture's order.
 """
 
 from __future__ import annotations
@@ -21,10 +23,9 @@ FIELDS = STATE_FIELDS + DERIVED_FIELDS
 
 
 def _reference_state(state: dict[str, np.ndarray]) -> reference.State:
-    h, w = state["mass"].shape
-    ys, xs = np.mgrid[0:h, 0:w]
-    offset = state["position"] - (np.stack([xs, ys], axis=-1) + 0.5)
-    return reference.State(offset, state["velocity"], state["mass"], state["colour"], np.zeros((h, w), bool))
+    shape = state["mass"].shape
+    offset = state["position"] - reference.cell_centres(shape)
+    return reference.State(offset, state["velocity"], state["mass"], state["colour"], np.zeros(shape, bool))
 
 
 def density(state: dict[str, np.ndarray], params: Params) -> np.ndarray:
@@ -65,6 +66,38 @@ def speed(state: dict[str, np.ndarray]) -> np.ndarray:
     """``|velocity|``."""
     magnitude = np.linalg.norm(state["velocity"].astype(np.float64), axis=-1)
     return np.where(state["mass"] > 0, magnitude, 0.0)
+
+
+SLICE_AXES = ("x", "y", "z")
+
+
+def plane(values: np.ndarray, axis: str, index: int) -> np.ndarray:
+    """The plane of a 3D grid's ``[z, y, x, ...]`` array that :meth:`Simulation.render_slice` draws,
+    indexed ``[row, column]`` as its picture (row 0 at the bottom): normal to ``"z"``, ``[y, x]``;
+    to ``"x"``, ``[y, depth - 1 - z]`` (seen from +x); to ``"y"``, ``[depth - 1 - z, x]`` (from above)."""
+    values = np.asarray(values)
+    if axis == "z":
+        return values[index]
+    if axis == "x":
+        return np.swapaxes(values[:, :, index], 0, 1)[:, ::-1]
+    if axis == "y":
+        return values[:, index, :][::-1]
+    raise fail("axis", axis, "choose one of " + ", ".join(repr(a) for a in SLICE_AXES))
+
+
+def plane_velocity(velocity: np.ndarray, axis: str, index: int) -> np.ndarray:
+    """The in-plane components of a 3D velocity ``[z, y, x, 3]`` on :func:`plane`'s plane, along the
+    picture's columns and rows: ``"z"`` (vx, vy), ``"x"`` (-vz, vy), ``"y"`` (vx, -vz)."""
+    v = plane(velocity, axis, index)
+    along = {"z": (v[..., 0], v[..., 1]), "x": (-v[..., 2], v[..., 1]), "y": (v[..., 0], -v[..., 2])}[axis]
+    return np.stack(along, axis=-1)
+
+
+def slice_vorticity(state: dict[str, np.ndarray], axis: str, index: int) -> np.ndarray:
+    """The vorticity :meth:`Simulation.render_slice` draws: the curl's component along ``axis``, which
+    is the 2D :func:`vorticity` of the plane's in-plane velocity (counter-clockwise positive)."""
+    velocity = plane_velocity(state["velocity"], axis, index)
+    return vorticity({"mass": plane(state["mass"], axis, index), "velocity": velocity})
 
 
 def field_names(fields) -> tuple[str, ...]:

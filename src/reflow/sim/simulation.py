@@ -16,6 +16,7 @@ import numpy as np
 from ..gpu import compute_program, get_context
 from ..gpu.shaders import set_uniforms
 from ..gpu.timing import gpu_seconds
+from ..render.camera import Camera
 from ..render.colormap import COLORMAP_NAMES, glsl_samples
 from . import reference, storage
 from .emitters import WORKGROUP, Emitter, ledger_slots, table
@@ -25,6 +26,12 @@ from .validate import array, choice, describe, fail, in_range, integer, vector
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
 MOMENTS = 7  # the diagnostics reduction's row: mass, kinetic energy, momentum x, y, z, max speed, filled cells
 RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
+#: The modes of the ray-marched 3D picture (vorticity has a direction: slices draw it).
+VOLUME_MODES = ("colour", "density", "speed", "pressure")
+SLICE_AXES = ("x", "y", "z")
+PICTURE_WORKGROUP = 16  # the picture passes' work-groups are 16 x 16 pixels
+DEFAULT_PICTURE = (512, 512)  # pixels of a 3D picture unless told
+DEFAULT_OPACITY = 1.0  # the 3D picture's absorption per cell of fluid at the rest density
 #: The colour map of each mode but "colour" (which draws the dye) unless one is given.
 DEFAULT_COLORMAPS = {"density": "inferno", "speed": "inferno", "vorticity": "coolwarm", "pressure": "inferno"}
 
@@ -223,7 +230,7 @@ class Simulation:
 
     def _build_programs(self):
         defines = self.shader_defines()
-        names = ["emit", "reduce"] + (["render"] if self.dimensions == 2 else [])
+        names = ["emit", "reduce", "render"] + (["raymarch"] if self.dimensions == 3 else [])
         if self._params.pipeline == "fused":
             names.append("fused")
         else:
@@ -647,36 +654,96 @@ class Simulation:
     # --- rendering ----------------------------------------------------------------
 
     def render(
-        self, mode: str = "colour", *, origin: str = "lower", colormap: str | None = None, scale: float | None = None
+        self,
+        mode: str = "colour",
+        *,
+        origin: str = "lower",
+        colormap: str | None = None,
+        scale: float | None = None,
+        camera: Camera | None = None,
+        size: tuple[int, int] | None = None,
+        background=None,
+        opacity: float | None = None,
     ) -> np.ndarray:
-        """An (H, W, 3) uint8 picture drawn by a shader. Row 0 is the bottom row like every
-        array of reflow; ``origin="upper"`` gives image order (row 0 at the top).
+        """A picture drawn by a shader: (H, W, 3) uint8, row 0 at the bottom like every array of
+        reflow; ``origin="upper"`` gives image order (row 0 at the top).
 
-        Modes: ``"colour"`` (the dye, opacity by mass); through a colour map, ``"density"``
-        (the cell's mass), ``"speed"`` (dimmed where the cell is less than full),
-        ``"vorticity"`` (the curl ``dvy/dx - dvx/dy``: ``-scale`` at the bottom of the map,
-        0 in the middle, ``+scale`` at the top) and ``"pressure"`` (the equation of state of
-        the density that the params' estimator gives now; tension draws as the bottom of the
-        map). :mod:`reflow.render.fields` computes the same fields in numpy. Empty cells are
-        black, obstacles grey.
+        In 2D, one pixel a cell. Modes: ``"colour"`` (the dye, opacity by mass); through a colour
+        map, ``"density"`` (the cell's mass), ``"speed"`` (dimmed where the cell is less than full),
+        ``"vorticity"`` (the curl ``dvy/dx - dvx/dy``: ``-scale`` at the bottom of the map, 0 in the
+        middle, ``+scale`` at the top) and ``"pressure"`` (the equation of state of the density that
+        the params' estimator gives now; tension draws as the bottom of the map).
+        :mod:`reflow.render.fields` computes the same fields in numpy. Empty cells are black,
+        obstacles grey.
+
+        In 3D, the grid ray-marched from ``camera`` (a :class:`reflow.render.Camera`; default
+        ``Camera()``) into a picture of ``size = (width, height)`` pixels (default 512 x 512): the
+        fluid as a coloured fog, ``opacity`` its absorption per cell at the rest density (default
+        1: a full cell lets ``exp(-opacity)`` of the light through), coloured by the mode and lit
+        where its mass changes (the free surface); obstacles opaque grey, lit by their faces; the
+        ``background`` colour (RGB in [0, 1], default black) behind. The modes are those of 2D but
+        ``"vorticity"``, which has a direction: :meth:`render_slice` draws it on a plane.
 
         ``colormap`` is one of :data:`reflow.render.colormap.COLORMAP_NAMES` (default: coolwarm
         for vorticity, inferno otherwise); ``scale`` is the value at the top of the map
         (default: :meth:`default_render_scale`)."""
-        if origin not in ("lower", "upper"):
-            raise fail("origin", origin, "choose 'lower' (row 0 at the bottom) or 'upper' (image order)")
+        choice("origin", origin, ("lower", "upper"))
+        if self.dimensions == 2:
+            for name, value in (("camera", camera), ("size", size), ("background", background), ("opacity", opacity)):
+                if value is not None:
+                    raise fail(name, value, "a 2D picture has one pixel a cell; cameras and their options are for 3D")
+            uniforms = self.shading_uniforms(mode, colormap=colormap, scale=scale)
+            return self._draw("render", uniforms, (self.width, self.height), origin)
+        if mode == "vorticity":
+            raise fail("mode", mode, "vorticity is drawn on a plane in 3D: use render_slice(axis, index, 'vorticity')")
+        width, height = DEFAULT_PICTURE if size is None else vector("size", size, 2, 1, 8192)
+        if width != int(width) or height != int(height):
+            raise fail("size", size, "expected whole numbers of pixels (width, height)")
+        picture = (int(width), int(height))
         uniforms = self.shading_uniforms(mode, colormap=colormap, scale=scale)
-        render = self._programs["render"]
-        for name, value in uniforms.items():
-            if name in render:
-                render[name].value = value
-        if self._pixels is None:
-            self._pixels = self.ctx.buffer(reserve=self.width * self.height * 4)
+        uniforms.update(self.volume_uniforms(camera, picture[0] / picture[1], background, opacity))
+        uniforms["picture_size"] = picture
+        return self._draw("raymarch", uniforms, picture, origin)
+
+    def render_slice(
+        self,
+        axis: str,
+        index: int | None = None,
+        mode: str = "colour",
+        *,
+        origin: str = "lower",
+        colormap: str | None = None,
+        scale: float | None = None,
+    ) -> np.ndarray:
+        """The flat picture of one plane of a 3D grid, one pixel a cell, in the modes of 2D
+        :meth:`render`: the plane normal to ``axis`` (``"x"``, ``"y"`` or ``"z"``) through cell
+        ``index`` of that axis (default: the middle one), seen from the axis's positive side as the
+        orbit camera sees it. ``"z"``: columns x, rows y, (H, W, 3), as a 2D grid; ``"x"``: columns
+        z from the back (depth - 1) to the front (0), rows y, (H, D, 3); ``"y"``: columns x, rows z
+        from the back to the front, (D, W, 3), a view from above. Its vorticity is the curl's
+        component along ``axis``, positive counter-clockwise in the picture; the density of the
+        ``"kernel"`` estimator sums over neighbours in 3D. :func:`reflow.render.fields.plane`
+        cuts the same plane out of an array."""
+        choice("origin", origin, ("lower", "upper"))
+        uniforms = self.shading_uniforms(mode, colormap=colormap, scale=scale)
+        uniforms.update(self.slice_uniforms(axis, index))
+        return self._draw("render", uniforms, self.slice_size(axis), origin)
+
+    def _draw(self, program_name: str, uniforms: dict[str, object], size: tuple[int, int], origin: str) -> np.ndarray:
+        """Run a picture pass (one invocation a pixel) and read back its (height, width, 3) picture."""
+        program = self._programs[program_name]
+        set_uniforms([program], uniforms)
+        width, height = size
+        needed = width * height * 4
+        if self._pixels is None or self._pixels.size < needed:  # grown only, so rendering reuses it
+            if self._pixels is not None:
+                self._pixels.release()
+            self._pixels = self.ctx.buffer(reserve=needed)
         self._bind_state()
         self._pixels.bind_to_storage_buffer(6)
-        render.run(*self._groups)
+        program.run(-(-width // PICTURE_WORKGROUP), -(-height // PICTURE_WORKGROUP), 1)
         self._barrier()
-        image = np.frombuffer(self._pixels.read(), np.uint8).reshape(self.height, self.width, 4)[..., :3]
+        image = np.frombuffer(self._pixels.read(size=needed), np.uint8).reshape(height, width, 4)[..., :3]
         return np.ascontiguousarray(image[::-1] if origin == "upper" else image)
 
     def shading_uniforms(
@@ -698,7 +765,7 @@ class Simulation:
             colormap_index = COLORMAP_NAMES.index(colormap)
         p = self._params
         return {
-            "grid_size": (self.width, self.height),
+            "grid_size": self.grid_size,
             "mode": RENDER_MODES.index(mode),
             "colormap_index": colormap_index,
             "scale": scale,
@@ -706,6 +773,39 @@ class Simulation:
             "stiffness": p.stiffness,
             "exponent": p.exponent,
             "kernel_radius": p.kernel_radius,
+        }
+
+    def _require_3d(self, name: str, value) -> None:
+        if self.dimensions != 3:
+            raise fail(name, value, "slices and cameras are for 3D grids; a 2D grid is its own picture: use render()")
+
+    def slice_size(self, axis: str) -> tuple[int, int]:
+        """(width, height) in pixels of :meth:`render_slice`'s picture normal to ``axis``."""
+        self._require_3d("axis", axis)
+        w, h, d = self.grid_size
+        return {"x": (d, h), "y": (w, d), "z": (w, h)}[choice("axis", axis, SLICE_AXES)]
+
+    def slice_uniforms(self, axis: str, index: int | None = None) -> dict[str, int]:
+        """The uniforms of ``shade.glsl`` that choose :meth:`render_slice`'s plane (validated the same way)."""
+        self._require_3d("axis", axis)
+        number = SLICE_AXES.index(choice("axis", axis, SLICE_AXES))
+        cells = self.grid_size[number]
+        index = cells // 2 if index is None else integer(f"index (of axis {axis})", index, 0, cells - 1)
+        return {"slice_axis": number, "slice_index": index}
+
+    def volume_uniforms(
+        self, camera: Camera | None, aspect: float, background=None, opacity: float | None = None
+    ) -> dict[str, object]:
+        """The uniforms of ``include/volume.glsl`` for a picture of ``aspect`` = width / height, as
+        :meth:`render` in 3D uses them (validated the same way)."""
+        self._require_3d("camera", camera)
+        camera = Camera() if camera is None else camera
+        if not isinstance(camera, Camera):
+            raise fail("camera", camera, "expected a reflow.render.Camera")
+        return {
+            **camera.uniforms(self.grid_size, aspect),
+            "background": (0.0, 0.0, 0.0) if background is None else vector("background", background, 3, 0.0, 1.0),
+            "opacity": DEFAULT_OPACITY if opacity is None else in_range("opacity", opacity, 0.0, 1e3, low_open=True),
         }
 
     def default_render_scale(self, mode: str) -> float:

@@ -77,7 +77,9 @@ uvec4 mask_with(uvec4 mask, int k) {
 #if FRAGMENT_PASS
 // A pass of the thesis's pipeline (bench/fragment.py): a full-screen draw, one fragment a cell.
 ivec2 this_cell() { return ivec2(gl_FragCoord.xy); }
-#elif !defined(FRAGMENT_STAGE)  // the compute passes; the viewer's fragment shader finds its cell itself
+#elif !defined(FRAGMENT_STAGE) && !defined(PICTURE_PASS)
+// The compute passes of one invocation a cell. The viewer's fragment shader finds its cell itself,
+// and the picture passes (render.glsl, raymarch.glsl) run one invocation a pixel.
 #if DIMENSIONS == 3
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 4) in;
 #else
