@@ -8,6 +8,7 @@ import pytest
 from PIL import Image
 
 import reflow
+from reflow.render import Camera
 from reflow.sim.simulation import RENDER_MODES
 from reflow.viewer import controls
 from reflow.viewer.controls import Rect
@@ -26,7 +27,8 @@ def test_constants_are_glfws():
     "char,command",
     [(" ", "pause"), (".", "step"), ("r", "reset"), ("R", "reset"), ("s", "screenshot"), ("S", "screenshot"),
      ("v", "view"), ("V", "view"), ("c", "checkpoints"), ("+", "faster"), ("=", "faster"), ("-", "slower"),
-     ("h", "help"), ("H", "help"), ("x", None), ("_", None)],
+     ("h", "help"), ("H", "help"), ("x", "slice"), ("X", "slice"), ("a", "slice axis"), ("[", "slice back"),
+     ("]", "slice forward"), ("q", None), ("_", None)],
 )  # fmt: skip
 def test_typed_characters(char, command):
     assert controls.command_for_char(ord(char)) == command
@@ -45,8 +47,29 @@ def test_every_key_in_the_help_has_a_binding():
     assert commands == {"pause", "step", "reset", "screenshot", "view", "checkpoints", "faster", "slower", "help"} | {
         "quit",
         "panel",
+        "slice",
+        "slice axis",
+        "slice back",
+        "slice forward",
     }
-    assert len(controls.KEY_HELP) == 10
+    assert len(controls.KEY_HELP) == 13
+
+
+def test_orbit_turns_the_grid_with_the_drag_and_keeps_the_camera_valid():
+    camera = Camera(azimuth=170.0, elevation=80.0)
+    turned = controls.orbit(camera, -50.0, 100.0)  # left by 50 and down by 100 screen units
+    assert turned.azimuth == pytest.approx(-170.0)  # 190 wrapped
+    assert turned.elevation == 89.0  # clamped short of straight above
+    assert controls.orbit(turned, 0.0, -1e4).elevation == -89.0
+    assert controls.zoom(camera, 1.0).zoom == pytest.approx(1.1)
+    assert controls.zoom(camera, -100.0).zoom == controls.MIN_ZOOM
+    assert controls.zoom(camera, 1000.0).zoom == 100.0
+
+
+def test_slices_move_within_the_grid():
+    assert controls.move_slice(3, 8, 1) == 4 and controls.move_slice(3, 8, -2.4) == 1
+    assert controls.move_slice(0, 8, -1) == 0 and controls.move_slice(7, 8, 5) == 7
+    assert [controls.next_axis(a) for a in "xyz"] == ["y", "z", "x"]
 
 
 def test_shift_is_tracked_from_its_keys():

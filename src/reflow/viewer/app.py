@@ -4,6 +4,10 @@ Each frame: apply the mouse tool, step, draw the state with ``view_fragment.glsl
 from the state buffers (a full-screen triangle; nothing is read back), draw the panel, and
 read the frame back only to record it or to save a screenshot. Every input goes through
 the ``on_*`` handlers, whether from GLFW's callbacks or from a test's script.
+
+A 3D simulation shows as its ray-marched view from an orbit camera (left drag orbits, scroll
+zooms) or as a slice (X toggles, A changes its axis, [ and ] or scroll move it); the mouse
+tools (push, paint, obstacles) and dropped images are for 2D grids.
 """
 
 from __future__ import annotations
@@ -21,8 +25,9 @@ import numpy as np
 
 from ..gpu.shaders import draw_program, forget
 from ..io.images import fluid_from_image, load_image, obstacle_mask
+from ..render.camera import Camera
 from ..scene import Scene, build, resolve
-from ..sim.simulation import RENDER_MODES, Simulation
+from ..sim.simulation import RENDER_MODES, VOLUME_MODES, Simulation
 from . import controls
 from .controls import Rect
 from .panel import HEIGHT as PANEL_HEIGHT
@@ -38,6 +43,8 @@ TIMING_EVERY = 0.5  # seconds between timed steps (GL timer queries around each 
 FPS_EVERY = 0.5  # seconds over which the frame rate is counted
 REBUILD_DELAY = 0.3  # seconds a new window size must hold before --grid window rebuilds
 DEFAULT_SCREEN = (1280, 800)
+VOLUME_ASPECT = (4, 3)  # the first window's picture in 3D, in place of the grid's sides
+NO_CURSOR = (0.0, 0.0, 1.0, 0.0)
 
 #: A test's script: called with the viewer, it yields between frames (``yield`` runs one frame,
 #: ``yield n`` runs n) and calls the ``on_*`` handlers in between; the viewer closes when it returns.
@@ -81,7 +88,9 @@ def letterbox(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 
 
 class Viewer:
-    """The interactive viewer of a scene (see :func:`scene_for` for ``source``).
+    """The interactive viewer of a scene (see :func:`scene_for` for ``source``), or of the simulation
+    that ``simulation(ctx)`` builds on the window's OpenGL context (called again on reset; e.g. a 3D
+    :class:`~reflow.Simulation` set up by hand).
 
     ``grid="fixed"`` keeps the scene's grid (``size`` overrides it) and scales it into the
     window, letterboxed; ``grid="window"`` makes the grid follow the window at
@@ -97,6 +106,7 @@ class Viewer:
         self,
         source=None,
         *,
+        simulation: Callable[[moderngl.Context], Simulation] | None = None,
         size: tuple[int, int] | None = None,
         width: int = 256,
         obstacles: bool = False,
@@ -121,7 +131,12 @@ class Viewer:
             raise ValueError(f"pixels_per_cell = {pixels_per_cell!r} is not allowed: expected an integer >= 1")
         if int(steps_per_frame) < 1:
             raise ValueError(f"steps_per_frame = {steps_per_frame!r} is not allowed: expected an integer >= 1")
-        self.scene = scene_for(source, size=size, width=width, obstacles=obstacles)
+        if simulation is not None and (source is not None or grid != "fixed"):
+            raise ValueError(
+                "simulation = a function is not allowed with a source or grid = 'window': it builds the simulation"
+            )
+        self._make_simulation = simulation
+        self.scene = None if simulation is not None else scene_for(source, size=size, width=width, obstacles=obstacles)
         self.grid_mode = grid
         self.pixels_per_cell = int(pixels_per_cell)
         self.steps_per_frame = int(steps_per_frame)
@@ -144,8 +159,12 @@ class Viewer:
         self.brush_radius = 6.0
         self.brush_strength = 0.3
         self.paint_colour = (0.95, 0.55, 0.15)
-        self.paint_density: float = self.scene.params.rest_density
+        self.paint_density = 1.0  # the simulation's rest density once it is built
         self.drop_as = "fluid"
+        self.camera = Camera()  # 3D: the ray-marched view's
+        self.slice_view = False  # 3D: a slice rather than the ray-marched view
+        self.slice_axis = "z"
+        self.slice_index = 0  # the middle of the grid once it is built
         self.checkpointing = False
         self.status = ""
 
@@ -166,13 +185,14 @@ class Viewer:
         self._tool_button: int | None = None
         self._last_point: tuple[float, float] | None = None  # grid coordinates at the previous frame
         self._drag_velocity = (0.0, 0.0)
+        self._orbit_from: tuple[float, float] | None = None  # 3D: the cursor where the orbiting drag was last
         self._single_step = False
         self._screenshot_due = False
         self._quit = False
 
         self.panel = Panel(self)
         self.panel.visible = panel
-        grid_size = size or (self.scene.width, self.scene.height)
+        grid_size = VOLUME_ASPECT if self.scene is None else size or (self.scene.width, self.scene.height)
         self._closed = False
         self.window: Window | None = None
         self._writer = None
@@ -196,7 +216,9 @@ class Viewer:
             self.ctx: moderngl.Context = self.window.ctx
             if grid == "window":
                 grid_size = controls.grid_for_area(self._view_area(), self.pixels_per_cell)
-            self.sim = build(self.scene, size=grid_size, ctx=self.ctx)
+            self.sim = self._build(grid_size)
+            self.paint_density = self.sim.params.rest_density
+            self.slice_index = self.sim.grid_size[-1] // 2
             self._start_gui()
             self._connect_callbacks()
             if record is not None:
@@ -217,7 +239,33 @@ class Viewer:
     @property
     def name(self) -> str:
         """The scene's short name (a file's stem)."""
+        if self.scene is None:
+            return "simulation"
         return Path(self.scene.name).stem or "scene"
+
+    def _build(self, size: tuple[int, int], params=None) -> Simulation:
+        """A new simulation: the scene's at ``size``, or ``simulation(ctx)``'s; with ``params`` if given."""
+        if self.scene is None:
+            sim = self._make_simulation(self.ctx)
+            if params is not None:
+                sim.set_params(params)
+            return sim
+        scene = self.scene if params is None else dataclasses.replace(self.scene, params=params)
+        return build(scene, size=size, ctx=self.ctx)
+
+    @property
+    def three_d(self) -> bool:
+        return self.sim.dimensions == 3
+
+    @property
+    def flat(self) -> bool:
+        """Whether the window shows a flat picture, one cell a pixel: the 2D grid or a slice."""
+        return not self.three_d or self.slice_view
+
+    @property
+    def modes(self) -> tuple[str, ...]:
+        """The render modes of what the window shows (the ray-marched view draws no vorticity)."""
+        return RENDER_MODES if self.flat else VOLUME_MODES
 
     def _title(self) -> str:
         return f"reflow: {self.name}"
@@ -273,9 +321,18 @@ class Viewer:
     def _view_area(self) -> Rect:
         return controls.view_area(self.window.framebuffer_size, self._panel_pixels())
 
+    def picture_size(self) -> tuple[int, int]:
+        """The flat picture's (width, height) in cells: the grid's, or the slice's."""
+        if self.three_d:
+            return self.sim.slice_size(self.slice_axis)
+        return (self.sim.width, self.sim.height)
+
     def viewport(self) -> Rect:
-        """Where the grid is drawn, in framebuffer pixels."""
-        return controls.fit((self.sim.width, self.sim.height), self._view_area())
+        """Where the picture is drawn, in framebuffer pixels: the grid or the slice letterboxed, the
+        ray-marched view over the whole area left of the panel."""
+        if not self.flat:
+            return self._view_area()
+        return controls.fit(self.picture_size(), self._view_area())
 
     def grid_point(self, position: tuple[float, float]) -> tuple[float, float]:
         """A window position in grid coordinates."""
@@ -316,22 +373,37 @@ class Viewer:
     def on_cursor_pos(self, x: float, y: float) -> None:
         self._imgui.get_io().add_mouse_pos_event(x, y)
         self._cursor = (x, y)
+        if self._orbit_from is not None:
+            self.camera = controls.orbit(self.camera, x - self._orbit_from[0], y - self._orbit_from[1])
+            self._orbit_from = (x, y)
 
     def on_mouse_button(self, button: int, action: int, mods: int) -> None:
         self._imgui.get_io().add_mouse_button_event(button, action == controls.PRESS)
         if action == controls.PRESS:
-            if self._tool is not None or self._gui_wants_mouse():
+            if self._tool is not None or self._orbit_from is not None or self._gui_wants_mouse():
+                return
+            if self.three_d:
+                if button == controls.MOUSE_LEFT and not self.slice_view and self._cursor is not None:
+                    self._orbit_from = self._cursor
                 return
             self._tool = controls.tool_for_button(button, mods)
             self._tool_button = button
             self._last_point = None
             self._drag_velocity = (0.0, 0.0)
-        elif action == controls.RELEASE and button == self._tool_button:
+        elif action == controls.RELEASE and button == controls.MOUSE_LEFT:
+            self._orbit_from = None
+        if action == controls.RELEASE and button == self._tool_button:
             self._end_tool()
 
     def on_scroll(self, dx: float, dy: float) -> None:
         self._imgui.get_io().add_mouse_wheel_event(dx, dy)
-        if not self._gui_wants_mouse():
+        if self._gui_wants_mouse():
+            return
+        if self.three_d and self.slice_view:
+            self.move_slice(dy)
+        elif self.three_d:
+            self.camera = controls.zoom(self.camera, dy)
+        else:
             largest = max(self.sim.width, self.sim.height) / 2.0
             self.brush_radius = controls.scroll_radius(self.brush_radius, dy, largest)
 
@@ -339,6 +411,9 @@ class Viewer:
         """An image dropped onto the window becomes the fluid, or the obstacles with Shift held
         (or when the panel says so)."""
         if not paths:
+            return
+        if self.three_d:
+            self.panel.error = "dropped images become fluid or obstacles of 2D grids only"
             return
         as_obstacles = self._shift or self.drop_as == "obstacles"
         try:
@@ -368,8 +443,10 @@ class Viewer:
         elif name == "screenshot":
             self._screenshot_due = True
         elif name == "view":
-            self.mode = controls.next_mode(self.mode, RENDER_MODES)
+            self.mode = controls.next_mode(self.mode, self.modes)
             self.colormap = self.scale = None
+        elif name.startswith("slice"):
+            self._slice_command(name)
         elif name == "checkpoints":
             self.checkpointing = not self.checkpointing
             self._last_checkpoint_step = self.sim.step_count
@@ -392,12 +469,34 @@ class Viewer:
                 f"command = {name!r} is not allowed: choose one of {sorted(set(controls.CHAR_COMMANDS.values()) | set(controls.KEY_COMMANDS.values()))}"
             )
 
+    def _slice_command(self, name: str) -> None:
+        if not self.three_d:
+            self._say("slices are for 3D grids")
+        elif name == "slice":
+            self.set_slice_view(not self.slice_view)
+        elif name == "slice axis":
+            self.slice_axis = controls.next_axis(self.slice_axis)
+            self.slice_index = self.sim.grid_size[controls.SLICE_AXES.index(self.slice_axis)] // 2
+        else:
+            self.move_slice(1 if name == "slice forward" else -1)
+
+    def set_slice_view(self, on: bool) -> None:
+        """3D: show the slice (True) or the ray-marched view (False)."""
+        self.slice_view = bool(on)
+        self._orbit_from = None
+        if self.mode not in self.modes:
+            self.mode, self.colormap, self.scale = "colour", None, None
+
+    def move_slice(self, step: float) -> None:
+        """3D: move the slice ``step`` cells along its axis (within the grid)."""
+        cells = self.sim.grid_size[controls.SLICE_AXES.index(self.slice_axis)]
+        self.slice_index = controls.move_slice(self.slice_index, cells, step)
+
     def reset(self, size: tuple[int, int] | None = None) -> None:
         """Rebuild the scene (at ``size``, default the current grid), keeping the panel's parameters."""
         size = size or (self.sim.width, self.sim.height)
-        scene = dataclasses.replace(self.scene, params=self.sim.params)
         try:
-            sim = build(scene, size=size, ctx=self.ctx)
+            sim = self._build(size, self.sim.params)
         except ValueError as error:
             self.panel.error = str(error)
             return
@@ -513,7 +612,7 @@ class Viewer:
 
     def _follow_window(self, now: float) -> None:
         """``--grid window``: rebuild at the grid that fills the window once its size has settled."""
-        if self.grid_mode != "window":
+        if self.grid_mode != "window" or self.three_d:
             return
         wanted = controls.grid_for_area(self._view_area(), self.pixels_per_cell)
         if wanted == (self.sim.width, self.sim.height):
@@ -537,6 +636,11 @@ class Viewer:
             self.colormap = self.scale = None
             uniforms = sim.shading_uniforms(self.mode)
         viewport = self.viewport()
+        if self.three_d:
+            aspect = viewport.width / max(viewport.height, 1.0)
+            uniforms.update(sim.volume_uniforms(self.camera, aspect, BACKGROUND))
+            uniforms.update(sim.slice_uniforms(self.slice_axis, self.slice_index))
+            uniforms["show_volume"] = not self.slice_view
         uniforms["viewport"] = (viewport.x, viewport.y, viewport.width, viewport.height)
         uniforms["background"] = BACKGROUND
         uniforms["cursor"] = self._cursor_ring()
@@ -555,11 +659,11 @@ class Viewer:
         vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _cursor_ring(self) -> tuple[float, float, float, float]:
-        if self._cursor is None or (self._tool is None and self._gui_wants_mouse()):
-            return (0.0, 0.0, 1.0, 0.0)
+        if self.three_d or self._cursor is None or (self._tool is None and self._gui_wants_mouse()):
+            return NO_CURSOR
         x, y = self.grid_point(self._cursor)
         if not controls.in_grid((x, y), (self.sim.width, self.sim.height)):
-            return (0.0, 0.0, 1.0, 0.0)
+            return NO_CURSOR
         return (x, y, self.brush_radius, 1.0)
 
     def _draw_gui(self) -> None:

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
+
 # GLFW's values.
 RELEASE, PRESS, REPEAT = 0, 1, 2
 MOUSE_LEFT, MOUSE_RIGHT, MOUSE_MIDDLE = 0, 1, 2
@@ -38,6 +40,10 @@ CHAR_COMMANDS = {
     "=": "faster",  # the + key without Shift on US layouts
     "-": "slower",
     "h": "help",
+    "x": "slice",
+    "a": "slice axis",
+    "[": "slice back",
+    "]": "slice forward",
 }
 #: Keys that type no character.
 KEY_COMMANDS = {KEY_ESCAPE: "quit", KEY_TAB: "panel"}
@@ -54,6 +60,9 @@ KEY_HELP = (
     ("Tab", "show / hide the panel"),
     ("H", "this key list"),
     ("Esc", "quit"),
+    ("X", "3D: slice view on / off"),
+    ("A", "3D: the slice's axis (x, y, z)"),
+    ("[ / ]", "3D: move the slice back / forward"),
 )
 MOUSE_HELP = (
     ("left drag", "push the fluid along the drag"),
@@ -62,12 +71,18 @@ MOUSE_HELP = (
     ("Shift + right drag", "erase obstacles"),
     ("scroll", "brush size"),
     ("drop an image", "it becomes fluid (with Shift held: obstacles)"),
+    ("3D: left drag", "orbit the camera"),
+    ("3D: scroll", "zoom (in slice view: move the slice)"),
 )
 
 #: Steps per frame that + and - move between.
 STEP_LADDER = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128)
 MIN_BRUSH_RADIUS = 1.0
 SCROLL_FACTOR = 1.15  # brush radius change per scroll notch
+ORBIT_DEGREES = 0.4  # camera turn per screen unit of a drag
+ZOOM_FACTOR = 1.1  # camera zoom change per scroll notch
+MIN_ZOOM = 0.2
+SLICE_AXES = ("x", "y", "z")
 
 
 def command_for_char(codepoint: int) -> str | None:
@@ -116,6 +131,29 @@ def next_mode(mode: str, modes: tuple[str, ...]) -> str:
 def scroll_radius(radius: float, notches: float, largest: float) -> float:
     """The brush radius after scrolling ``notches`` (up: larger), within [1, largest] cells."""
     return min(max(radius * SCROLL_FACTOR**notches, MIN_BRUSH_RADIUS), max(largest, MIN_BRUSH_RADIUS))
+
+
+def orbit(camera: Camera, dx: float, dy: float) -> Camera:
+    """The camera after a drag of ``(dx, dy)`` screen units (window coordinates, y down): the grid
+    turns with the drag, as if held, so the camera goes the other way (drag right: the azimuth
+    falls; drag down: the camera rises). The azimuth wraps to [-180, 180]."""
+    azimuth = (camera.azimuth - ORBIT_DEGREES * dx + 180.0) % 360.0 - 180.0
+    elevation = min(max(camera.elevation + ORBIT_DEGREES * dy, -MAX_ELEVATION), MAX_ELEVATION)
+    return camera.replace(azimuth=azimuth, elevation=elevation)
+
+
+def zoom(camera: Camera, notches: float) -> Camera:
+    """The camera after scrolling ``notches`` (up: closer), its zoom within [0.2, 100]."""
+    return camera.replace(zoom=min(max(camera.zoom * ZOOM_FACTOR**notches, MIN_ZOOM), MAX_ZOOM))
+
+
+def next_axis(axis: str) -> str:
+    return SLICE_AXES[(SLICE_AXES.index(axis) + 1) % 3]
+
+
+def move_slice(index: int, cells: int, step: float) -> int:
+    """The slice ``step`` cells on (rounded; scroll notches or a key's 1), within [0, cells - 1]."""
+    return min(max(index + round(step), 0), cells - 1)
 
 
 # --- where things are ---------------------------------------------------------------

@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import dataclasses
 
+from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
 from ..render.colormap import COLORMAP_NAMES
 from ..sim.params import DENSITY_ESTIMATORS, EQUATIONS_OF_STATE
-from ..sim.simulation import RENDER_MODES
-from .controls import KEY_HELP, MOUSE_HELP
+from .controls import KEY_HELP, MIN_ZOOM, MOUSE_HELP, SLICE_AXES
 
 WIDTH = 340  # screen units, times the window's ui_scale
 HEIGHT = 560  # a first window is at least this tall when the panel shows
@@ -121,8 +121,12 @@ class Panel:
             self._draw_params(imgui)
         if imgui.collapsing_header("Sources and sinks", imgui.TreeNodeFlags_.default_open):
             self._draw_emitters(imgui)
-        if imgui.collapsing_header("Brush and paint", imgui.TreeNodeFlags_.default_open):
+        if self.host.sim.dimensions == 2 and imgui.collapsing_header(
+            "Brush and paint", imgui.TreeNodeFlags_.default_open
+        ):
             self._draw_brush(imgui)
+        if self.host.sim.dimensions == 3 and imgui.collapsing_header("3D view", imgui.TreeNodeFlags_.default_open):
+            self._draw_3d_view(imgui)
         if imgui.collapsing_header("View"):
             self._draw_view(imgui)
         if imgui.collapsing_header("Keys and mouse"):
@@ -160,7 +164,8 @@ class Panel:
     def _draw_stats(self, imgui) -> None:
         host, sim = self.host, self.host.sim
         imgui.separator()
-        imgui.text(f"{sim.width} x {sim.height} cells, step {sim.step_count}, t = {sim.time:.1f}")
+        sides = " x ".join(map(str, sim.grid_size))
+        imgui.text(f"{sides} cells, step {sim.step_count}, t = {sim.time:.1f}")
         imgui.text(f"{host.fps:6.1f} frames/s, {host.fps * (host.steps_per_frame if host.running else 0):7.0f} steps/s")
         if host.pass_ms:
             total = sum(host.pass_ms.values())
@@ -179,9 +184,10 @@ class Panel:
             changed, value = imgui.slider_float(name, float(getattr(p, name)), low, high, fmt)
             if changed:
                 self.apply(**{name: float(value)})
-        changed, gravity = imgui.slider_float2("gravity", list(p.gravity), -GRAVITY_RANGE, GRAVITY_RANGE, "%.4f")
+        slider = imgui.slider_float3 if len(p.gravity) == 3 else imgui.slider_float2
+        changed, gravity = slider("gravity", list(p.gravity), -GRAVITY_RANGE, GRAVITY_RANGE, "%.4f")
         if changed:
-            self.apply(gravity=(float(gravity[0]), float(gravity[1])))
+            self.apply(gravity=tuple(float(g) for g in gravity))
         changed, index = imgui.combo(
             "equation of state", EQUATIONS_OF_STATE.index(p.equation_of_state), list(EQUATIONS_OF_STATE)
         )
@@ -203,15 +209,16 @@ class Panel:
             imgui.text_disabled("none in this scene (Shift + left drag paints fluid)")
         for index, e in enumerate(emitters):
             imgui.push_id(index)
-            x, y = e.position
-            imgui.text(f"{e.kind} {index + 1} at ({x:.0f}, {y:.0f})")
+            at = ", ".join(f"{c:.0f}" for c in e.position)
+            imgui.text(f"{e.kind} {index + 1} at ({at})")
             if e.kind == "source":
                 changed, colour = imgui.color_edit3("colour", list(e.colour))
                 if changed:
                     self.apply_emitter(index, colour=tuple(float(c) for c in colour))
-                changed, velocity = imgui.slider_float2("velocity", list(e.velocity), -1.0, 1.0, "%.3f")
+                slider = imgui.slider_float3 if len(e.velocity) == 3 else imgui.slider_float2
+                changed, velocity = slider("velocity", list(e.velocity), -1.0, 1.0, "%.3f")
                 if changed:
-                    self.apply_emitter(index, velocity=(float(velocity[0]), float(velocity[1])))
+                    self.apply_emitter(index, velocity=tuple(float(v) for v in velocity))
                 if e.rate is not None:
                     changed, rate = imgui.slider_float("rate (mass/step)", e.rate, 0.01, 20.0, "%.3f")
                     if changed:
@@ -252,9 +259,10 @@ class Panel:
 
     def _draw_view(self, imgui) -> None:
         host = self.host
-        changed, index = imgui.combo("mode (V)", RENDER_MODES.index(host.mode), list(RENDER_MODES))
+        modes = host.modes
+        changed, index = imgui.combo("mode (V)", modes.index(host.mode), list(modes))
         if changed:
-            host.mode = RENDER_MODES[index]
+            host.mode = modes[index]
             host.colormap = host.scale = None
         if host.mode == "colour":
             return
@@ -272,6 +280,40 @@ class Panel:
             changed, value = imgui.slider_float("scale", host.scale, top / 400.0, top, "%.4g")
             if changed and value > 0:
                 host.scale = float(value)
+
+    def _draw_3d_view(self, imgui) -> None:
+        host = self.host
+        changed, on = imgui.checkbox("slice view (X)", host.slice_view)
+        if changed:
+            host.set_slice_view(on)
+        if host.slice_view:
+            imgui.text("axis (A)")
+            for axis in SLICE_AXES:
+                imgui.same_line()
+                if imgui.radio_button(axis, host.slice_axis == axis) and axis != host.slice_axis:
+                    host.slice_axis = axis
+                    host.move_slice(0)
+            cells = host.sim.grid_size[SLICE_AXES.index(host.slice_axis)]
+            changed, index = imgui.slider_int("slice ([ ])", host.slice_index, 0, cells - 1)
+            if changed:
+                host.move_slice(index - host.slice_index)
+            return
+        camera = host.camera
+        # Ctrl+click types any value: clamped to what a Camera allows
+        changed, azimuth = imgui.slider_float("azimuth", camera.azimuth, -180.0, 180.0, "%.0f deg")
+        if changed:
+            camera = camera.replace(azimuth=(float(azimuth) + 180.0) % 360.0 - 180.0)
+        changed, elevation = imgui.slider_float(
+            "elevation", camera.elevation, -MAX_ELEVATION, MAX_ELEVATION, "%.0f deg"
+        )
+        if changed:
+            camera = camera.replace(elevation=min(max(float(elevation), -MAX_ELEVATION), MAX_ELEVATION))
+        changed, zoom = imgui.slider_float("zoom", camera.zoom, MIN_ZOOM, 10.0, "%.2f")
+        if changed:
+            camera = camera.replace(zoom=min(max(float(zoom), MIN_ZOOM), MAX_ZOOM))
+        if imgui.button("Reset camera"):
+            camera = Camera()
+        host.camera = camera
 
     def _draw_key_list(self, imgui) -> None:
         for keys, what in (*KEY_HELP, *MOUSE_HELP):
