@@ -31,8 +31,9 @@ def test_an_empty_box_shows_only_the_background():
         assert np.all(image == np.round(np.array(background) * 255).astype(np.uint8))
 
 
-def test_a_full_box_shows_the_fluid_colour_in_the_middle():
-    sim = reflow.Simulation(10, 8, 16)
+@pytest.mark.parametrize("storage", ["fp32", "packed"])
+def test_a_full_box_shows_the_fluid_colour_in_the_middle(storage):
+    sim = reflow.Simulation(10, 8, 16, storage=storage)
     dye = np.array((0.9, 0.5, 0.1))
     filled(sim, dye)
     for camera in (FRONT, BEHIND, Camera(azimuth=90.0, elevation=45.0)):

@@ -26,6 +26,7 @@ def blob_simulation(ctx):
     colour[:, :, :10] = (1.0, 0.1, 0.1)
     colour[:, :, 10:] = (0.1, 0.2, 1.0)
     sim.write(mass=mass, colour=colour)
+    sim.add_source((10.0, 14.0, 6.0), 1.5, velocity=(0.0, -0.1, 0.0), colour=(0.2, 1.0, 0.2), rate=0.05)
     return sim
 
 
@@ -107,6 +108,13 @@ def test_a_drag_orbits_the_camera_and_scrolling_zooms(tmp_path):
         result["obstacles"] = v.sim.obstacles.any()
         v.on_drop([str(tmp_path / "picture.png")])
         result["drop_error"] = v.panel.error
+        assert v.panel.apply(viscosity=0.05, gravity=(0.0, -0.001, 0.0))
+        assert v.panel.apply_emitter(0, velocity=(0.1, -0.1, 0.0))
+        yield 2
+        old = v.sim
+        typed(v, "r")  # rebuilt by the function, with the panel's parameters
+        result["reset"] = (v.sim is not old, v.sim.dimensions, v.sim.step_count, v.sim.params.viscosity)
+        yield
 
     open_viewer(tmp_path, script).run()
     before, orbited, zoomed = result["camera"], result["orbited"], result["zoomed"]
@@ -115,6 +123,7 @@ def test_a_drag_orbits_the_camera_and_scrolling_zooms(tmp_path):
     assert result["released"] == orbited
     assert zoomed.zoom == pytest.approx(orbited.zoom * 1.1**2) and zoomed.azimuth == orbited.azimuth
     assert not result["obstacles"] and "2D" in result["drop_error"]
+    assert result["reset"] == (True, 3, 0, 0.05)
 
 
 def test_slice_view_shows_what_render_slice_draws_and_moves(tmp_path):

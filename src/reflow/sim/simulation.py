@@ -773,6 +773,7 @@ class Simulation:
             "stiffness": p.stiffness,
             "exponent": p.exponent,
             "kernel_radius": p.kernel_radius,
+            "velocity_scale": self._velocity_scale(p),  # the packed storage's, for programs of one's own
         }
 
     def _require_3d(self, name: str, value) -> None:
