@@ -37,6 +37,7 @@ RESULT_FIELDS = {
     "fill_seconds",
     "fill_fraction",
     "memory_bytes_per_cell",
+    "depth",
 }
 
 
@@ -52,6 +53,7 @@ def test_bench_json_has_every_field(capsys):
         "fill_target",
         "fill_seconds_cap",
         "skipped_sizes",
+        "skipped_runs",
         "largest_grid",
         "results",
     }
@@ -68,24 +70,44 @@ def test_bench_json_has_every_field(capsys):
     assert thesis["fill_steps"] > 0 and thesis["fill_steps"] % FILL_BATCH == 0
     assert thesis["fill_fraction"] >= FILL_TARGET or thesis["fill_seconds"] >= 1.0
     assert full["fill_steps"] == 0 and full["fill_seconds"] == 0.0 and full["fill_fraction"] == 1.0
+    assert all(r["depth"] is None for r in report["results"])
     assert "| thesis | default | 64x64 |" in markdown(report)
+
+
+def test_bench_3d_json(capsys):
+    argv = ["bench", "--3d", "--sizes", "16x12x10", "--steps", "5", "--fill-seconds", "1", "--variants", "--json"]
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["largest_grid"] == [16, 12, 10]
+    # the 2D-only pipelines (fused, blocked, fragment) are left out
+    assert {r["variant"] for r in report["results"]} == {"default", "stencil-2", "cell-density", "packed"}
+    for r in report["results"]:
+        assert set(r) == RESULT_FIELDS and r["depth"] == 10 and r["cells"] == 16 * 12 * 10
+        assert r["steps_per_second"] > 0 and r["bytes_per_cell_step"] > 0
+    packed = next(r for r in report["results"] if r["variant"] == "packed" and r["case"] == "full")
+    assert packed["memory_bytes_per_cell"] <= 48  # the 3D issue's bound on GPU memory a voxel
+
+
+def test_bench_3d_refuses_2d_sizes(capsys):
+    assert main(["bench", "--3d", "--sizes", "64x64"]) == 2
+    assert "sizes = 64x64 is not allowed with --3d: give WxHxD" in capsys.readouterr().err
 
 
 def test_thesis_case_is_timed_on_the_filled_domain():
     ctx = reflow.Simulation(1, 1).ctx
-    filled = fill(32, 24, ctx, max_seconds=120.0)
+    filled = fill((32, 24), ctx, max_seconds=120.0)
     assert filled.fraction >= FILL_TARGET and filled.steps > 0
     copy_gbps = copy_bandwidth(ctx, 1 << 20)[0]
     for variant in ("default", "fused-packed"):  # every variant starts from the one filled state
-        r = measure("thesis", variant, 32, 24, 20, ctx, copy_gbps, filled).as_dict()
+        r = measure("thesis", variant, (32, 24), 20, ctx, copy_gbps, filled).as_dict()
         assert (r["fill_steps"], r["fill_fraction"]) == (filled.steps, filled.fraction)
         assert r["filled_fraction"] > 0.9  # the sources keep it full while it is timed
 
 
 def test_filling_stops_at_its_cap():
     ctx = reflow.Simulation(1, 1).ctx
-    assert fill(256, 192, ctx, max_seconds=0.0).steps == 0
-    capped = fill(256, 192, ctx, max_seconds=0.5)
+    assert fill((256, 192), ctx, max_seconds=0.0).steps == 0
+    capped = fill((256, 192), ctx, max_seconds=0.5)
     assert 0 < capped.fraction < FILL_TARGET and capped.seconds >= 0.5
 
 

@@ -19,6 +19,30 @@ def test_demo_writes_a_playable_mp4(tmp_path, capsys):
     assert "accounting error" in capsys.readouterr().out
 
 
+def test_demo_3d_writes_both_scenes(tmp_path, capsys):
+    out = tmp_path / "demo3d.mp4"
+    argv = ["demo", "--3d", "--frames", "3", "--steps-per-frame", "4", "--size", "16x12x10", "--picture", "64x48"]
+    assert main([*argv, "--out", str(out), "--quiet"]) == 0
+    frames = iio.imread(out, index=None)
+    assert frames.shape == (6, 48, 64, 3)  # two scenes of 3 frames
+    assert frames[2].max() > 0 and frames[5].max() > 0  # fluid is drawn in both
+    printed = capsys.readouterr().out
+    assert "two-sources-3d: 16 x 12 x 10 grid" in printed and "dam-break-3d: 16 x 12 x 10 grid" in printed
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["demo", "--3d", "--size", "40x30"], "size = 40x30 is not allowed: the demo is 3D, give WxHxD"),
+        (["demo", "--size", "40x30x20"], "size = 40x30x20 is not allowed: the demo is 2D"),
+        (["demo", "--3d", "--mode", "vorticity"], "mode = 'vorticity' is not allowed in 3D"),
+    ],
+)
+def test_demo_refuses_sizes_and_modes_of_the_other_dimension(argv, message, capsys):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("out,count", [("demo.gif", 5), ("frames/", 5)])
 def test_demo_writes_gif_and_png_folders(tmp_path, out, count):
     target = tmp_path / out

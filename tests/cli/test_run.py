@@ -184,9 +184,9 @@ def test_run_a_3d_scene_at_another_size_and_resume_exactly(tmp_path, monkeypatch
 
 def test_3d_run_errors(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "video.toml").write_text(SCENE_3D + "[output.video]\nfile = 'out/run.mp4'\n")
+    (tmp_path / "video.toml").write_text(SCENE_3D + "[output.video]\nfile = 'out/run.mp4'\nmode = 'vorticity'\n")
     assert main(["run", "video.toml"]) == 2
-    assert "output.video = {'file': 'out/run.mp4'} is not allowed: video of 3D scenes needs" in capsys.readouterr().err
+    assert "output.video.mode = 'vorticity' is not allowed: choose one of" in capsys.readouterr().err
     (tmp_path / "s.toml").write_text(SCENE_3D)
     assert main(["run", "s.toml", "--size", "20x16"]) == 2
     assert "size = 20x16 is not allowed: the scene is 3D, give WxHxD" in capsys.readouterr().err

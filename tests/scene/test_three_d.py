@@ -195,14 +195,14 @@ BAD_3D_SCENES = [
     ("[[fluid]]\nshape = 'image'\nfile = 'a.png'\n", "fluid[0].shape = 'image' is not allowed: pictures are 2D only"),
     ("[params]\ngravity = [0, -0.01, 0, 1]\n", "params.gravity = (0, -0.01, 0, 1) is not allowed: expected 3 numbers"),
     (
-        "[output.video]\nfile = 'a.mp4'\n",
-        "output.video = {'file': 'a.mp4'} is not allowed: video of 3D scenes needs Simulation.render in 3D",
+        "[output.video]\nfile = 'a.mp4'\nmode = 'vorticity'\n",
+        "output.video.mode = 'vorticity' is not allowed: choose one of 'colour', 'density', 'speed', 'pressure'",
     ),
     (
         "[[output.frames]]\nformat = 'vti'\nfolder = 'f'\nfields = ['mass', 'vorticity']\n",
         (
             "output.frames[0].fields[1] = 'vorticity' is not allowed: choose one of 'mass', 'velocity', 'colour', "
-            "'position', 'speed', 'solid'"
+            "'position', 'density', 'pressure', 'speed', 'solid'"
         ),
     ),
     ("[grid]\nwidth = 4\nheight = 4\ndepth = 0\n", "grid.depth = 0 is not allowed"),

@@ -13,8 +13,9 @@ import numpy as np
 from ..gpu import compute_program, device_info
 from ..gpu.timing import gpu_seconds
 from ..scene import build, resolve
-from ..sim import Simulation
+from ..sim import Params, Simulation
 from ..sim.simulation import STEPS_PER_DISPATCH
+from ..sim.storage import motion_bytes
 from .fragment import FragmentPipeline
 
 #: The thesis's Table 1 (Intel UHD 620, OpenGL fragment passes): cells -> (fps range, ms reintegration, ms simulation).
@@ -35,7 +36,10 @@ DEFAULT_SIZES = (
     (4096, 4096),
     (8192, 8192),
 )
+#: ``reflow bench --3d``: cubes of voxels.
+DEFAULT_SIZES_3D = ((64, 64, 64), (128, 128, 128), (256, 256, 256), (512, 512, 512))
 CASES = ("thesis", "full")
+THESIS_SCENES = {2: "two-sources", 3: "two-sources-3d"}
 #: Variant name -> parameters that differ from the defaults.
 VARIANTS = {
     "default": {},
@@ -52,6 +56,15 @@ VARIANTS = {
     "thesis-fragment": {"stencil_radius": 2},
 }
 FRAGMENT_VARIANTS = ("thesis-fragment",)  # full-domain case only: the fragment pipeline has no sources
+
+
+def runs_in(variant: str, dims: int) -> bool:
+    """Whether a variant exists in ``dims`` dimensions: the fused, blocked and fragment pipelines are 2D only."""
+    return dims == 2 or (
+        variant not in FRAGMENT_VARIANTS and VARIANTS[variant].get("pipeline", "separate") == "separate"
+    )
+
+
 TIMED_STEPS = 5  # steps timed pass by pass; the median is reported
 WARM_UP_STEPS = 20  # at most: compile, allocate, page in
 #: The thesis case is timed once this fraction of the fluid cells holds mass (the sources' jets
@@ -79,6 +92,7 @@ class Result:
     variant: str
     width: int
     height: int
+    depth: int | None  # None on a 2D grid
     steps: int
     seconds: float
     steps_per_second: float
@@ -98,7 +112,7 @@ class Result:
     cells: int = field(init=False)
 
     def __post_init__(self):
-        self.cells = self.width * self.height
+        self.cells = self.width * self.height * (self.depth or 1)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -129,14 +143,14 @@ def copy_bandwidth(ctx, nbytes: int, repeats: int = 5) -> tuple[float, str]:
 def fluid_fill(sim: Simulation) -> float:
     """Fraction of the fluid (not obstacle) cells that hold mass."""
     fluid = int((~sim.obstacles).sum())
-    return sim.diagnostics()["filled_fraction"] * sim.width * sim.height / fluid
+    return sim.diagnostics()["filled_fraction"] * sim.cells / fluid
 
 
-def fill(width: int, height: int, ctx, max_seconds: float = FILL_SECONDS) -> Fill:
+def fill(size: tuple[int, ...], ctx, max_seconds: float = FILL_SECONDS) -> Fill:
     """The thesis's experiment as the thesis ran it: the two-sources scene stepped until every
     fluid cell holds mass (FILL_TARGET of them), or until ``max_seconds`` of stepping have passed.
     The fill is looked at between batches of FILL_BATCH steps, never inside the step loop."""
-    sim = build(resolve("two-sources"), size=(width, height), ctx=ctx)
+    sim = build(resolve(THESIS_SCENES[len(size)]), size=size, ctx=ctx)
     try:
         start = time.perf_counter()
         fraction = fluid_fill(sim)
@@ -148,15 +162,15 @@ def fill(width: int, height: int, ctx, max_seconds: float = FILL_SECONDS) -> Fil
         sim.release()
 
 
-def _simulation(case: str, width: int, height: int, changes: dict, ctx, filled: Fill | None) -> Simulation:
+def _simulation(case: str, size: tuple[int, ...], changes: dict, ctx, filled: Fill | None) -> Simulation:
     if case == "thesis":
         sim = Simulation.from_snapshot(filled.snapshot, ctx=ctx)
         if changes:
             sim.set_params(**changes)
         return sim
-    sim = Simulation(width, height, ctx=ctx, **changes)
+    sim = Simulation(*size[:2], size[2] if len(size) == 3 else None, ctx=ctx, **changes)
     rng = np.random.default_rng(0)
-    sim.write(mass=rng.uniform(0.9, 1.1, (height, width)))  # every cell filled: the forces pass's worst case
+    sim.write(mass=rng.uniform(0.9, 1.1, sim.shape))  # every cell filled: the forces pass's worst case
     return sim
 
 
@@ -172,19 +186,19 @@ def _timed_step(stepper, ctx) -> dict[str, float]:
 def measure(
     case: str,
     variant: str,
-    width: int,
-    height: int,
+    size: tuple[int, ...],
     steps: int,
     ctx,
     copy_gbps: float,
     filled: Fill | None = None,
     fill_seconds: float = FILL_SECONDS,
 ) -> Result:
-    """One (case, variant, size). The thesis case starts from ``filled`` (filled here if not given)
-    with the variant's parameters applied to it; the full case from every cell holding mass."""
+    """One (case, variant, size): ``size`` is (width, height) or (width, height, depth). The thesis
+    case starts from ``filled`` (filled here if not given) with the variant's parameters applied
+    to it; the full case from every cell holding mass."""
     if case == "thesis" and filled is None:
-        filled = fill(width, height, ctx, fill_seconds)
-    sim = _simulation(case, width, height, VARIANTS[variant], ctx, filled)
+        filled = fill(size, ctx, fill_seconds)
+    sim = _simulation(case, size, VARIANTS[variant], ctx, filled)
     stepper = FragmentPipeline(sim) if variant in FRAGMENT_VARIANTS else sim
     try:
         fill_fraction = filled.fraction if filled else fluid_fill(sim)
@@ -199,17 +213,18 @@ def measure(
         gpu_ms_per_step = sum(gpu_ms.values())
         steps_per_second = steps / seconds
         traffic = sim.bytes_per_cell_step()
-        achieved = traffic * width * height * steps_per_second / 1e9
+        achieved = traffic * sim.cells * steps_per_second / 1e9
         gpu_bound = 1000.0 / gpu_ms_per_step if gpu_ms_per_step > 0 else float("nan")
         return Result(
             case=case,
             variant=variant,
-            width=width,
-            height=height,
+            width=sim.width,
+            height=sim.height,
+            depth=sim.depth,
             steps=steps,
             seconds=seconds,
             steps_per_second=steps_per_second,
-            cells_per_second=width * height * steps_per_second,
+            cells_per_second=sim.cells * steps_per_second,
             gpu_ms=gpu_ms,
             gpu_ms_per_step=gpu_ms_per_step,
             host_efficiency=steps_per_second / gpu_bound if math.isfinite(gpu_bound) else float("nan"),
@@ -229,8 +244,14 @@ def measure(
         sim.release()
 
 
-def fits(width: int, height: int, info: dict) -> bool:
-    return width * height <= info["largest_cells"]
+def fits(size: tuple[int, ...], variant: str, info: dict) -> bool:
+    """Whether the variant's buffers fit the device at this size: its largest buffer within the
+    largest storage block, all of them within the memory (where the driver tells it)."""
+    params = Params(**VARIANTS[variant], dim=len(size))
+    cells = math.prod(size)
+    if cells * motion_bytes(params.storage, params.dim) > info["max_storage_block_bytes"]:
+        return False
+    return not info["memory_bytes"] or cells * Simulation.memory_bytes_per_cell(params) <= info["memory_bytes"]
 
 
 def run(
@@ -243,28 +264,28 @@ def run(
     fill_seconds: float = FILL_SECONDS,
 ) -> dict:
     """Every (case, variant, size) that fits; returns the device, the copy bandwidth and the results.
-    The thesis case fills each size once; every variant is timed from that filled state."""
+    Sizes are (width, height) or, in 3D, (width, height, depth); variants that a dimension does not
+    have are left out (:func:`jobs`). The thesis case fills each size once; every variant is timed
+    from that filled state."""
     from ..gpu import get_context
 
     ctx = ctx or get_context()
     info = device_info(ctx)
-    runnable = [(w, h) for w, h in sizes if fits(w, h, info)]
-    skipped = [(w, h) for w, h in sizes if not fits(w, h, info)]
-    largest = max((w * h for w, h in runnable), default=0)
+    planned = jobs(sizes, cases, variants)
+    runnable = [job for job in planned if fits(job[2], job[1], info)]
+    skipped = sorted({job[2] for job in planned} - {job[2] for job in runnable}, key=math.prod)
+    largest = max((math.prod(size) for _, _, size in runnable), default=0)
     copy_bytes = min(info["max_storage_block_bytes"], max(largest * 16, 64 << 20))
     copy_gbps, timer = copy_bandwidth(ctx, copy_bytes)
     results = []
-    jobs = [
-        (c, v, w, h) for c in cases for v in variants for w, h in runnable if c == "full" or v not in FRAGMENT_VARIANTS
-    ]
-    fills: dict[tuple[int, int], Fill] = {}
-    for case, variant, width, height in jobs:
+    fills: dict[tuple[int, ...], Fill] = {}
+    for case, variant, size in runnable:
         filled = None
         if case == "thesis":
-            if (width, height) not in fills:
-                fills[width, height] = fill(width, height, ctx, fill_seconds)
-            filled = fills[width, height]
-        results.append(measure(case, variant, width, height, steps, ctx, copy_gbps, filled).as_dict())
+            if size not in fills:
+                fills[size] = fill(size, ctx, fill_seconds)
+            filled = fills[size]
+        results.append(measure(case, variant, size, steps, ctx, copy_gbps, filled).as_dict())
         if progress is not None:
             progress(1)
     return {
@@ -275,7 +296,28 @@ def run(
         "steps": steps,
         "fill_target": FILL_TARGET,
         "fill_seconds_cap": fill_seconds,
-        "skipped_sizes": [f"{w}x{h}" for w, h in skipped],
-        "largest_grid": max(((r["width"], r["height"]) for r in results), key=lambda s: s[0] * s[1], default=None),
+        "skipped_sizes": ["x".join(map(str, size)) for size in skipped],  # that no variant ran at
+        "skipped_runs": [_name(job) for job in planned if job not in runnable],
+        "largest_grid": max((_sides(r) for r in results), key=math.prod, default=None),
         "results": results,
     }
+
+
+def jobs(sizes, cases=CASES, variants=("default",)) -> list[tuple[str, str, tuple[int, ...]]]:
+    """The (case, variant, size) runs: the fragment pipeline has no sources, so no thesis case."""
+    return [
+        (case, variant, size)
+        for case in cases
+        for variant in variants
+        for size in sizes
+        if runs_in(variant, len(size)) and (case == "full" or variant not in FRAGMENT_VARIANTS)
+    ]
+
+
+def _name(job) -> str:
+    case, variant, size = job
+    return f"{case} {variant} {'x'.join(map(str, size))}"
+
+
+def _sides(result: dict) -> tuple[int, ...]:
+    return (result["width"], result["height"]) + ((result["depth"],) if result["depth"] else ())

@@ -23,7 +23,7 @@ def _row(r: dict) -> list[str]:
     values = (
         r["case"],
         r["variant"],
-        f"{r['width']}x{r['height']}",
+        "x".join(str(side) for side in (r["width"], r["height"], r["depth"]) if side),
         r["steps_per_second"],
         r["gpu_ms_per_step"],
         r["cells_per_second"] / 1e6,
@@ -51,9 +51,7 @@ def table(report: dict) -> str:
     lines = ["  ".join(cell.rjust(w) for cell, w in zip(row, widths)) for row in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
     skipped = (
-        f"\nskipped (too large for this device): {', '.join(report['skipped_sizes'])}"
-        if report["skipped_sizes"]
-        else ""
+        f"\nskipped (too large for this device): {', '.join(report['skipped_runs'])}" if report["skipped_runs"] else ""
     )
     return header(report) + "\n\n" + "\n".join(lines) + skipped
 
@@ -70,7 +68,7 @@ def markdown(report: dict) -> str:
         "|" + "---|" * (len(COLUMNS) + 1),
     ]
     for r in report["results"]:
-        thesis = THESIS_TABLE1.get((r["width"], r["height"])) if r["case"] == "thesis" else None
+        thesis = THESIS_TABLE1.get((r["width"], r["height"])) if r["case"] == "thesis" and not r["depth"] else None
         ref = f"{thesis[1]:.3f} + {thesis[2]:.3f} ({thesis[0]} fps)" if thesis else ""
         lines.append("| " + " | ".join(_row(r)) + f" | {ref} |")
     return "\n".join(lines) + "\n"

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from ..bench.measure import FILL_SECONDS, FILL_TARGET
-from .arguments import grid_size, non_negative_float, positive_int
+from .arguments import non_negative_float, positive_int, scene_size
 
 
 def register(commands) -> None:
@@ -18,11 +18,12 @@ def register(commands) -> None:
     )
     parser.add_argument(
         "--sizes",
-        type=grid_size,
+        type=scene_size,
         nargs="+",
-        metavar="WxH",
-        help="grid sizes (default: Table 1's and 2048², 4096², 8192²)",
+        metavar="WxH[xD]",
+        help="grid sizes (default: Table 1's and 2048², 4096², 8192²; with --3d 64³, 128³, 256³, 512³)",
     )
+    parser.add_argument("--3d", dest="three_d", action="store_true", help="3D grids of voxels (the default sizes)")
     parser.add_argument("--steps", type=positive_int, default=200, help="steps timed a run (default 200)")
     parser.add_argument(
         "--fill-seconds",
@@ -49,13 +50,16 @@ def run(args) -> int:
 
     from ..bench import CASES, VARIANTS
     from ..bench import run as bench
-    from ..bench.measure import DEFAULT_SIZES, FRAGMENT_VARIANTS
+    from ..bench.measure import DEFAULT_SIZES, DEFAULT_SIZES_3D, jobs
     from ..bench.report import compare, markdown, plot, table
 
-    sizes = args.sizes or DEFAULT_SIZES
+    sizes = args.sizes or (DEFAULT_SIZES_3D if args.three_d else DEFAULT_SIZES)
+    if args.three_d and any(len(size) != 3 for size in sizes):
+        bad = next("x".join(map(str, size)) for size in sizes if len(size) != 3)
+        raise ValueError(f"sizes = {bad} is not allowed with --3d: give WxHxD")
     cases = CASES if args.case == "both" else (args.case,)
     variants = tuple(VARIANTS) if args.variants else ("default",)
-    total = sum(1 for c in cases for v in variants if c == "full" or v not in FRAGMENT_VARIANTS) * len(sizes)
+    total = len(jobs(sizes, cases, variants))
     with tqdm(total=total, desc="reflow bench", unit="run", disable=True if args.quiet or args.json else None) as bar:
         report = bench(sizes, args.steps, cases, variants, progress=bar.update, fill_seconds=args.fill_seconds)
     if args.json:

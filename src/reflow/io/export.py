@@ -23,9 +23,8 @@ from ..sim.validate import fail
 from .atomic import atomic_path
 
 DEFAULT_FIELDS = ("mass", "velocity", "colour")
-#: The fields that :mod:`reflow.render.fields` gives on 3D grids (density, pressure and
-#: vorticity are computed for 2D grids only).
-FIELDS_3D = ("mass", "velocity", "colour", "position", "speed", "solid")
+#: The fields that :mod:`reflow.render.fields` gives on 3D grids (the vorticity is 2D only).
+FIELDS_3D = ("mass", "velocity", "colour", "position", "density", "pressure", "speed", "solid")
 PVD_NAME = "reflow.pvd"
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
 from ..render.fields import FIELDS
 from ..sim.params import Params, field_names
-from ..sim.simulation import RENDER_MODES
+from ..sim.simulation import RENDER_MODES, VOLUME_MODES
 from ..sim.validate import choice, fail, in_range, integer, vector
 
 UNITS = ("cells", "fraction")
@@ -433,16 +433,9 @@ class Outputs:
         every = _int(1, MAX_STEPS)
         video = diagnostics = checkpoints = None
         if (v := t.table("video")) is not None:
-            if dims == 3:  # the one place that refuses video of 3D scenes: remove it with the 3D renderer
-                raise fail(
-                    v.path,
-                    v.data,
-                    "video of 3D scenes needs Simulation.render in 3D, which this reflow does not have yet; "
-                    'write [[output.frames]] with format = "vti" and view them in ParaView',
-                )
             video = VideoOutput(
                 v.take("file", _string),
-                v.take("mode", _choice(RENDER_MODES), "colour"),
+                v.take("mode", _choice(RENDER_MODES if dims == 2 else VOLUME_MODES), "colour"),
                 v.take("every", every, 10),
                 v.take("scale", _int(1, 64), 1),
                 v.take("fps", _int(1, 240), 30),
