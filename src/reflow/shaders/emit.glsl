@@ -4,6 +4,7 @@
 #define STATE_IN_PLACE
 #include "include/grid.glsl"
 #include "include/layout.glsl"
+#include "include/slab.glsl"
 
 const int SOURCE_RATE = 0, SOURCE_FILL = 1, SINK_RATE = 2, SINK_DRAIN = 3;
 const int SHAPE_CIRCLE = 0, SHAPE_RECTANGLE = 1;
@@ -27,7 +28,7 @@ const uint GROUP_SIZE = gl_WorkGroupSize.x * gl_WorkGroupSize.y * gl_WorkGroupSi
 shared double group_change[GROUP_SIZE];
 
 bool covers(Emitter e, ivecD cell) {
-    vecD rel = vecD(cell) + 0.5 - vecD(e.centre);
+    vecD rel = vecD(whole_grid_cell(cell)) + 0.5 - vecD(e.centre);  // the table is in whole-grid coordinates
     if (int(e.centre.w) == SHAPE_CIRCLE) return dot(rel, rel) <= e.extent.x * e.extent.x;
     return all(lessThanEqual(abs(rel), vecD(e.extent)));
 }
@@ -66,7 +67,7 @@ void main() {
     if (in_domain(cell) && !is_solid(cell) && covers(e, cell)) change = emit(e, cell);
 
     uint lane = gl_LocalInvocationIndex;
-    group_change[lane] = change;
+    group_change[lane] = is_owned(cell) ? change : 0.0;  // a halo cell's change is its owner's to count
     barrier();
     for (uint stride = GROUP_SIZE / 2u; stride > 0u; stride /= 2u) {
         if (lane < stride) group_change[lane] += group_change[lane + stride];

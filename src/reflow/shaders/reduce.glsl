@@ -2,6 +2,7 @@
 // precision, into one row of partial moments; the host adds the (few) rows.
 #include "include/grid.glsl"
 #include "include/layout.glsl"
+#include "include/slab.glsl"
 
 const int MOMENTS = 7;  // mass, kinetic energy, momentum x, y, z, max speed, filled cells
 const int MAX_SPEED = 5;
@@ -18,7 +19,9 @@ void main() {
     uint cells = cell_count();
     double sums[MOMENTS] = double[MOMENTS](0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     for (uint i = gl_WorkGroupID.x * THREADS + lane; i < cells; i += gl_NumWorkGroups.x * THREADS) {
-        Cell c = load_cell(cell_at_index(i));
+        ivecD cell = cell_at_index(i);
+        if (!is_owned(cell)) continue;  // a halo cell is counted by its owner
+        Cell c = load_cell(cell);
         float mass = c.mass;
         double m = double(mass);
         sums[0] += m;

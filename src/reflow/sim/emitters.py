@@ -78,10 +78,14 @@ class Emitter:
             return (self.radius,) * self.dims
         return tuple(side / 2.0 for side in self.size)
 
-    def covers(self, shape) -> np.ndarray:
+    def covers(self, shape, first_row: int = 0) -> np.ndarray:
         """Boolean mask of the grid of ``shape`` (``[y, x]`` or ``[z, y, x]``): the cells whose centre
-        lies in the shape (in float32, as the shader)."""
-        axes = np.meshgrid(*(np.arange(n, dtype=np.float32) + np.float32(0.5) for n in shape), indexing="ij")
+        lies in the shape (in float32, as the shader). ``first_row``: the mask's rows along the slowest
+        axis are a slab of a larger grid from this row on (reflow.parallel)."""
+        starts = (first_row,) + (0,) * (len(shape) - 1)
+        axes = np.meshgrid(
+            *(np.arange(s, s + n, dtype=np.float32) + np.float32(0.5) for s, n in zip(starts, shape)), indexing="ij"
+        )
         rel = [axis - np.float32(c) for axis, c in zip(axes[::-1], self.position)]  # x first
         if self.radius is not None:
             squared = rel[0] * rel[0]

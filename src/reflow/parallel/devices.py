@@ -1,0 +1,42 @@
+"""Which EGL device each rank draws on, and whether this process was launched by MPI."""
+
+from __future__ import annotations
+
+import os
+
+from ..gpu.context import GLUnavailableError, create_context, is_software
+
+#: Variables that the MPI launchers reflow knows set to the number of ranks: MPICH (Hydra's PMI),
+#: Open MPI, and PMIx-based launchers.
+RANK_COUNT_VARIABLES = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE")
+
+
+def launched_ranks() -> int:
+    """How many ranks the MPI launcher started (1 when not launched by one), read from the
+    environment so that mpi4py is imported only when MPI is in use."""
+    for name in RANK_COUNT_VARIABLES:
+        value = os.environ.get(name, "").strip()
+        if value.isdigit():
+            return int(value)
+    return 1
+
+
+def rank_context(local_rank: int):
+    """A context for the rank ``local_rank`` of its host: ``REFLOW_DEVICE`` as a comma-separated
+    list gives local rank i the device ``list[i % len(list)]`` (one index: every rank); unset,
+    local rank i takes EGL device i if that is a GPU, else the device reflow picks by itself
+    (so a software renderer is shared by all the ranks of a host)."""
+    value = os.environ.get("REFLOW_DEVICE", "").strip()
+    if value:
+        devices = [part.strip() for part in value.split(",")]
+        if not all(device.isdigit() for device in devices):
+            raise ValueError(f"REFLOW_DEVICE = {value!r} is not allowed: expected EGL device indices (0 or 0,1,2,3)")
+        return create_context(int(devices[local_rank % len(devices)]))
+    try:
+        ctx = create_context(local_rank)
+    except GLUnavailableError:  # fewer EGL devices than ranks on this host
+        return create_context()
+    if is_software(ctx.info["GL_RENDERER"]):
+        ctx.release()  # a GPU may be there under another index
+        return create_context()
+    return ctx

@@ -1,0 +1,80 @@
+"""Run under mpiexec by the tests: ``worker.py COMMAND OUTPUT [ARGS]``. The root writes what the
+tests compare to OUTPUT (.npz)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository, for tests.parallel.cases
+
+from reflow.parallel import DistributedSimulation
+from tests.parallel.cases import CASES, make, set_up
+
+
+def results(sim, prefix: str) -> dict[str, np.ndarray]:
+    """The state and diagnostics, gathered on the root (None elsewhere)."""
+    state, d = sim.read(), sim.diagnostics()
+    if state is None:
+        return {}
+    scalars = {key: np.asarray(value) for key, value in d.items()}
+    return {
+        **{prefix + key: value for key, value in state.items()},
+        **{f"{prefix}diagnostics/{key}": value for key, value in scalars.items()},
+    }
+
+
+def cases(output, names=None):
+    """Every case (or those named): the state after its steps, and the mass after every step of
+    the first case without emitters."""
+    found = {}
+    for name in names.split(",") if names else CASES:
+        sim = make(DistributedSimulation, name)
+        sim.step(CASES[name][2])
+        found.update(results(sim, f"{name}/"))
+        sim.release()
+    sides, params, steps = CASES["2d"]
+    sim = DistributedSimulation(*sides, **params)
+    set_up(sim, emitters=False)
+    masses = [sim.total_mass()]
+    for _ in range(steps):
+        sim.step()
+        masses.append(sim.total_mass())
+    found["masses"] = np.array(masses)
+    return found
+
+
+def exchange_every(output, steps_per_exchange):
+    sim = make(DistributedSimulation, "2d", steps_per_exchange=int(steps_per_exchange))
+    sim.step(CASES["2d"][2])
+    return results(sim, "")
+
+
+def save(output, folder, steps):
+    sim = make(DistributedSimulation, "2d")
+    sim.step(int(steps))
+    sim.save(folder)
+    return results(sim, "")
+
+
+def resume(output, folder, steps):
+    sim = DistributedSimulation.load(folder)
+    sim.step(int(steps))
+    return results(sim, "")
+
+
+def start(output):
+    DistributedSimulation(16, 24)
+    return {}
+
+
+COMMANDS = {"cases": cases, "exchange-every": exchange_every, "save": save, "resume": resume, "start": start}
+
+if __name__ == "__main__":
+    command, output, *arguments = sys.argv[1:]
+    found = COMMANDS[command](output, *arguments)
+    if MPI.COMM_WORLD.rank == 0:
+        np.savez(output, **found)
