@@ -22,11 +22,16 @@ def register(commands) -> None:
 
 def run(args) -> int:
     from ..io.checkpoint import load
+    from ..parallel.devices import launched_ranks
     from ..scene import build, resolve
     from ..scene.run import run as run_scene
 
     if args.scene is None and args.resume is None:
         raise ValueError("scene = None is not allowed: give a scene file or built-in name, or --resume CHECKPOINT")
+    if launched_ranks() > 1:  # mpiexec -n K reflow run ...: one grid split between the ranks
+        from ..parallel.run import run as run_distributed
+
+        return run_distributed(args)
     if args.resume is not None:
         sim = load(args.resume)
         scene = resolve(args.scene) if args.scene else sim.scene

@@ -59,12 +59,17 @@ def stir_field(force: Force, width: int, height: int, length_scale: float) -> np
     return field * (force.strength / peak) if peak > 0 else field
 
 
-def build(scene: Scene, size: tuple[int, int] | None = None, ctx=None) -> Simulation:
+def build(scene: Scene, size: tuple[int, int] | None = None, ctx=None, *, simulation=None) -> Simulation:
     """A Simulation set up as ``scene`` describes; ``size`` overrides the grid (scenes in
-    ``"fraction"`` units scale with it)."""
+    ``"fraction"`` units scale with it). ``simulation(width, height, params)`` makes the empty
+    simulation instead, such as a reflow.parallel.DistributedSimulation."""
     width, height = size or (scene.width, scene.height)
     units = _Units(scene, width, height)
-    sim = Simulation(width, height, scene.params, ctx=ctx)
+    sim = (
+        Simulation(width, height, scene.params, ctx=ctx)
+        if simulation is None
+        else simulation(width, height, scene.params)
+    )
     rest = scene.params.rest_density
     try:
         solid = np.zeros((height, width), bool)

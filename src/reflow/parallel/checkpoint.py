@@ -1,0 +1,157 @@
+"""Checkpoints of a distributed simulation: a folder with one ``.npz`` a slab and one manifest.
+
+Each rank writes its owned rows (the raw state, obstacles and force field, as
+:mod:`reflow.io.checkpoint` keeps them), atomically; once all have, the root writes
+``manifest.json``: the grid, the slabs' files and rows, parameters, emitters, the ledger
+totals of every emitter, step, time and scene. A manifest thus only names complete slabs.
+Loading reassembles each rank's rows, halo included, from whichever slabs overlap them, so a
+checkpoint loads onto any number of ranks and the run continues bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..io.atomic import atomic_write
+from ..sim import Params
+from ..sim.emitters import Emitter
+from .simulation import ROOT, DistributedSimulation, agree
+
+FORMAT = "reflow-distributed-checkpoint"
+FORMAT_VERSION = 1
+MANIFEST = "manifest.json"
+
+
+def _corrupt(path, why: str) -> ValueError:
+    return ValueError(f"checkpoint = {str(path)!r} is not allowed: {why}")
+
+
+def save(sim: DistributedSimulation, path) -> None:
+    """Write ``sim`` into the folder ``path`` (collective)."""
+    folder, bounds, slab = Path(path), sim.bounds, sim._slab
+    motion, matter = sim._owned_raw()
+    arrays = {"motion": motion, "matter": matter, "solid": slab._solid[bounds.owned]}
+    if slab.force_field is not None:
+        arrays["force_field"] = slab.force_field[bounds.owned]
+    name = f"rows_{bounds.first:07d}_{bounds.end:07d}.npz"
+
+    def write_slab():
+        with atomic_write(folder / name) as file:
+            np.savez(file, step_count=np.array(sim.step_count), **arrays)
+
+    agree(sim.comm, write_slab)
+    totals = sim._sum(slab.emitter_totals()) if sim.emitters else np.zeros(0)
+    retired = sim._sum([slab._retired["source"], slab._retired["sink"]])
+    (removed_by_obstacles,) = sim._sum([slab._removed_by_obstacles])
+    slabs = sim.comm.gather({"file": name, "first": bounds.first, "end": bounds.end}, root=ROOT)
+    scene = sim.scene
+
+    def write_manifest():
+        manifest = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "reflow_version": __version__,
+            "grid_size": list(sim.grid_size),
+            "slabs": slabs,
+            "params": dataclasses.asdict(sim.params),
+            "emitters": [dataclasses.asdict(e) for e in sim.emitters],
+            "ledger_totals": totals.tolist(),
+            "retired": {"source": float(retired[0]), "sink": float(retired[1])},
+            "removed_by_obstacles": float(removed_by_obstacles),
+            "step_count": sim.step_count,
+            "time": sim.time,
+            "scene": None if scene is None else {"text": scene.text, "name": scene.name, "base": str(scene.base)},
+        }
+        with atomic_write(folder / MANIFEST, "w") as file:
+            json.dump(manifest, file, indent=1)
+        listed = {s["file"] for s in slabs}
+        for old in folder.glob("rows_*.npz"):  # the slabs of an earlier save onto other ranks
+            if old.name not in listed:
+                old.unlink()
+
+    agree(sim.comm, write_manifest if sim.rank == ROOT else lambda: None)
+
+
+def read_manifest(path) -> dict:
+    """The manifest of the checkpoint folder ``path``, checked."""
+    file = Path(path) / MANIFEST
+    try:
+        manifest = json.loads(file.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise _corrupt(path, f"no {MANIFEST} in it (not a distributed checkpoint, or one whose save did not end)")
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise _corrupt(path, f"its {MANIFEST} cannot be read ({error})") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise _corrupt(path, "not a reflow distributed checkpoint")
+    if manifest.get("format_version") != FORMAT_VERSION:
+        raise _corrupt(
+            path,
+            f"format version {manifest.get('format_version')!r} (written by reflow {manifest.get('reflow_version')}); "
+            f"this reflow {__version__} reads version {FORMAT_VERSION}",
+        )
+    return manifest
+
+
+def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str, np.ndarray]:
+    """This rank's rows, halo included, of every saved array, from the slabs that overlap them."""
+    first, end = sim.bounds.local_first, sim.bounds.local_end
+    found: dict[str, np.ndarray] = {}
+    filled = 0
+    for slab in manifest["slabs"]:
+        low, high = max(first, slab["first"]), min(end, slab["end"])
+        if low >= high:
+            continue
+        try:
+            with np.load(Path(path) / slab["file"], allow_pickle=False) as data:
+                saved = {key: data[key] for key in data.files}
+        except (OSError, ValueError, EOFError) as error:
+            raise _corrupt(path, f"its slab {slab['file']} cannot be read ({type(error).__name__}: {error})") from None
+        if int(saved.pop("step_count", -1)) != manifest["step_count"]:
+            raise _corrupt(path, f"its slab {slab['file']} is not of the manifest's step {manifest['step_count']}")
+        for key, rows in saved.items():
+            if key not in found:
+                found[key] = np.zeros((end - first, *rows.shape[1:]), rows.dtype)
+            found[key][low - first : high - first] = rows[low - slab["first"] : high - slab["first"]]
+        filled += high - low
+    if filled != end - first:
+        raise _corrupt(path, f"its slabs do not cover rows {first} to {end}")
+    return found
+
+
+def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulation:
+    """The simulation of the checkpoint folder ``path`` on the ranks of ``comm`` (collective)."""
+    from ..scene import SceneError, parse_scene
+
+    manifest = read_manifest(path)  # the same file for every rank: the same outcome
+    sim = DistributedSimulation(
+        *manifest["grid_size"], Params(**manifest["params"]), comm=comm, steps_per_exchange=steps_per_exchange
+    )
+    arrays = agree(sim.comm, lambda: _local_arrays(path, manifest, sim))
+    slab = sim._slab
+    slab.restore(arrays["motion"], arrays["matter"], arrays["solid"])
+    if "force_field" in arrays:
+        slab.set_force_field(arrays["force_field"])
+    whole_obstacles = sim.obstacles
+    if sim.rank == ROOT:
+        sim._root_obstacles = whole_obstacles
+    emitters = [Emitter.make(**e) for e in manifest["emitters"]]
+    for emitter, cells in zip(emitters, sim._fluid_cells(emitters)):
+        sim._emitters.append(emitter)
+        slab.add_emitter(emitter, cells)
+    if sim.rank == ROOT:  # the totals are the whole grid's: counted once
+        slab.restore_records(manifest["ledger_totals"], manifest["retired"], manifest["removed_by_obstacles"])
+    sim.step_count = int(manifest["step_count"])
+    sim.time = float(manifest["time"])
+    if manifest["scene"] is not None:
+        try:
+            sim.scene = parse_scene(
+                manifest["scene"]["text"], manifest["scene"]["name"], Path(manifest["scene"]["base"])
+            )
+        except SceneError:
+            sim.scene = None  # its images have moved: the state is all a restart needs
+    return sim

@@ -1,0 +1,136 @@
+"""``mpiexec -n K reflow run scene.toml``: a scene on a grid split between K ranks.
+
+Every rank builds the scene (the root's arrays are the ones used) and steps its slab; the
+outputs are written by the root from data gathered onto it. Checkpoints are folders
+``checkpoint_<step>`` (see :mod:`reflow.parallel.checkpoint`). A video needs the whole grid
+drawn on one GPU, which this path does not do: such a scene is refused.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+from ..gpu import GLUnavailableError
+from ..io.diagnostics import DiagnosticsLog
+from ..io.export import NpzFrames, VtkFrames
+from ..scene import build, resolve
+from ..scene.schema import Scene
+
+
+class _Gathered:
+    """What an output writer reads of a simulation, gathered onto the root before the writer runs
+    there alone, so that the writer makes no collective call of its own."""
+
+    def __init__(self, sim, *, state: bool = False, diagnostics: bool = False):
+        self.params, self.step_count, self.time = sim.params, sim.step_count, sim.time
+        self._state = sim.read() if state else None
+        self.obstacles = sim.obstacles if state else None
+        self._diagnostics = sim.diagnostics() if diagnostics else None
+
+    def read(self):
+        return self._state
+
+    def diagnostics(self):
+        return self._diagnostics
+
+
+class CheckpointFolders:
+    """Checkpoints ``checkpoint_<step>`` in ``folder`` every ``every`` steps, keeping the newest ``keep``."""
+
+    def __init__(self, folder, every: int, keep: int = 3):
+        self.folder, self.every, self.keep = Path(folder), every, keep
+
+    def save(self, sim) -> None:
+        sim.save(self.folder / f"checkpoint_{sim.step_count:010d}")
+        if sim.rank == 0:
+            for old in sorted(self.folder.glob("checkpoint_*"))[: -self.keep]:
+                shutil.rmtree(old)
+
+
+def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = True) -> dict:
+    """As :func:`reflow.scene.run.run`, for a DistributedSimulation (collective)."""
+    target = scene.steps if steps is None else steps
+    outputs, root = scene.outputs, sim.rank == 0
+    if outputs.video is not None:
+        raise ValueError(
+            f"{scene.name}: [output.video] is not allowed under MPI: a video draws the whole grid on one GPU; "
+            "write frames instead, or run on one rank"
+        )
+    with contextlib.ExitStack() as stack:
+        every: list[tuple[int, callable]] = []
+        for frames in outputs.frames:
+            kind = NpzFrames if frames.format == "npz" else VtkFrames
+            writer = stack.enter_context(kind(frames.folder, frames.fields)) if root else None
+            every.append((frames.every, lambda w=writer: _on_root(w, _Gathered(sim, state=True))))
+        if outputs.diagnostics is not None:
+            diagnostics = outputs.diagnostics
+            log = (
+                stack.enter_context(DiagnosticsLog(diagnostics.file, tolerance=diagnostics.tolerance)) if root else None
+            )
+
+            def record(log=log):
+                _on_root(log, _Gathered(sim, diagnostics=True), "record")
+
+            record()
+            every.append((diagnostics.every, record))
+        if outputs.checkpoints is not None:
+            checkpoints = outputs.checkpoints
+            series = CheckpointFolders(checkpoints.folder, checkpoints.every, checkpoints.keep)
+            every.append((checkpoints.every, lambda: series.save(sim)))
+        bar = stack.enter_context(
+            tqdm(total=target, initial=min(sim.step_count, target), desc=scene.name, unit="step", disable=not progress)
+        )
+        while sim.step_count < target:
+            chunk = min([target - sim.step_count] + [n - sim.step_count % n for n, _ in every])
+            sim.step(chunk)
+            bar.update(chunk)
+            for n, write in every:
+                if sim.step_count % n == 0:
+                    write()
+    return sim.diagnostics()
+
+
+def _on_root(writer, gathered: _Gathered, method: str = "write") -> None:
+    if writer is not None:
+        getattr(writer, method)(gathered)
+
+
+def run(args) -> int:
+    """``reflow run`` on every rank; errors are printed once, by the root, and every rank exits 2."""
+    try:
+        from mpi4py import MPI
+    except ImportError:
+        print("reflow run: error: running under MPI needs mpi4py: pip install 'reflow[mpi]'", file=sys.stderr)
+        return 2
+    from .simulation import DistributedSimulation, StartError
+
+    root = MPI.COMM_WORLD.rank == 0
+    try:
+        if args.resume is not None:
+            sim = DistributedSimulation.load(args.resume)
+            scene = resolve(args.scene) if args.scene else sim.scene
+            if scene is None:
+                raise ValueError(f"checkpoint = {args.resume!r} is not allowed without a scene: its scene did not load")
+            sim.scene = scene
+        else:
+            scene = resolve(args.scene)
+            sim = build(scene, size=args.size, simulation=DistributedSimulation)
+        mass0 = sim.total_mass() - sim.injected_mass() + sim.removed_mass()
+        d = run_scene(sim, scene, args.steps, progress=root and not args.quiet)
+    except (GLUnavailableError, StartError, ValueError) as error:
+        if root:
+            print(f"reflow run: error: {error}", file=sys.stderr)
+        return 2
+    if root:
+        error = d["mass"] - (mass0 + d["injected"] - d["removed"])
+        print(
+            f"{scene.name}: {sim.step_count} steps on {sim.width}x{sim.height} split between {sim.ranks} ranks "
+            f"({sim.ctx.info['GL_RENDERER']} on the root); mass {d['mass']:.6g}, injected {d['injected']:.6g}, "
+            f"removed {d['removed']:.6g}, accounting error {error:.2e}"
+        )
+    return 0
