@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from reflow.sim.reference import cell_centres
+
 #: name: (sides (x first), parameters, steps)
 CASES = {
     "2d": ((20, 30), {"stiffness": 0.3, "viscosity": 0.05, "gravity": (0.003, -0.01)}, 40),
@@ -31,7 +33,9 @@ def set_up(sim, *, emitters: bool = True) -> None:
     sim.set_obstacles(solid)
     mass = np.where(solid, 0.0, rng.uniform(0.2, 1.2, shape))
     mass[rng.random(shape) < 0.15] = 0.0
-    sim.write(mass=mass, velocity=rng.uniform(-0.2, 0.2, shape + (dims,)), colour=rng.random(shape + (3,)))
+    position = cell_centres(shape) + rng.uniform(-0.5, 0.5, shape + (dims,))
+    velocity = rng.uniform(-0.2, 0.2, shape + (dims,))
+    sim.write(mass=mass, velocity=velocity, colour=rng.random(shape + (3,)), position=position)
     if not emitters:
         return
     centre = [side / 2 for side in sim.grid_size]

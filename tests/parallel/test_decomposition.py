@@ -1,0 +1,32 @@
+"""The slabs: even, covering the grid once, with halos on interior sides only (no MPI needed)."""
+
+import itertools
+
+import pytest
+
+from reflow.parallel.decomposition import halo_rows, split
+
+
+def test_halo_is_three_stencil_radii_a_step():
+    assert halo_rows(1, 1) == 3
+    assert halo_rows(2, 1) == 6
+    assert halo_rows(2, 3) == 18
+
+
+@pytest.mark.parametrize("rows,ranks", [(30, 1), (30, 2), (31, 3), (100, 7)])
+def test_slabs_cover_the_grid_once_as_evenly_as_can_be(rows, ranks):
+    slabs = split(rows, ranks, 3)
+    assert slabs[0].first == 0 and slabs[-1].end == rows
+    assert all(a.end == b.first for a, b in itertools.pairwise(slabs))
+    sizes = [s.end - s.first for s in slabs]
+    assert max(sizes) - min(sizes) <= 1
+    assert slabs[0].below == 0 and slabs[-1].above == 0  # the grid's own walls
+    assert all(s.below == 3 for s in slabs[1:]) and all(s.above == 3 for s in slabs[:-1])
+    for s in slabs:
+        assert s.local_rows == s.end - s.first + s.below + s.above
+        assert s.owned.stop - s.owned.start == s.end - s.first
+
+
+def test_a_slab_thinner_than_the_halo_is_refused():
+    with pytest.raises(ValueError, match="at least the halo of 6 rows.*at most 5 ranks"):
+        split(30, 6, 6)

@@ -1,0 +1,67 @@
+"""``mpiexec -n K reflow run``: the outputs of one grid's run, and its checkpoints resume on other K."""
+
+import sys
+
+import numpy as np
+
+from reflow.cli import main
+from reflow.io.diagnostics import DiagnosticsLog
+from tests.parallel.conftest import mpiexec
+
+SCENE = """
+[grid]
+width = 40
+height = 30
+[run]
+steps = 60
+[[sources]]
+position = [8, 15]
+radius = 3
+velocity = [0.4, 0.0]
+colour = [0.1, 0.9, 0.2]
+[[sinks]]
+position = [34, 15]
+size = [6, 6]
+[[obstacles]]
+position = [20, 15]
+size = [4, 10]
+[output.diagnostics]
+file = "OUT/run.csv"
+every = 20
+[[output.frames]]
+format = "npz"
+folder = "OUT/npz"
+every = 30
+[output.checkpoints]
+folder = "OUT/ckpt"
+every = 30
+"""
+
+
+def reflow_run(ranks: int, *arguments):
+    mpiexec(["-n", ranks, sys.executable, "-m", "reflow", "run", *arguments, "--quiet"])
+
+
+def test_run_under_mpi_writes_what_one_grid_writes(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name in ("one", "two", "three"):
+        (tmp_path / f"{name}.toml").write_text(SCENE.replace("OUT", name))
+    assert main(["run", "one.toml", "--quiet"]) == 0
+    reflow_run(2, "two.toml")
+    assert sorted(p.name for p in (tmp_path / "two/ckpt").iterdir()) == [
+        "checkpoint_0000000030",
+        "checkpoint_0000000060",
+    ]
+    # resumed half-way on 3 ranks
+    reflow_run(3, "three.toml", "--resume", "two/ckpt/checkpoint_0000000030")
+
+    # the frame of step 60: the second of the whole runs, the first of the resumed one
+    frames = {"one": "frame_00001.npz", "two": "frame_00001.npz", "three": "frame_00000.npz"}
+    final = {name: dict(np.load(tmp_path / name / "npz" / frame)) for name, frame in frames.items()}
+    assert final["one"]["step"] == 60
+    for name in ("two", "three"):
+        for key, value in final["one"].items():
+            np.testing.assert_array_equal(final[name][key], value, err_msg=f"{name}: {key}")
+    one, two = (DiagnosticsLog.read(tmp_path / name / "run.csv") for name in ("one", "two"))
+    np.testing.assert_array_equal(two["step"], one["step"])
+    np.testing.assert_allclose(two["mass"], one["mass"], rtol=1e-12)

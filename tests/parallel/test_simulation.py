@@ -1,0 +1,84 @@
+"""DistributedSimulation on 2 and 3 ranks (mpiexec, llvmpipe) against one grid: the same state
+bit for bit, the same diagnostics to rounding, mass conserved across the rank borders, and a
+rank that cannot start stops every rank with its reason."""
+
+import sys
+
+import numpy as np
+import pytest
+
+import reflow
+from tests.parallel.cases import CASES, make, set_up
+from tests.parallel.conftest import WORKER, mpiexec, run_worker
+
+STATE = ("position", "velocity", "mass", "colour")
+EXACT = ("step", "time", "max_speed", "filled_fraction")  # no sum whose order the ranks change
+SUMS = ("mass", "kinetic_energy", "momentum", "injected", "removed")
+
+
+def one_grid(name: str, steps: int | None = None) -> reflow.Simulation:
+    sim = make(reflow.Simulation, name)
+    sim.step(CASES[name][2] if steps is None else steps)
+    return sim
+
+
+def assert_same(found: dict, sim: reflow.Simulation, prefix: str = "") -> None:
+    """The state bit for bit; the diagnostics exactly, or to rounding where they are sums."""
+    state = sim.read()
+    for key in STATE:
+        np.testing.assert_array_equal(found[prefix + key], state[key], err_msg=f"{prefix}{key}")
+    d = sim.diagnostics()
+    for key in EXACT:
+        assert found[f"{prefix}diagnostics/{key}"] == d[key], key
+    for key in SUMS:
+        np.testing.assert_allclose(found[f"{prefix}diagnostics/{key}"], d[key], rtol=1e-12, err_msg=key)
+
+
+@pytest.fixture(scope="module", params=[2, 3], ids=lambda ranks: f"{ranks}-ranks")
+def distributed(request, tmp_path_factory):
+    """Every case run on 2 and on 3 ranks (one launch each)."""
+    return run_worker(tmp_path_factory.mktemp("cases"), request.param, "cases")
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_state_matches_one_grid(distributed, name):
+    assert_same(distributed, one_grid(name), f"{name}/")
+
+
+def test_mass_is_conserved_across_rank_borders(distributed):
+    found = distributed
+    sides, params, steps = CASES["2d"]
+    sim = reflow.Simulation(*sides, **params)
+    set_up(sim, emitters=False)
+    before = sim.read()["mass"]
+    masses = [sim.total_mass()]
+    for _ in range(steps):
+        sim.step()
+        masses.append(sim.total_mass())
+    np.testing.assert_allclose(found["masses"], masses, rtol=1e-12)
+    assert abs(found["masses"][-1] - found["masses"][0]) / found["masses"][0] < 1e-5
+    # the fluid did cross the borders: the mass of every slab of 3 ranks changed
+    after = sim.read()["mass"]
+    for rows in (slice(0, 10), slice(10, 20), slice(20, 30)):
+        assert abs(after[rows].sum() - before[rows].sum()) > 1.0
+
+
+def test_several_steps_between_exchanges_match_one_grid(tmp_path):
+    found = run_worker(tmp_path, 2, "exchange-every", 3)
+    assert_same(found, one_grid("2d"))
+
+
+def test_a_rank_that_cannot_start_stops_every_rank_with_its_reason(tmp_path):
+    output = tmp_path / "never.npz"
+    program = [sys.executable, WORKER, "start", output]
+    done = mpiexec(
+        ["-n", 1, *program],
+        ["-n", 1, "env", "REFLOW_DEVICE=57", *program],  # rank 1: an EGL device that does not exist
+        ["-n", 1, *program],
+        check=False,
+    )
+    assert done.returncode != 0
+    reason = "StartError: rank 1 of 3 (host "
+    assert done.stderr.count(reason) == 3, done.stderr  # raised on every rank, none left waiting
+    assert "could not create an OpenGL 4.3 context on EGL device 57" in done.stderr
+    assert not output.exists()
