@@ -9,7 +9,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("mpi4py.MPI", reason="MPI is not installed: pip install 'reflow[mpi]'")
+
+def _mpi_missing() -> str | None:
+    """Why MPI cannot be imported, or None; asked of a child process, so that this one does not
+    start MPI itself."""
+    done = subprocess.run([sys.executable, "-c", "from mpi4py import MPI"], check=False, capture_output=True, text=True)
+    return None if done.returncode == 0 else done.stderr.strip().splitlines()[-1]
+
+
+_missing = _mpi_missing()
+
+
+def require_mpi() -> None:
+    """Skip the calling test module, with the reason, where MPI cannot be imported."""
+    if _missing is not None:
+        pytest.skip(f"MPI cannot be imported ({_missing}): pip install 'reflow[mpi]'", allow_module_level=True)
+
 
 WORKER = Path(__file__).with_name("worker.py")
 SOURCE = Path(__file__).resolve().parents[2] / "src"

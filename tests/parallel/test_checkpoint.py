@@ -3,8 +3,10 @@ bit for bit as one grid's uninterrupted run."""
 
 import json
 
-from tests.parallel.conftest import run_worker
+from tests.parallel.conftest import require_mpi, run_worker
 from tests.parallel.test_simulation import assert_same, one_grid
+
+require_mpi()
 
 
 def test_checkpoint_of_three_ranks_continues_exactly_on_two(tmp_path):

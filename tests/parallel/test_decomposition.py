@@ -1,8 +1,12 @@
-"""The slabs: even, covering the grid once, with halos on interior sides only (no MPI needed)."""
+"""The slabs: even, covering the grid once, with halos on interior sides only (no mpiexec needed)."""
 
 import itertools
 
 import pytest
+
+from tests.parallel.conftest import require_mpi
+
+require_mpi()  # reflow.parallel imports mpi4py
 
 from reflow.parallel.decomposition import halo_rows, split
 

@@ -6,7 +6,9 @@ import numpy as np
 
 from reflow.cli import main
 from reflow.io.diagnostics import DiagnosticsLog
-from tests.parallel.conftest import mpiexec
+from tests.parallel.conftest import mpiexec, require_mpi
+
+require_mpi()
 
 SCENE = """
 [grid]

@@ -9,7 +9,9 @@ import pytest
 
 import reflow
 from tests.parallel.cases import CASES, make, set_up
-from tests.parallel.conftest import WORKER, mpiexec, run_worker
+from tests.parallel.conftest import WORKER, mpiexec, require_mpi, run_worker
+
+require_mpi()
 
 STATE = ("position", "velocity", "mass", "colour")
 EXACT = ("step", "time", "max_speed", "filled_fraction")  # no sum whose order the ranks change
