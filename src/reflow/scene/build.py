@@ -153,12 +153,18 @@ def obstacle_cells(o: Obstacle, units: _Units, centres: np.ndarray, where: str) 
     return ~solid if o.invert else solid
 
 
-def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None) -> Simulation:
+def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simulation=None) -> Simulation:
     """A Simulation set up as ``scene`` describes; ``size`` overrides the grid, ``(w, h)`` or
-    ``(w, h, d)`` as the scene has (scenes in ``"fraction"`` units scale with it)."""
+    ``(w, h, d)`` as the scene has (scenes in ``"fraction"`` units scale with it).
+    ``simulation(width, height, depth, params)`` makes the empty simulation instead, such as a
+    reflow.parallel.DistributedSimulation."""
     sides = _grid_size(scene, size)
     units = _Units(scene, sides)
-    sim = Simulation(*sides[:2], sides[2] if len(sides) == 3 else None, scene.params, ctx=ctx)
+    depth = sides[2] if len(sides) == 3 else None
+    if simulation is None:
+        sim = Simulation(*sides[:2], depth, scene.params, ctx=ctx)
+    else:
+        sim = simulation(*sides[:2], depth, scene.params)
     shape, dims = sim.shape, sim.dimensions
     rest = scene.params.rest_density
     centres = sdf.cell_centres(shape)  # once: every shape is evaluated there
