@@ -28,6 +28,7 @@ class _Gathered:
 
     def __init__(self, sim, *, state: bool = False, diagnostics: bool = False):
         self.params, self.step_count, self.time = sim.params, sim.step_count, sim.time
+        self.dimensions = sim.dimensions
         self._state = sim.read() if state else None
         self.obstacles = sim.obstacles if state else None
         self._diagnostics = sim.diagnostics() if diagnostics else None
