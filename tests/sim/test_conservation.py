@@ -16,6 +16,7 @@ VARIANTS = [
     {"diffusion_radius": 0.05},
     {"pipeline": "fused", "stencil_radius": 2},
     {"pipeline": "fused", "storage": "packed"},
+    {"stencil_radius": 2, "negative_pressure": "clip"},
 ]
 
 

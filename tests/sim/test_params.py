@@ -7,6 +7,7 @@ import pytest
 
 import reflow
 from reflow import Params
+from reflow.sim.params import viscosity_limit
 
 BAD_PARAMS = [
     ("dt", 0.0, "(0, 100]"),
@@ -30,6 +31,7 @@ BAD_PARAMS = [
     ("gravity", 9.81, "2 numbers"),
     ("density_estimator", "sph", "'kernel', 'cell'"),
     ("equation_of_state", "ideal", "'tait', 'moroz'"),
+    ("negative_pressure", "drop", "'keep', 'clip'"),
     ("max_speed", -1.0, "> 0"),
 ]
 
@@ -97,3 +99,14 @@ def test_params_object_and_keywords():
     with pytest.raises(ValueError, match="dt"):
         sim.set_params(dt=-1)
     assert sim.params.stencil_radius == 2  # a rejected change keeps the old parameters
+
+
+def test_viscosity_is_bounded_by_the_lattice_on_the_5x5_stencil():
+    """Morris's explicit viscosity is stable on the lattice at rest up to nu dt = 0.540 on the 5x5
+    stencil (a column at rest blows up between 0.54 and 0.56), below h^2/8 = 0.78 there."""
+    assert viscosity_limit(Params(stencil_radius=2)) == pytest.approx(0.9 * 0.5402, abs=1e-4)
+    assert viscosity_limit(Params(stencil_radius=1)) == pytest.approx(1.5**2 / 8)
+    assert viscosity_limit(Params(stencil_radius=2, dt=0.5)) == pytest.approx(2 * 0.9 * 0.5402, abs=2e-4)
+    with pytest.raises(ValueError, match=r"^viscosity = 0\.6 is not allowed: must lie in \[0, 0\.4862\]"):
+        Params(stencil_radius=2, viscosity=0.6)
+    assert Params(stencil_radius=2, viscosity=0.48).viscosity == 0.48

@@ -41,6 +41,20 @@ def test_step_matches_reference(rng, estimator, eos, radius, pipeline):
     np.testing.assert_allclose(got["colour"], expected.colour, rtol=0, atol=TOLERANCE)
 
 
+@pytest.mark.parametrize("eos,pipeline", list(itertools.product(("tait", "moroz"), ("separate", "fused"))))
+def test_clipped_pressure_matches_reference(rng, eos, pipeline):
+    sim = reflow.Simulation(
+        37, 29, equation_of_state=eos, negative_pressure="clip", stencil_radius=2, pipeline=pipeline, stiffness=0.3
+    )
+    state = random_state(sim, rng)
+    assert (reference.equation_of_state(reference.density(state, sim.params), sim.params) == 0).any()
+    expected = reference.reintegrate(state, reference.forces(state, sim.params), sim.params)
+    sim.step()
+    got = sim.read()
+    np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=TOLERANCE * 2)
+    np.testing.assert_allclose(got["velocity"], expected.velocity, rtol=0, atol=TOLERANCE)
+
+
 def test_density_pass_matches_reference(rng):
     sim = reflow.Simulation(23, 17, density_estimator="kernel", stencil_radius=2)
     state = random_state(sim, rng)

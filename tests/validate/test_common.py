@@ -19,6 +19,7 @@ from reflow.validate.setup import DEFAULT, gravity
         (Figure("x", 1.5, 1.0, kind="min"), True),
         (Figure("x", float("nan"), 1.0), False),
         (Figure("x", 3.0), None),
+        (Figure("x", np.float64(1.5), 1.0), False),  # a numpy figure gives a Python bool, which `is False`
     ],
 )
 def test_a_figure_passes_its_tolerance(figure, passed):

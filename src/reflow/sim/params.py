@@ -7,6 +7,7 @@ Units are the grid's: lengths in cells, time in the unit that one step of
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 from .validate import choice, fail, in_range, number, vector
@@ -18,6 +19,7 @@ SAFETY_MARGIN = 1e-4
 
 DENSITY_ESTIMATORS = ("kernel", "cell")
 EQUATIONS_OF_STATE = ("tait", "moroz")
+NEGATIVE_PRESSURES = ("keep", "clip")
 STENCIL_RADII = (1, 2)
 PIPELINES = ("fused", "separate")
 STORAGES = ("fp32", "packed")
@@ -26,6 +28,9 @@ MIN_DIFFUSION_RADIUS = 0.01
 MAX_DIFFUSION_RADIUS = 0.49
 MAX_STIFFNESS = 1e6
 MAX_EXPONENT = 10.0
+#: Share of the lattice's von Neumann limit on the viscosity that ``Params`` allows: a column at
+#: rest (docs/validation.md) blew up just past the limit, and at 0.97 of it with ``r = 0.25``.
+VISCOSITY_MARGIN = 0.9
 MAX_MAGNITUDE = 1e6  # bound on gravity, densities and speeds: beyond it float32 physics is meaningless
 
 
@@ -52,7 +57,8 @@ class Params:
         ``lambda`` of the Tait equation (unused by ``"moroz"``).
     viscosity:
         Kinematic viscosity ``nu`` (cells^2 per unit time), Morris's
-        Laplacian form. Explicit, so ``viscosity * dt <= kernel_radius^2 / 8``.
+        Laplacian form. Explicit, so ``viscosity * dt`` is bounded by
+        ``kernel_radius^2 / 8`` and by :func:`viscosity_limit`'s lattice bound.
     gravity:
         Acceleration ``(gx, gy)``; ``(0, -g)`` points down.
     density_estimator:
@@ -61,6 +67,9 @@ class Params:
     equation_of_state:
         ``"tait"``: ``k((rho/rho0)^lambda - 1)``;
         ``"moroz"``: ``k rho (rho/rho0 - 1)``.
+    negative_pressure:
+        ``"keep"``: the equation of state's value; ``"clip"``: ``max(p, 0)``, so the density
+        deficit of a free surface gives no tension (the common weakly compressible treatment).
     pipeline:
         ``"fused"``: one dispatch a step over shared-memory tiles (the state is read and written
         once); ``"separate"``: one dispatch a stage (density, forces, reintegration). The same
@@ -85,6 +94,7 @@ class Params:
     gravity: tuple[float, float] = (0.0, -0.004)
     density_estimator: str = "kernel"
     equation_of_state: str = "tait"
+    negative_pressure: str = "keep"
     max_speed: float | None = None
     pipeline: str = "separate"
     storage: str = "fp32"
@@ -114,11 +124,19 @@ class Params:
         set_("rest_density", in_range("rest_density", self.rest_density, 0.0, MAX_MAGNITUDE, low_open=True))
         set_("stiffness", in_range("stiffness", self.stiffness, 0.0, MAX_STIFFNESS))
         set_("exponent", in_range("exponent", self.exponent, 1.0, MAX_EXPONENT))
-        viscosity_limit = self.kernel_radius**2 / 8.0 / self.dt
-        set_("viscosity", in_range("viscosity", self.viscosity, 0.0, viscosity_limit))
-        set_("gravity", vector("gravity", self.gravity, self.dim, -MAX_MAGNITUDE, MAX_MAGNITUDE))
         choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)
+        largest_viscosity = viscosity_limit(self)
+        if not 0.0 <= number("viscosity", self.viscosity) <= largest_viscosity:
+            raise fail(
+                "viscosity",
+                self.viscosity,
+                f"must lie in [0, {largest_viscosity:.4g}]: the explicit step is unstable beyond "
+                f"min(kernel_radius^2 / 8, {VISCOSITY_MARGIN:g} x the lattice's limit) / dt",
+            )
+        set_("viscosity", float(self.viscosity))
+        set_("gravity", vector("gravity", self.gravity, self.dim, -MAX_MAGNITUDE, MAX_MAGNITUDE))
         choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
+        choice("negative_pressure", self.negative_pressure, NEGATIVE_PRESSURES)
         choice("pipeline", self.pipeline, PIPELINES)
         choice("storage", self.storage, STORAGES)
         largest = self.largest_speed
@@ -158,6 +176,28 @@ class Params:
             current["kernel_radius"] = None
         current.update(changes)
         return Params(**current)
+
+
+def viscosity_limit(p: Params) -> float:
+    """The largest viscosity ``p`` may have: ``h^2 / (8 dt)``, and :data:`VISCOSITY_MARGIN` of the
+    von Neumann limit ``2 / (L dt)`` of Morris's operator on the lattice at rest (unit cells at the
+    rest mass), ``L`` its rate for the fastest mode, the checkerboard ``(-1)^(x+y)``: 0.540 / dt on
+    the 5x5 stencil (tighter than ``h^2/8 = 0.78``), 0.459 / dt on the 3x3 one (looser than 0.28)."""
+    from .reference import VISCOSITY_SOFTENING, kernel_dw, kernel_w, stencil
+
+    h = p.kernel_radius
+    lattice = 1.0
+    if p.density_estimator == "kernel":
+        lattice = sum(kernel_w(math.hypot(*d), h) for d in stencil(p.stencil_radius))
+    rate = 0.0
+    for d in stencil(p.stencil_radius):
+        r = math.hypot(*d)
+        if (d[0] + d[1]) % 2 == 0 or r >= h:
+            continue  # the checkerboard moves pairs an odd number of cells apart, and only those
+        # A pair's weight at rest: m (2 / rho) r W'(r) / (r^2 + eta^2 h^2), with m / rho = 1 / lattice;
+        # the checkerboard doubles its v_ij.
+        rate -= 2.0 * (2.0 / lattice) * r * kernel_dw(r, h) / (r * r + VISCOSITY_SOFTENING * h * h)
+    return min(h * h / 8.0, VISCOSITY_MARGIN * 2.0 / rate) / p.dt
 
 
 def field_names() -> list[str]:

@@ -79,11 +79,14 @@ def kernel_dw(dist, h):
 
 
 def equation_of_state(rho, p: Params):
-    """Pressure from density: Tait ``k((rho/rho0)^lambda - 1)`` or Moroz ``k rho (rho/rho0 - 1)``."""
+    """Pressure from density: Tait ``k((rho/rho0)^lambda - 1)`` or Moroz ``k rho (rho/rho0 - 1)``;
+    with ``negative_pressure="clip"`` never below 0."""
     ratio = np.minimum(rho / p.rest_density, MAX_DENSITY_RATIO)
     if p.equation_of_state == "tait":
-        return p.stiffness * (ratio**p.exponent - 1.0)
-    return p.stiffness * rho * (ratio - 1.0)
+        pressure = p.stiffness * (ratio**p.exponent - 1.0)
+    else:
+        pressure = p.stiffness * rho * (ratio - 1.0)
+    return np.maximum(pressure, 0.0) if p.negative_pressure == "clip" else pressure
 
 
 def pressure_term(p_i, rho_i, p_j, rho_j, m_j, grad):

@@ -155,7 +155,8 @@ class Simulation:
         """Validate and apply new parameters between steps; recompiles only if a discrete option changed."""
         new = self._make_params(params or self._params, changes)
         old = self._params
-        discrete = ("stencil_radius", "density_estimator", "equation_of_state", "pipeline", "storage")
+        discrete = ("stencil_radius", "density_estimator", "equation_of_state", "negative_pressure", "pipeline")
+        discrete += ("storage",)
         rebuild = any(getattr(new, k) != getattr(old, k) for k in discrete)
         relayout = any(getattr(new, k) != getattr(old, k) for k in ("storage", "pipeline", "density_estimator"))
         rescale = new.storage == "packed" and self._velocity_scale(new) != self._velocity_scale(old)
@@ -181,6 +182,7 @@ class Simulation:
             "STENCIL_RADIUS": p.stencil_radius,
             "DENSITY_ESTIMATOR_KERNEL": int(p.density_estimator == "kernel"),
             "EQUATION_OF_STATE_TAIT": int(p.equation_of_state == "tait"),
+            "CLIP_NEGATIVE_PRESSURE": int(p.negative_pressure == "clip"),
             "SAFETY_MARGIN": repr(SAFETY_MARGIN),
             "DENSITY_FLOOR": repr(reference.DENSITY_FLOOR),
             "MAX_DENSITY_RATIO": repr(reference.MAX_DENSITY_RATIO),

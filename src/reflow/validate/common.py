@@ -54,7 +54,7 @@ class Figure:
             return None
         if not math.isfinite(self.value):
             return False
-        return self.value <= self.limit if self.kind == "max" else self.value >= self.limit
+        return bool(self.value <= self.limit if self.kind == "max" else self.value >= self.limit)  # not numpy's bool
 
     def text(self) -> str:
         unit = f" {self.unit}" if self.unit else ""
@@ -225,4 +225,5 @@ def params_text(params: Params) -> str:
         f"dt={params.dt:g} R={params.stencil_radius} r={params.diffusion_radius:g} h={params.kernel_radius:g} "
         f"k={params.stiffness:g} λ={params.exponent:g} ρ0={params.rest_density:g} ν={params.viscosity:g} "
         f"g={-params.gravity[1]:.4g} {params.density_estimator}/{params.equation_of_state}"
+        + (" p≥0" if params.negative_pressure == "clip" else "")
     )

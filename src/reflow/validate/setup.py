@@ -42,6 +42,7 @@ class Physics:
     stencil_radius: int = 2
     diffusion_radius: float = 0.4
     dt: float = 1.0
+    negative_pressure: str = "clip"
 
     def params(self, column: float) -> Params:
         """The parameters for a column ``column`` cells high."""
@@ -52,6 +53,7 @@ class Physics:
             stiffness=self.stiffness,
             exponent=self.exponent,
             viscosity=self.viscosity,
+            negative_pressure=self.negative_pressure,
             gravity=(0.0, 0.0),
         )
         return base.replace(gravity=(0.0, -gravity(base, self.mach, column)))

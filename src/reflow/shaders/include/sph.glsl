@@ -21,14 +21,19 @@ uniform float rest_density;
 uniform float stiffness;
 uniform float exponent;
 
-// Tait k((rho/rho0)^lambda - 1) or Moroz k rho (rho/rho0 - 1).
+// Tait k((rho/rho0)^lambda - 1) or Moroz k rho (rho/rho0 - 1); never below 0 when
+// CLIP_NEGATIVE_PRESSURE, so that a free surface's density deficit gives no tension.
 float equation_of_state(float rho) {
     float ratio = min(rho / rest_density, MAX_DENSITY_RATIO);
 #if EQUATION_OF_STATE_TAIT
-    return stiffness * (pow(ratio, exponent) - 1.0);
+    float pressure = stiffness * (pow(ratio, exponent) - 1.0);
 #else
-    return stiffness * rho * (ratio - 1.0);
+    float pressure = stiffness * rho * (ratio - 1.0);
 #endif
+#if CLIP_NEGATIVE_PRESSURE
+    pressure = max(pressure, 0.0);
+#endif
+    return pressure;
 }
 
 // Symmetric pressure acceleration of one pair: -m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W.
