@@ -21,7 +21,8 @@ from reflow.validate.setup import DEFAULT
 COLUMN = 32
 
 DAM_BREAK = [
-    ("the validation's choices (Ma 0.1, ν 0.3, R 2, hydrostatic start)", {}, {}),
+    ("the validation's choices (Ma 0.1, ν 0.3, R 2, hydrostatic start, p ≥ 0)", {}, {}),
+    ("tension kept (negative_pressure 'keep')", {"negative_pressure": "keep"}, {}),
     ("Ma 0.2", {"mach": 0.2}, {}),
     ("Ma 0.3", {"mach": 0.3}, {}),
     ("ν 0.1 (reflow's default)", {"viscosity": 0.1}, {}),
@@ -30,7 +31,8 @@ DAM_BREAK = [
 ]
 
 HYDROSTATIC = [
-    ("the validation's choices (1 % compression, ν 0.3, R 2)", {}),
+    ("the validation's choices (1 % compression, ν 0.3, R 2, p ≥ 0)", {}),
+    ("tension kept (negative_pressure 'keep')", {"negative_pressure": "keep"}),
     ("ν 0.1", {"viscosity": 0.1}),
     ("3×3 stencil (R 1, ν 0.1)", {"stencil_radius": 1, "viscosity": 0.1}),
 ]

@@ -30,7 +30,14 @@ def test_hydrostatic_column_stays_a_column(small):
     assert math.isfinite(result["slope error"])
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN + ": a column at rest does not come to rest (lattice noise)")
+def test_hydrostatic_column_comes_to_rest(small):
+    result = small("hydrostatic")
+    assert result.figure("residual speed/sqrt(gD)").passed
+
+
+@pytest.mark.xfail(
+    strict=True, reason=KNOWN + ": rows alternate in mass, which a 12-row fit of the slope does not average"
+)
 def test_hydrostatic_tolerances(small):
     assert small("hydrostatic").passed
 
@@ -45,7 +52,7 @@ def test_dam_break_stays_weakly_compressible_and_advances(small):
     assert result["rms front error"] <= result["front error"]
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN + ": at a 16-cell column the front is up to 23 % off Martin & Moyce's")
+@pytest.mark.xfail(strict=True, reason=KNOWN + ": at a 16-cell column the front lags Martin & Moyce's by up to 42 %")
 def test_dam_break_front_within_tolerance(small):
     assert small("dam-break")["front error"] <= small("dam-break").figure("front error").limit
 
@@ -57,7 +64,6 @@ def test_resolution_brings_the_front_closer_to_the_data(small):
     assert result["d1"] > 0 and result["d2"] > 0
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN + ": at these sizes the differences do not shrink yet")
 def test_resolution_differences_shrink(small):
     assert small("resolution")["d2/d1"] < 1.0
 

@@ -17,9 +17,14 @@ The other choices, and what they were chosen on (``docs/validation.md`` has the 
   stencil's reach ``R - r = 1.6``; ``k = 1`` is noisier;
 - ``ν = 0.3`` cells² a unit time, chosen on the hydrostatic case and not on the dam break:
   the column at rest's residual speed falls from 7.7 % of ``sqrt(gD)`` at ``ν = 0.05`` to
-  1.6 % at 0.3 and 1.4 % at 0.4, and the column blows up at 0.6 (at 0.5 with ``r = 0.25``),
-  although ``Params`` allows up to ``h²/8 = 0.78``; 0.3 keeps a margin below that edge;
-- ``r = 0.4`` and ``dt = 1``: reflow's defaults.
+  1.6 % at 0.3 and 1.4 % at 0.4 (with tension kept, below), and the column blows up past
+  0.54, the lattice's stability limit that ``Params`` now enforces with a margin (0.486);
+  0.3 keeps well below that edge;
+- ``r = 0.4`` and ``dt = 1``: reflow's defaults;
+- negative pressure clipped (``p = max(p, 0)``): the kernel density is deficient at a free
+  surface, and Tait's equation turns the deficit into a tension proportional to ``k``, which
+  kept the column at rest boiling (1.6 % of ``sqrt(gD)``, a pressure slope 26 % too steep);
+  clipped, it comes to rest (0.77 %, slope 3 % shallow) and the dam break's front runs ahead.
 """
 
 from __future__ import annotations
