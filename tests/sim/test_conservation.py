@@ -18,6 +18,7 @@ VARIANTS = [
     {"pipeline": "fused", "storage": "packed"},
     {"pipeline": "blocked"},
     {"pipeline": "blocked", "storage": "packed", "density_estimator": "cell", "equation_of_state": "moroz"},
+    {"stencil_radius": 2, "negative_pressure": "clip"},
 ]
 
 
