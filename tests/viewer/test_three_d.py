@@ -161,3 +161,13 @@ def test_slice_view_shows_what_render_slice_draws_and_moves(tmp_path):
         assert window.shape == rendered.shape
         assert np.abs(window.astype(int) - rendered.astype(int)).max() <= 2, key
     assert result["scrolled"] == 5 and not result["volume"]
+
+
+@pytest.mark.parametrize("grid", ("fixed", "window"))
+def test_view_opens_a_3d_scene_at_its_size(grid, capsys):
+    """`reflow view dam-break-3d`: the scene's own 3D grid (or --size WxHxD), whatever the grid mode."""
+    from reflow.cli import main
+
+    argv = ["view", "dam-break-3d", "--size", "16x12x10", "--frames", "2", "--grid", grid, "--window", "480x320"]
+    assert main(argv) == 0
+    assert "of dam-break-3d on 16x12x10" in capsys.readouterr().out

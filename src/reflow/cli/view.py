@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .arguments import grid_size, positive_int
+from .arguments import grid_size, positive_int, scene_size
 
 
 def register(commands) -> None:
@@ -22,7 +22,9 @@ def register(commands) -> None:
         "(default: two-sources)",
     )
     parser.add_argument("--obstacles", action="store_true", help="the image's dark pixels become obstacles in a jet")
-    parser.add_argument("--size", type=grid_size, metavar="WxH", help="grid size (default: the scene's)")
+    parser.add_argument(
+        "--size", type=scene_size, metavar="WxH[xD]", help="grid size (default: the scene's; WxHxD for a 3D scene)"
+    )
     parser.add_argument("--width", type=positive_int, default=256, help="grid width for an image (default 256)")
     parser.add_argument(
         "--grid",
@@ -69,5 +71,7 @@ def run(args) -> int:
     )
     frames = viewer.run(args.frames)
     sim = viewer.sim
-    print(f"reflow view: {frames} frames, {sim.step_count} steps of {viewer.name} on {sim.width}x{sim.height}")
+    print(
+        f"reflow view: {frames} frames, {sim.step_count} steps of {viewer.name} on {'x'.join(map(str, sim.grid_size))}"
+    )
     return 0

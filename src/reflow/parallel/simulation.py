@@ -16,7 +16,7 @@ from mpi4py import MPI
 from ..sim import Params
 from ..sim.emitters import Emitter
 from ..sim.reference import cell_centres
-from ..sim.validate import array, describe, fail, integer
+from ..sim.validate import array, describe, fail, grid_sides, integer
 from .decomposition import halo_rows, split
 from .devices import rank_context
 from .slab import Slab
@@ -89,9 +89,7 @@ class DistributedSimulation:
             depth, params = None, depth
         self.comm = MPI.COMM_WORLD if comm is None else comm
         self.rank, self.ranks = self.comm.rank, self.comm.size
-        names = ("width", "height", "depth")
-        sides = [width, height] + ([] if depth is None else [depth])
-        self.grid_size = tuple(integer(name, side, 1, 2**31 - 1) for name, side in zip(names, sides))
+        self.grid_size = grid_sides(width, height, depth)
         self.dimensions = len(self.grid_size)
         self.width, self.height = self.grid_size[:2]
         self.depth = None if depth is None else self.grid_size[2]

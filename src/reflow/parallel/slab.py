@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 
 from ..sim import Simulation, storage
-from ..sim.emitters import Emitter, ledger_slots, table
+from ..sim.emitters import Emitter, table
 from .decomposition import SlabBounds
 
 
@@ -54,18 +54,9 @@ class Slab(Simulation):
     def add_emitter(self, emitter: Emitter, fluid_cells: int) -> None:
         """Add ``emitter`` (whole-grid coordinates), which covers ``fluid_cells`` of the whole grid,
         even where it covers none of this slab's."""
-        old = self._read_ledger()
         self._whole_emitters.append(emitter)
         self._whole_fluid_cells.append(fluid_cells)
-        self._emitters.append(self._local(emitter))
-        self._emitter_slots = ledger_slots(self._emitters, self.shape)
-        first, count = self._emitter_slots[-1]
-        ledger = np.zeros(first + count, np.float64)
-        ledger[: old.size] = old
-        if self._ledger is not None:
-            self._ledger.release()
-        self._ledger = self.ctx.buffer(ledger.tobytes())
-        self._upload_emitters()
+        self._append_emitter(self._local(emitter))
 
     def remove_emitter_at(self, index: int) -> None:
         self._whole_emitters.pop(index)

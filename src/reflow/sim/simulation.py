@@ -21,7 +21,7 @@ from ..render.colormap import COLORMAP_NAMES, glsl_samples
 from . import reference, storage
 from .emitters import WORKGROUP, Emitter, ledger_slots, table
 from .params import SAFETY_MARGIN, Params, field_names
-from .validate import array, choice, describe, fail, in_range, integer, vector
+from .validate import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 
 #: Steps a dispatch of the pipelines that run whole steps in shaders/fused.glsl (its BLOCK_STEPS).
 STEPS_PER_DISPATCH = {"fused": 1, "blocked": 2}
@@ -74,12 +74,8 @@ class Simulation:
         info = self.ctx.info
         self.dimensions = 2 if depth is None else 3
         workgroup = WORKGROUP[self.dimensions]
-        names = ("width", "height", "depth")
-        sides = [width, height] + ([] if depth is None else [depth])
-        self.grid_size = tuple(
-            integer(name, side, 1, int(info["GL_MAX_COMPUTE_WORK_GROUP_COUNT"][axis]) * workgroup[axis])
-            for axis, (name, side) in enumerate(zip(names, sides))
-        )
+        largest = [int(groups) * side for groups, side in zip(info["GL_MAX_COMPUTE_WORK_GROUP_COUNT"], workgroup)]
+        self.grid_size = grid_sides(width, height, depth, largest)
         self.width, self.height = self.grid_size[:2]
         self.depth = None if depth is None else self.grid_size[2]
         self.shape = self.grid_size[::-1]  # of every array: [y, x] or [z, y, x]
@@ -89,7 +85,7 @@ class Simulation:
         max_block = int(info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
         if self.cells * largest_element > max_block:
             raise ValueError(
-                f"{' x '.join(names[: self.dimensions])} = {' x '.join(map(str, self.grid_size))} = {self.cells} "
+                f"{' x '.join(GRID_SIDES[: self.dimensions])} = {' x '.join(map(str, self.grid_size))} = {self.cells} "
                 f"cells is not allowed on {info['GL_RENDERER']}: its largest storage buffer ({max_block} bytes) "
                 f"holds at most {max_block // largest_element} cells of the {self._params.storage} storage"
             )
@@ -575,6 +571,11 @@ class Simulation:
                 emitter.position,
                 f"the {emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} grid",
             )
+        self._append_emitter(emitter)
+        return emitter
+
+    def _append_emitter(self, emitter: Emitter) -> None:
+        """Put ``emitter`` in the emit pass's table with ledger slots of its own, keeping the others' sums."""
         old = self._read_ledger()
         self._emitters.append(emitter)
         self._emitter_slots = ledger_slots(self._emitters, self.shape)
@@ -585,7 +586,6 @@ class Simulation:
             self._ledger.release()
         self._ledger = self.ctx.buffer(ledger.tobytes())
         self._upload_emitters()
-        return emitter
 
     def _upload_emitters(self):
         if self._emitter_buffer is not None:

@@ -88,3 +88,13 @@ def array(name: str, value, shape: tuple[int, ...], low: float = -math.inf, high
                 f"every value {what}; {int(bad.sum())} do not, first at {where}: {result[where]!r}",
             )
     return result
+
+
+GRID_SIDES = ("width", "height", "depth")
+
+
+def grid_sides(width, height, depth=None, largest=(2**31 - 1,) * 3) -> tuple[int, ...]:
+    """(width, height) of a 2D grid, or (width, height, depth) of a 3D one, each an integer in
+    [1, largest[axis]]."""
+    sides = [width, height] + ([] if depth is None else [depth])
+    return tuple(integer(name, side, 1, top) for name, side, top in zip(GRID_SIDES, sides, largest))

@@ -192,7 +192,9 @@ class Viewer:
 
         self.panel = Panel(self)
         self.panel.visible = panel
-        grid_size = VOLUME_ASPECT if self.scene is None else size or (self.scene.width, self.scene.height)
+        grid_size = None if self.scene is None else size or self.scene.grid_size
+        flat_scene = self.scene is not None and self.scene.dimensions == 2
+        picture = grid_size if flat_scene else VOLUME_ASPECT  # what the first window is shaped for
         self._closed = False
         self.window: Window | None = None
         self._writer = None
@@ -205,7 +207,7 @@ class Viewer:
                 screen = self._screen_size() or DEFAULT_SCREEN
                 scale = self.window.ui_scale
                 first = controls.window_size_for(
-                    grid_size,
+                    picture,
                     screen,
                     int(PANEL_WIDTH * scale) if panel else 0,
                     int(PANEL_HEIGHT * scale) if panel else 0,
@@ -214,7 +216,7 @@ class Viewer:
                 if visible:
                     self.window.glfw.show_window(self.window.handle)
             self.ctx: moderngl.Context = self.window.ctx
-            if grid == "window":
+            if grid == "window" and flat_scene:  # a 3D grid keeps its size: the window shows a picture of it
                 grid_size = controls.grid_for_area(self._view_area(), self.pixels_per_cell)
             self.sim = self._build(grid_size)
             self.paint_density = self.sim.params.rest_density
@@ -243,7 +245,7 @@ class Viewer:
             return "simulation"
         return Path(self.scene.name).stem or "scene"
 
-    def _build(self, size: tuple[int, int], params=None) -> Simulation:
+    def _build(self, size: tuple[int, ...] | None, params=None) -> Simulation:
         """A new simulation: the scene's at ``size``, or ``simulation(ctx)``'s; with ``params`` if given."""
         if self.scene is None:
             sim = self._make_simulation(self.ctx)
