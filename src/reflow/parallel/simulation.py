@@ -221,7 +221,7 @@ class DistributedSimulation:
         shape, dims = self.shape, self.dimensions
         index = "[y, x]" if dims == 2 else "[z, y, x]"
         if fields["mass"] is not None:
-            mass = array("mass", fields["mass"], shape, 0.0, 1e30)
+            mass = array("mass", fields["mass"], shape, 0.0, 1e30, indexed=index)
             inside = self._root_obstacles & (mass > 0)
             if inside.any():
                 where = tuple(int(i) for i in np.argwhere(inside)[0])
@@ -231,11 +231,11 @@ class DistributedSimulation:
                     f"obstacle cells hold no mass; {int(inside.sum())} do, first at {index} = {where}",
                 )
         if fields["velocity"] is not None:
-            array("velocity", fields["velocity"], shape + (dims,), -1e6, 1e6)
+            array("velocity", fields["velocity"], shape + (dims,), -1e6, 1e6, indexed=index)
         if fields["colour"] is not None:
-            array("colour", fields["colour"], shape + (3,), 0.0, 1.0)
+            array("colour", fields["colour"], shape + (3,), 0.0, 1.0, indexed=index)
         if fields["position"] is not None:
-            offset = array("position", fields["position"], shape + (dims,)) - cell_centres(shape)
+            offset = array("position", fields["position"], shape + (dims,), indexed=index) - cell_centres(shape)
             outside = np.any(np.abs(offset) > 0.5, axis=-1)
             if outside.any():
                 where = tuple(int(k) for k in np.argwhere(outside)[0])

@@ -428,7 +428,7 @@ class Simulation:
         shape, dims = self.shape, self.dimensions
         updates = {}
         if mass is not None:
-            updates["mass"] = array("mass", mass, shape, 0.0, 1e30)
+            updates["mass"] = array("mass", mass, shape, 0.0, 1e30, indexed=self._index_name)
             inside = self._solid & (updates["mass"] > 0)
             if inside.any():
                 where = tuple(int(i) for i in np.argwhere(inside)[0])
@@ -438,11 +438,11 @@ class Simulation:
                     f"obstacle cells hold no mass; {int(inside.sum())} do, first at {self._index_name} = {where}",
                 )
         if velocity is not None:
-            updates["velocity"] = array("velocity", velocity, shape + (dims,), -1e6, 1e6)
+            updates["velocity"] = array("velocity", velocity, shape + (dims,), -1e6, 1e6, indexed=self._index_name)
         if colour is not None:
-            updates["colour"] = array("colour", colour, shape + (3,), 0.0, 1.0)
+            updates["colour"] = array("colour", colour, shape + (3,), 0.0, 1.0, indexed=self._index_name)
         if position is not None:
-            absolute = array("position", position, shape + (dims,))
+            absolute = array("position", position, shape + (dims,), indexed=self._index_name)
             offset = absolute - self._centres()
             outside = np.any(np.abs(offset) > 0.5, axis=-1)
             if outside.any():
@@ -503,7 +503,9 @@ class Simulation:
             self._force_field = None
         else:
             shape = self.shape + (self.dimensions,)
-            self._force_field = array("force_field", field, shape, -1e6, 1e6).astype(np.float32)
+            self._force_field = array("force_field", field, shape, -1e6, 1e6, indexed=self._index_name).astype(
+                np.float32
+            )
             padded = self._force_field  # a vec4 a cell in 3D (include/layout.glsl)
             if self.dimensions == 3:
                 padded = np.concatenate([padded, np.zeros(self.shape + (1,), np.float32)], axis=-1)

@@ -68,13 +68,16 @@ def vector(name: str, value, n: int, low: float = -math.inf, high: float = math.
     return tuple(in_range(f"{name}[{i}]", v, low, high) for i, v in enumerate(items))
 
 
-def array(name: str, value, shape: tuple[int, ...], low: float = -math.inf, high: float = math.inf) -> np.ndarray:
-    """A finite real array of exactly ``shape``, as float64, every value in [low, high]."""
+def array(
+    name: str, value, shape: tuple[int, ...], low: float = -math.inf, high: float = math.inf, *, indexed="[y, x]"
+) -> np.ndarray:
+    """A finite real array of exactly ``shape``, as float64, every value in [low, high]; ``indexed``
+    names the grid's axes for the error message."""
     result = np.asarray(value)
     if result.dtype.kind not in "iuf":
         raise fail(name, describe(value), f"expected a real-valued (integer or float) array of shape {shape}")
     if result.shape != shape:
-        raise fail(name, describe(value), f"expected shape {shape} (indexed [y, x])")
+        raise fail(name, describe(value), f"expected shape {shape} (indexed {indexed})")
     result = result.astype(np.float64)
     for bad, what in (
         (~np.isfinite(result), "must be finite"),
