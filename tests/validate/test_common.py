@@ -95,3 +95,10 @@ def test_the_dam_break_starts_in_hydrostatic_equilibrium(eos, exponent):
     depth = 16 - (np.arange(16) + 0.5)
     assert reference.equation_of_state(density, p) == pytest.approx(p.rest_density * g * depth, rel=1e-9)
     assert np.all(np.diff(mass) < 0)  # denser at the bottom
+
+
+def test_every_case_has_every_size():
+    from reflow.validate import CASES, SIZES, case
+
+    for name in CASES:
+        assert set(case(name).SIZES) == set(SIZES), name

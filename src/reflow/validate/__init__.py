@@ -1,8 +1,8 @@
 """Physical validation: cases that compare reflow with known answers.
 
-Each case is a module with ``run(size) -> Result`` (``size`` is ``"small"``, for the tests, or
-``"full"``, for the figures in ``docs/validation.md``); :data:`CASES` lists them in the order
-``reflow validate`` runs them.
+Each case is a module with ``run(size) -> Result`` (``size`` is ``"small"``, for the tests,
+``"full"``, for the figures in ``docs/validation.md``, or ``"large"``, four times the column,
+for a GPU); :data:`CASES` lists them in the order ``reflow validate`` runs them.
 """
 
 from __future__ import annotations

@@ -36,6 +36,7 @@ class Size:
 SIZES = {
     "small": Size(width=64, height=48, steps=2000, every=50),
     "full": Size(width=256, height=192, steps=10000, every=100),
+    "large": Size(width=1024, height=768, steps=40000, every=400),
 }
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from ..sim import reference
 from ..sim.params import Params
 
-SIZES = ("small", "full")
+SIZES = ("small", "full", "large")  # large: for a GPU (hours on llvmpipe)
 #: Standard gravity, m/s², that a case's gravity in cells per unit time squared stands for.
 STANDARD_GRAVITY = 9.81
 #: A cell holding less than this share of the rest mass a cell is spray, not fluid: it is left

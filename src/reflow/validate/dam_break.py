@@ -64,6 +64,7 @@ class Size:
 SIZES = {
     "small": Size(column=16, front_tolerance=0.15),
     "full": Size(column=64, front_tolerance=0.10),
+    "large": Size(column=256, front_tolerance=0.10),
 }
 
 

@@ -66,6 +66,16 @@ SIZES = {
     "full": Size(
         width=96, depth=64, headroom=12, settle=3.0, samples=20, spacing=50, slope_tolerance=0.05, speed_tolerance=0.01
     ),
+    "large": Size(
+        width=384,
+        depth=256,
+        headroom=48,
+        settle=3.0,
+        samples=20,
+        spacing=100,
+        slope_tolerance=0.05,
+        speed_tolerance=0.01,
+    ),
 }
 
 

@@ -37,6 +37,7 @@ class Size:
 SIZES = {
     "small": Size(columns=(8, 12, 16)),
     "full": Size(columns=(16, 32, 64)),
+    "large": Size(columns=(64, 128, 256)),
 }
 
 
