@@ -94,7 +94,7 @@ def test_closed_box_conserves_mass(rng, storage):
 
 
 def test_extruded_flow_agrees_with_2d(rng):
-    """A 2D flow with no z motion, extruded through a periodic-free depth of 1 voxel, steps like the 2D flow
+    """A 2D flow with no z motion, extruded to a depth of one voxel (walls in front and behind), steps like the 2D flow
     (the kernel's normalisation differs, so the cell density estimator makes the two comparable)."""
     params = {"density_estimator": "cell", "equation_of_state": "moroz", "stiffness": 0.3, "viscosity": 0.05}
     flat = reflow.Simulation(20, 16, **params)
