@@ -60,9 +60,11 @@ double emit(Emitter e, ivecD cell) {
 
 void main() {
     Emitter e = emitters[emitter_index];
-    int tile = int(gl_WorkGroupID.x);
-    ivec3 tile_cell = ivec3(tile % e.across.x, (tile / e.across.x) % e.across.y, tile / (e.across.x * e.across.y));
-    ivecD cell = ivecD(e.tiles) + ivecD(tile_cell * ivec3(gl_WorkGroupSize) + ivec3(gl_LocalInvocationID));
+    uint tile = gl_WorkGroupID.x;
+    uvec2 across = uvec2(e.across.xy);
+    uvec3 tile_cell = uvec3(tile % across.x, (tile / across.x) % across.y, tile / (across.x * across.y));
+    // In unsigned arithmetic: NVIDIA's compiler (580) crashes on ivec3(gl_WorkGroupSize) in this product.
+    ivecD cell = ivecD(e.tiles) + ivecD(ivec3(tile_cell * gl_WorkGroupSize + gl_LocalInvocationID));
     double change = 0.0;
     if (in_domain(cell) && !is_solid(cell) && covers(e, cell)) change = emit(e, cell);
 
@@ -73,5 +75,5 @@ void main() {
         if (lane < stride) group_change[lane] += group_change[lane + stride];
         barrier();
     }
-    if (lane == 0u) ledger[e.tiles.w + tile] += group_change[0];
+    if (lane == 0u) ledger[uint(e.tiles.w) + tile] += group_change[0];
 }
