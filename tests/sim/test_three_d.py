@@ -95,7 +95,9 @@ def test_closed_box_conserves_mass(rng, storage):
 
 def test_extruded_flow_agrees_with_2d(rng):
     """A 2D flow with no z motion, extruded to a depth of one voxel (walls in front and behind), steps like the 2D flow
-    (the kernel's normalisation differs, so the cell density estimator makes the two comparable)."""
+    (the kernel's normalisation differs, so the cell density estimator makes the two comparable). Two steps: this
+    random state is chaotic, a difference of 1e-6 grows about 2.5 times a step, so after ten steps the two agree
+    only where the renderer rounds the 2D and 3D arithmetic alike (llvmpipe does, NVIDIA's compiler does not)."""
     params = {"density_estimator": "cell", "equation_of_state": "moroz", "stiffness": 0.3, "viscosity": 0.05}
     flat = reflow.Simulation(20, 16, **params)
     state = random_state(flat, rng, solid_fraction=0.05)
@@ -108,8 +110,8 @@ def test_extruded_flow_agrees_with_2d(rng):
         colour=state.colour[None],
         position=sim_centres(deep) + np.concatenate([state.offset, zeros], axis=-1)[None],
     )
-    flat.step(10)
-    deep.step(10)
+    flat.step(2)
+    deep.step(2)
     a, b = flat.read(), deep.read()
     np.testing.assert_allclose(b["mass"][0], a["mass"], rtol=0, atol=1e-5)
     np.testing.assert_allclose(b["velocity"][0, ..., :2], a["velocity"], rtol=0, atol=1e-5)

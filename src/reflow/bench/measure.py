@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..gpu import compute_program, device_info
-from ..gpu.timing import gpu_seconds
+from ..gpu.timing import gpu_seconds, pass_seconds
 from ..scene import build, resolve
 from ..sim import Params, Simulation
 from ..sim.simulation import STEPS_PER_DISPATCH
@@ -174,13 +174,17 @@ def _simulation(case: str, size: tuple[int, ...], changes: dict, ctx, filled: Fi
     return sim
 
 
-def _timed_step(stepper, ctx) -> dict[str, float]:
-    """GPU ms of each pass of a step. A dispatch of several steps (the blocked pipeline's) is
-    timed whole and shared out among them (its pass in ``passes()`` runs a single step)."""
+def _timed_steps(stepper, ctx) -> list[dict[str, float]]:
+    """GPU ms of each pass of :data:`TIMED_STEPS` consecutive steps. A dispatch of several steps
+    (the blocked pipeline's) is timed whole and shared out among them (its pass in ``passes()``
+    runs a single step)."""
     steps = STEPS_PER_DISPATCH.get(stepper.params.pipeline, 1) if isinstance(stepper, Simulation) else 1
     if steps > 1 and not stepper.emitters:
-        return {stepper.params.pipeline: gpu_seconds(ctx, lambda: stepper.step(steps))[0] * 1e3 / steps}
-    return {name: gpu_seconds(ctx, run)[0] * 1e3 for name, run in stepper.passes()}
+        passes = [(stepper.params.pipeline, lambda: stepper.step(steps))]
+    else:
+        passes, steps = stepper.passes(), 1
+    times, _ = pass_seconds(ctx, passes, TIMED_STEPS)
+    return [{name: seconds * 1e3 / steps for name, seconds in step.items()} for step in times]
 
 
 def measure(
@@ -208,7 +212,7 @@ def measure(
         stepper.step(steps)
         ctx.finish()
         seconds = time.perf_counter() - start
-        timed = [_timed_step(stepper, ctx) for _ in range(TIMED_STEPS)]
+        timed = _timed_steps(stepper, ctx)
         gpu_ms = {name: statistics.median(t[name] for t in timed) for name in timed[0]}
         gpu_ms_per_step = sum(gpu_ms.values())
         steps_per_second = steps / seconds

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..gpu import compute_program, get_context
 from ..gpu.shaders import set_uniforms
-from ..gpu.timing import gpu_seconds
+from ..gpu.timing import pass_seconds
 from ..render.camera import Camera
 from ..render.colormap import COLORMAP_NAMES, glsl_samples
 from . import reference, storage
@@ -364,9 +364,8 @@ class Simulation:
     def timed_step(self) -> dict[str, float]:
         """One step, with the GPU time of each pass in milliseconds (GL timer queries; see
         :mod:`reflow.gpu.timing` for renderers without them)."""
-        times = {}
-        for name, run in self.passes():
-            times[name] = gpu_seconds(self.ctx, run)[0] * 1e3
+        (seconds,), _ = pass_seconds(self.ctx, self.passes(), 1)
+        times = {name: value * 1e3 for name, value in seconds.items()}
         self.step_count += 1
         self.time += self._params.dt
         return times

@@ -1,0 +1,31 @@
+"""GPU timing: every pass of every step gets a time, by timer query or, without one, the wall clock."""
+
+import numpy as np
+
+import reflow
+from reflow.gpu.timing import TIMER_QUERY, WALL_CLOCK, gpu_seconds, pass_seconds
+
+
+def test_pass_seconds_times_every_pass_of_consecutive_steps():
+    sim = reflow.Simulation(64, 48)
+    sim.write(mass=np.ones(sim.shape))
+    passes = sim.passes()
+    times, method = pass_seconds(sim.ctx, passes, 3)
+    assert method in (TIMER_QUERY, WALL_CLOCK)
+    assert [list(step) for step in times] == [[name for name, _ in passes]] * 3
+    assert all(seconds > 0 for step in times for seconds in step.values())
+
+
+def test_pass_seconds_runs_the_passes_it_times():
+    timed, plain = reflow.Simulation(32, 32), reflow.Simulation(32, 32)
+    mass = np.random.default_rng(0).uniform(0.5, 1.5, timed.shape)
+    for sim in (timed, plain):
+        sim.write(mass=mass)
+    pass_seconds(timed.ctx, timed.passes(), 4)
+    plain.step(4)
+    assert (timed.read()["mass"] == plain.read()["mass"]).all()
+
+
+def test_gpu_seconds_of_nothing_is_small():
+    seconds, method = gpu_seconds(reflow.Simulation(8, 8).ctx, lambda: None)
+    assert method in (TIMER_QUERY, WALL_CLOCK) and 0 <= seconds < 0.1
