@@ -66,7 +66,10 @@ def runs_in(variant: str, dims: int) -> bool:
 
 
 TIMED_STEPS = 5  # steps timed pass by pass; the median is reported
-WARM_UP_STEPS = 20  # at most: compile, allocate, page in
+WARM_UP_STEPS = 20  # at least: compile, allocate, page in
+#: ... and for at least this long, so that a GPU has left its idle clocks before the timed steps
+#: (20 steps of a small grid take well under a millisecond on an H100).
+WARM_UP_SECONDS = 0.5
 #: The thesis case is timed once this fraction of the fluid cells holds mass (the sources' jets
 #: leave a few cells near the walls empty for a while, so "every cell" is taken as 99 %).
 FILL_TARGET = 0.99
@@ -187,6 +190,17 @@ def _timed_steps(stepper, ctx) -> list[dict[str, float]]:
     return [{name: seconds * 1e3 / steps for name, seconds in step.items()} for step in times]
 
 
+def _warm_up(stepper, ctx) -> None:
+    """:data:`WARM_UP_STEPS` steps, then batches twice as long until :data:`WARM_UP_SECONDS` have passed."""
+    start, batch = time.perf_counter(), WARM_UP_STEPS
+    stepper.step(batch)
+    ctx.finish()
+    while time.perf_counter() - start < WARM_UP_SECONDS:
+        batch *= 2
+        stepper.step(batch)
+        ctx.finish()
+
+
 def measure(
     case: str,
     variant: str,
@@ -206,8 +220,7 @@ def measure(
     stepper = FragmentPipeline(sim) if variant in FRAGMENT_VARIANTS else sim
     try:
         fill_fraction = filled.fraction if filled else fluid_fill(sim)
-        stepper.step(min(steps, WARM_UP_STEPS))
-        ctx.finish()
+        _warm_up(stepper, ctx)
         start = time.perf_counter()
         stepper.step(steps)
         ctx.finish()
