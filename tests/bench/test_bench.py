@@ -144,3 +144,17 @@ def test_every_variant_matches_the_reference(rng, variant):
     np.testing.assert_allclose(
         got["velocity"], expected.velocity, rtol=0, atol=PACKED_TOLERANCE["velocity"] if packed else TOLERANCE
     )
+
+
+def test_bench_runs_the_variants_named(capsys):
+    argv = ["bench", "--sizes", "24x24", "--steps", "3", "--case", "full", "--variants", "packed", "default", "--json"]
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [r["variant"] for r in report["results"]] == ["packed", "default"]
+
+
+def test_bench_refuses_an_unknown_variant(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["bench", "--variants", "turbo"])
+    assert exit_.value.code == 2
+    assert "invalid choice: 'turbo'" in capsys.readouterr().err

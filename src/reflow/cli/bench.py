@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..bench.measure import FILL_SECONDS, FILL_TARGET
+from ..bench.measure import FILL_SECONDS, FILL_TARGET, VARIANTS
 from .arguments import non_negative_float, positive_int, scene_size
 
 
@@ -34,7 +34,13 @@ def register(commands) -> None:
         f"S seconds a size, before timing (default {FILL_SECONDS:g})",
     )
     parser.add_argument("--case", choices=("thesis", "full", "both"), default="both", help="which experiment")
-    parser.add_argument("--variants", action="store_true", help="run every variant, not only the default")
+    parser.add_argument(
+        "--variants",
+        nargs="*",
+        choices=tuple(VARIANTS),
+        metavar="NAME",
+        help=f"run these variants (no name: every variant; default: only the default): {', '.join(VARIANTS)}",
+    )
     parser.add_argument("--json", action="store_true", help="print the results as JSON instead of a table")
     parser.add_argument("--markdown", metavar="FILE", help="also write a Markdown table (for BENCHMARKS.md)")
     parser.add_argument("--plot", metavar="FILE.png", help="also plot cells/s against cells")
@@ -48,7 +54,7 @@ def register(commands) -> None:
 def run(args) -> int:
     from tqdm import tqdm
 
-    from ..bench import CASES, VARIANTS
+    from ..bench import CASES
     from ..bench import run as bench
     from ..bench.measure import DEFAULT_SIZES, DEFAULT_SIZES_3D, jobs
     from ..bench.report import compare, markdown, plot, table
@@ -58,9 +64,9 @@ def run(args) -> int:
         bad = next("x".join(map(str, size)) for size in sizes if len(size) != 3)
         raise ValueError(f"sizes = {bad} is not allowed with --3d: give WxHxD")
     cases = CASES if args.case == "both" else (args.case,)
-    variants = tuple(VARIANTS) if args.variants else ("default",)
+    variants = ("default",) if args.variants is None else tuple(dict.fromkeys(args.variants or VARIANTS))
     total = len(jobs(sizes, cases, variants))
-    with tqdm(total=total, desc="reflow bench", unit="run", disable=True if args.quiet or args.json else None) as bar:
+    with tqdm(total=total, desc="reflow bench", unit="run", disable=True if args.quiet else None) as bar:
         report = bench(sizes, args.steps, cases, variants, progress=bar.update, fill_seconds=args.fill_seconds)
     if args.json:
         print(json.dumps(report, indent=2))
