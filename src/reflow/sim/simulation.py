@@ -378,10 +378,10 @@ class Simulation:
         dims, packed = self.dimensions, self._params.storage == "packed"
         motion = self._motion[self._motion_now].read()
         if packed:
-            words = np.frombuffer(motion, np.uint32).reshape(self.shape + (4,))
+            words = np.frombuffer(motion, np.uint32).reshape(self.shape + (4 if dims == 2 else 3,))
             if dims == 3:
-                colour = np.frombuffer(self._matter[self._matter_now].read(), np.uint32).reshape(self.shape + (1,))
-                words = np.concatenate([words, colour], axis=-1)
+                matter = np.frombuffer(self._matter[self._matter_now].read(), np.uint32).reshape(self.shape + (2,))
+                words = np.concatenate([words, matter], axis=-1)
             return storage.unpack(words, self._velocity_scale(self._params))
         matter = np.frombuffer(self._matter[self._matter_now].read(), np.float32).reshape(self.shape + (4,))
         motion = np.frombuffer(motion, np.float32).reshape(self.shape + (4 * (dims - 1),))
@@ -393,9 +393,11 @@ class Simulation:
         dims = self.dimensions
         if self._params.storage == "packed":
             words = storage.pack(motion, matter, self._solid, self._velocity_scale(self._params))
-            self._motion[self._motion_now].write(np.ascontiguousarray(words[..., :4]).tobytes())
-            if dims == 3:
-                self._matter[self._matter_now].write(np.ascontiguousarray(words[..., 4]).tobytes())
+            if dims == 2:
+                self._motion[self._motion_now].write(words.tobytes())
+            else:
+                self._motion[self._motion_now].write(np.ascontiguousarray(words[..., :3]).tobytes())
+                self._matter[self._matter_now].write(np.ascontiguousarray(words[..., 3:]).tobytes())
             return
         if dims == 3:
             padded = np.zeros(self.shape + (8,), np.float32)

@@ -22,7 +22,9 @@ def state_bytes(storage: str, dims: int = 2) -> int:
 def motion_bytes(storage: str, dims: int = 2) -> int:
     """Bytes a cell of the motion buffer (offset and velocity; the whole packed 2D cell),
     which the forces pass writes."""
-    return 32 if dims == 3 and storage == "fp32" else 16
+    if dims == 3:
+        return 32 if storage == "fp32" else 12
+    return 16
 
 
 def obstacle_bytes(storage: str) -> int:
@@ -59,7 +61,7 @@ def _colour(word):
 
 def pack(motion: np.ndarray, matter: np.ndarray, solid: np.ndarray, scale: float) -> np.ndarray:
     """uint32 words of the packed layout: (H, W, 4) in 2D; (D, H, W, 5) in 3D, the motion's
-    uvec4 then the matter's word."""
+    three words, then the matter's two (mass, colour)."""
     dims = motion.shape[-1] // 2
     offset = _unorm(motion[..., :dims].astype(np.float64) + 0.5, 16)
     velocity = _snorm16(motion[..., dims:].astype(np.float64) / scale)

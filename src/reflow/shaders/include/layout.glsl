@@ -11,8 +11,8 @@
 // In 3D:
 //   fp32:   motion = two vec4 a cell (offset.xyz, 0), (velocity.xyz, 0); matter and obstacles
 //           as in 2D (48 + 4 bytes a cell);
-//   packed: motion = one uvec4 (offset.xy, offset.z | velocity.x, velocity.yz as 16-bit pairs,
-//           mass as fp32), matter = one uint (colour and obstacle flag as in 2D): 20 bytes.
+//   packed: motion = three uints (offset.xy, offset.z | velocity.x, velocity.yz as 16-bit
+//           pairs), matter = one uvec2 (mass as fp32; colour and obstacle flag as in 2D): 20 bytes.
 
 struct Cell {
     vecD offset;    // position relative to the cell centre, in [-0.5, 0.5]
@@ -66,48 +66,52 @@ vec3 unpack_colour(uint w) {
 }
 
 #if DIMENSIONS == 3
+// Motion as three uints a voxel, not a uvec4, so that 512^3 voxels of it (1.5 GiB) fit one
+// storage block (NVIDIA's largest is just under 2 GiB).
 #ifdef STATE_IN_PLACE
-layout(std430, binding = 0) restrict buffer MotionIn { uvec4 motion_in[]; };
-layout(std430, binding = 1) restrict buffer MatterIn { uint matter_in[]; };
+layout(std430, binding = 0) restrict buffer MotionIn { uint motion_in[]; };
+layout(std430, binding = 1) restrict buffer MatterIn { uvec2 matter_in[]; };
 #define motion_out motion_in
 #define matter_out matter_in
 #else
-layout(std430, binding = 0) restrict readonly buffer MotionIn { uvec4 motion_in[]; };
-layout(std430, binding = 1) restrict readonly buffer MatterIn { uint matter_in[]; };
-layout(std430, binding = 2) restrict writeonly buffer MotionOut { uvec4 motion_out[]; };
-layout(std430, binding = 3) restrict writeonly buffer MatterOut { uint matter_out[]; };
+layout(std430, binding = 0) restrict readonly buffer MotionIn { uint motion_in[]; };
+layout(std430, binding = 1) restrict readonly buffer MatterIn { uvec2 matter_in[]; };
+layout(std430, binding = 2) restrict writeonly buffer MotionOut { uint motion_out[]; };
+layout(std430, binding = 3) restrict writeonly buffer MatterOut { uvec2 matter_out[]; };
 #endif
 
 bool is_solid(ivec3 cell) {
-    return !in_domain(cell) || (matter_in[cell_index(cell)] & SOLID_FLAG) != 0u;
+    return !in_domain(cell) || (matter_in[cell_index(cell)].y & SOLID_FLAG) != 0u;
 }
 
 float load_mass(ivec3 cell) {
-    return in_domain(cell) ? uintBitsToFloat(motion_in[cell_index(cell)].w) : 0.0;
+    return in_domain(cell) ? uintBitsToFloat(matter_in[cell_index(cell)].x) : 0.0;
 }
 
 Cell load_cell(ivec3 cell) {
     uint i = cell_index(cell);
-    uvec4 q = motion_in[i];
+    uvec3 q = uvec3(motion_in[3u * i], motion_in[3u * i + 1u], motion_in[3u * i + 2u]);
+    uvec2 matter = matter_in[i];
     vec2 offset_xy = unpackUnorm2x16(q.x) - 0.5;
     float offset_z = unpackUnorm2x16(q.y).x - 0.5;
     vec3 velocity = vec3(unpackSnorm2x16(q.y).y, unpackSnorm2x16(q.z)) * velocity_scale;
-    return Cell(vec3(offset_xy, offset_z), velocity, uintBitsToFloat(q.w), unpack_colour(matter_in[i]));
+    return Cell(vec3(offset_xy, offset_z), velocity, uintBitsToFloat(matter.x), unpack_colour(matter.y));
 }
 
 // The forces stage's result: only the motion changes.
 void store_moved(ivec3 cell, Cell moved) {
     vec3 v = moved.velocity / velocity_scale;
-    motion_out[cell_index(cell)] = uvec4(packUnorm2x16(moved.offset.xy + 0.5),
-                                         (packUnorm2x16(vec2(moved.offset.z + 0.5, 0.0)) & 0xFFFFu)
-                                             | (packSnorm2x16(vec2(0.0, v.x)) & 0xFFFF0000u),
-                                         packSnorm2x16(v.yz), floatBitsToUint(moved.mass));
+    uint i = 3u * cell_index(cell);
+    motion_out[i] = packUnorm2x16(moved.offset.xy + 0.5);
+    motion_out[i + 1u] = (packUnorm2x16(vec2(moved.offset.z + 0.5, 0.0)) & 0xFFFFu)
+                         | (packSnorm2x16(vec2(0.0, v.x)) & 0xFFFF0000u);
+    motion_out[i + 2u] = packSnorm2x16(v.yz);
 }
 
 void store_cell(ivec3 cell, Cell c) {
     store_moved(cell, c);
     uint i = cell_index(cell);
-    matter_out[i] = pack_colour(c.colour) | (matter_in[i] & SOLID_FLAG);
+    matter_out[i] = uvec2(floatBitsToUint(c.mass), pack_colour(c.colour) | (matter_in[i].y & SOLID_FLAG));
 }
 #else
 #ifdef STATE_IN_PLACE
