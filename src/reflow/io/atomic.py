@@ -14,6 +14,8 @@ from typing import IO
 def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     """Create a hidden temporary file in ``path``'s folder (the same file system, so the
     rename is atomic); returns its open descriptor and its path."""
+    if path.is_dir():
+        raise ValueError(f"path = {str(path)!r} is not allowed: it is a folder; give the file's name")
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, name = tempfile.mkstemp(prefix=f".{path.name}-", suffix=suffix, dir=path.parent)
     os.chmod(name, 0o666 & ~_umask())  # mkstemp makes it private; give the mode open() would
