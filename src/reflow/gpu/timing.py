@@ -9,16 +9,20 @@ TIMER_QUERY = "GL_TIME_ELAPSED"
 WALL_CLOCK = "wall clock to glFinish"
 
 
-def gpu_seconds(ctx, work) -> tuple[float, str]:
-    """(seconds, method) of ``work()`` on ``ctx``'s GPU, on its own: the GPU idle before and after."""
+def _query_and_wall(ctx, work) -> tuple[float, float]:
+    """(timer query's seconds, wall-clock seconds) of ``work()``, the GPU idle before and after."""
     ctx.finish()
     query = ctx.query(time=True)
     start = time.perf_counter()
     with query:
         work()
     ctx.finish()
-    wall = time.perf_counter() - start
-    elapsed = query.elapsed / 1e9
+    return query.elapsed / 1e9, time.perf_counter() - start
+
+
+def gpu_seconds(ctx, work) -> tuple[float, str]:
+    """(seconds, method) of ``work()`` on ``ctx``'s GPU, on its own: the GPU idle before and after."""
+    elapsed, wall = _query_and_wall(ctx, work)
     if elapsed > 1e-6 or wall < 1e-4:
         return elapsed, TIMER_QUERY
     return wall, WALL_CLOCK
@@ -37,11 +41,9 @@ def pass_seconds(ctx, passes, steps: int) -> tuple[list[dict[str, float]], str]:
     first timed step (which finds out whether they work), each pass is timed on its own."""
     times = []
     if ctx not in _has_timer_queries and steps > 0:
-        step = {}
-        for name, run in passes:
-            step[name], method = gpu_seconds(ctx, run)
-        _has_timer_queries[ctx] = method == TIMER_QUERY
-        times.append(step)
+        measured = {name: _query_and_wall(ctx, run) for name, run in passes}
+        _has_timer_queries[ctx] = any(elapsed > 0 for elapsed, _ in measured.values())
+        times.append({name: pair[0 if _has_timer_queries[ctx] else 1] for name, pair in measured.items()})
         steps -= 1
     if _has_timer_queries.get(ctx):
         queries = [[ctx.query(time=True) for _ in passes] for _ in range(steps)]
