@@ -1,7 +1,7 @@
 """The sensitivity table of docs/validation.md: the dam break and the column at rest when one
 choice of reflow.validate.setup changes at a time.
 
-    python docs/validation/sensitivity.py        # about 9 minutes on llvmpipe (2 cores)
+    python docs/validation/sensitivity.py        # about 40 minutes on llvmpipe (2 cores)
 
 Prints Markdown tables, every row a call of the same functions ``reflow validate`` uses, then
 runs the dam break with a 128-cell column and writes docs/validation/dam-break-128.png.
@@ -21,20 +21,23 @@ from reflow.validate.setup import DEFAULT
 COLUMN = 32
 
 DAM_BREAK = [
-    ("the validation's choices (Ma 0.1, ν 0.3, R 2, hydrostatic start, p ≥ 0)", {}, {}),
+    ("the validation's choices (Ma 0.1, ν 0.3, R 2, r 0.4, hydrostatic start, p ≥ 0)", {}, {}),
     ("tension kept (negative_pressure 'keep')", {"negative_pressure": "keep"}, {}),
     ("Ma 0.2", {"mach": 0.2}, {}),
     ("Ma 0.3", {"mach": 0.3}, {}),
     ("ν 0.1 (reflow's default)", {"viscosity": 0.1}, {}),
     ("settled behind a gate for 0.5 sqrt(a/g) first", {}, {"settle": 0.5}),
     ("3×3 stencil (R 1, ν 0.1)", {"stencil_radius": 1, "viscosity": 0.1}, {}),
+    ("diffusion radius 0.45", {"diffusion_radius": 0.45}, {}),
+    ("diffusion radius 0.49", {"diffusion_radius": 0.49}, {}),
 ]
 
 HYDROSTATIC = [
-    ("the validation's choices (1 % compression, ν 0.3, R 2, p ≥ 0)", {}),
+    ("the validation's choices (1 % compression, ν 0.3, R 2, r 0.4, p ≥ 0)", {}),
     ("tension kept (negative_pressure 'keep')", {"negative_pressure": "keep"}),
     ("ν 0.1", {"viscosity": 0.1}),
     ("3×3 stencil (R 1, ν 0.1)", {"stencil_radius": 1, "viscosity": 0.1}),
+    ("diffusion radius 0.45", {"diffusion_radius": 0.45}),
 ]
 
 
@@ -49,6 +52,13 @@ def main() -> int:
         z1, z2 = np.interp([1.0, 2.0], run.T, run.Z)
         top = run.top_speed.max() / run.c
         print(f"| {label} | {worst:+.1%} | {z1:.2f} | {z2:.2f} | {run.mach():.3f} | {top:.2f} |", flush=True)
+    print(f"\nThe diffusion radius at a = {2 * COLUMN}:\n")
+    for radius in (0.45, 0.49):
+        run = dam_break.collapse(2 * COLUMN, dataclasses.replace(DEFAULT, diffusion_radius=radius))
+        _, _, rel = dam_break.errors(run)
+        worst = rel[np.argmax(np.abs(rel))]
+        rms = np.sqrt(np.mean(rel**2))
+        print(f"- r {radius}: worst {worst:+.1%}, rms {rms:.1%}, front Mach {run.mach():.3f}", flush=True)
     t_ref, z_ref = martin_moyce.front()
     z1, z2 = np.interp([1.0, 2.0], t_ref, z_ref)
     print(f"\nMartin & Moyce, Table 1 interpolated: Z = {z1:.2f} at T = 1.0, Z = {z2:.2f} at T = 2.0.\n")
