@@ -28,7 +28,7 @@ def gpu_seconds(ctx, work) -> tuple[float, str]:
     return wall, WALL_CLOCK
 
 
-#: Whether a context's timer queries report GPU time, learnt from its first timed pass.
+#: Whether a context's timer queries report GPU time, learnt from its first timed step.
 _has_timer_queries: dict = {}
 
 
@@ -53,5 +53,5 @@ def pass_seconds(ctx, passes, steps: int) -> tuple[list[dict[str, float]], str]:
                     run()
         times += [{name: query.elapsed / 1e9 for query, (name, _) in zip(step, passes)} for step in queries]
     else:
-        times += [{name: gpu_seconds(ctx, run)[0] for name, run in passes} for _ in range(steps)]
+        times += [{name: _query_and_wall(ctx, run)[1] for name, run in passes} for _ in range(steps)]
     return times, TIMER_QUERY if _has_timer_queries.get(ctx) else WALL_CLOCK
