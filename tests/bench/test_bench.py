@@ -62,7 +62,7 @@ def test_bench_json_has_every_field(capsys):
     assert {r["case"] for r in report["results"]} == {"thesis", "full"}
     for r in report["results"]:
         assert set(r) == RESULT_FIELDS
-        assert r["steps"] == 20 and r["cells"] == 64 * 64 and r["steps_per_second"] > 0
+        assert r["steps"] % 20 == 0 and r["cells"] == 64 * 64 and r["steps_per_second"] > 0
         assert set(r["gpu_ms"]) >= {"forces", "reintegrate"} and r["bytes_per_cell_step"] > 0
     assert report["fill_target"] == FILL_TARGET and report["fill_seconds_cap"] == 1.0
     thesis, full = (next(r for r in report["results"] if r["case"] == case) for case in ("thesis", "full"))

@@ -13,7 +13,8 @@ def test_pass_seconds_times_every_pass_of_consecutive_steps():
     times, method = pass_seconds(sim.ctx, passes, 3)
     assert method in (TIMER_QUERY, WALL_CLOCK)
     assert [list(step) for step in times] == [[name for name, _ in passes]] * 3
-    assert all(seconds > 0 for step in times for seconds in step.values())
+    # a real time, not a placeholder (llvmpipe answers compute work's queries with 1 ns)
+    assert all(seconds > 1e-6 for step in times for seconds in step.values())
 
 
 def test_pass_seconds_runs_the_passes_it_times():

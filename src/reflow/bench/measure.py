@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..gpu import compute_program, device_info
-from ..gpu.timing import gpu_seconds, pass_seconds
+from ..gpu.timing import TIMER_QUERY, gpu_seconds, pass_seconds
 from ..scene import build, resolve
 from ..sim import Params, Simulation
 from ..sim.simulation import STEPS_PER_DISPATCH
@@ -66,6 +66,8 @@ def runs_in(variant: str, dims: int) -> bool:
 
 
 TIMED_STEPS = 5  # steps timed pass by pass; the median is reported
+TIMED_SECONDS = 0.5  # the wall-clock steps are repeated until they take at least this long
+LEAD_COPY_BYTES = 1 << 26  # the copies the GPU-timed steps are queued behind (queued_gpu_seconds)
 WARM_UP_STEPS = 20  # at least: compile, allocate, page in
 #: ... and for at least this long, so that a GPU has left its idle clocks before the timed steps
 #: (20 steps of a small grid take well under a millisecond on an H100).
@@ -121,26 +123,59 @@ class Result:
         return asdict(self)
 
 
+class _Copier:
+    """A vec4 buffer-to-buffer copy shader over ``nbytes``: the bandwidth yardstick, and GPU work
+    that touches nothing else."""
+
+    def __init__(self, ctx, nbytes: int):
+        self.program = compute_program(ctx, "copy.glsl")
+        self.count = nbytes // 16
+        self.source = ctx.buffer(reserve=self.count * 16)
+        self.target = ctx.buffer(reserve=self.count * 16)
+        groups = -(-self.count // 256)
+        self.groups = (min(groups, 65535), -(-groups // 65535), 1)
+
+    def run(self) -> None:
+        self.source.bind_to_storage_buffer(0)
+        self.target.bind_to_storage_buffer(1)
+        self.program["count"].value = self.count
+        self.program.run(*self.groups)
+
+    def release(self) -> None:
+        self.source.release()
+        self.target.release()
+
+
 def copy_bandwidth(ctx, nbytes: int, repeats: int = 5) -> tuple[float, str]:
     """(GB/s, timing method) of a vec4 buffer-to-buffer copy shader (bytes read + written per second),
     median of repeats."""
-    program = compute_program(ctx, "copy.glsl")
-    count = nbytes // 16
-    source = ctx.buffer(reserve=count * 16)
-    target = ctx.buffer(reserve=count * 16)
+    copier = _Copier(ctx, nbytes)
     try:
-        source.bind_to_storage_buffer(0)
-        target.bind_to_storage_buffer(1)
-        program["count"].value = count
-        groups = -(-count // 256)
-        gx, gy = min(groups, 65535), -(-groups // 65535)
-        program.run(gx, gy, 1)  # warm up
-        timings = [gpu_seconds(ctx, lambda: program.run(gx, gy, 1)) for _ in range(repeats)]
+        copier.run()  # warm up
+        timings = [gpu_seconds(ctx, copier.run) for _ in range(repeats)]
         seconds = statistics.median(t for t, _ in timings)
-        return (2 * count * 16 / seconds / 1e9 if seconds > 0 else float("nan")), timings[0][1]
+        return (2 * copier.count * 16 / seconds / 1e9 if seconds > 0 else float("nan")), timings[0][1]
     finally:
-        source.release()
-        target.release()
+        copier.release()
+
+
+def queued_gpu_seconds(ctx, work, submit_seconds: float) -> float:
+    """GPU seconds of ``work()`` (many dispatches) by one timer query, with all of it issued before
+    the GPU reaches it: queued behind copies that keep the GPU busy for twice ``submit_seconds``,
+    the host's time to issue it. So the figure is the GPU's alone, gaps between dispatches
+    included, however slow the host (a query a pass instead adds a few microseconds to each)."""
+    copier = _Copier(ctx, LEAD_COPY_BYTES)
+    try:
+        one_copy, _ = gpu_seconds(ctx, copier.run)
+        for _ in range(max(1, math.ceil(2 * submit_seconds / max(one_copy, 1e-6)))):
+            copier.run()
+        query = ctx.query(time=True)
+        with query:
+            work()
+        ctx.finish()
+        return query.elapsed / 1e9
+    finally:
+        copier.release()
 
 
 def fluid_fill(sim: Simulation) -> float:
@@ -177,17 +212,17 @@ def _simulation(case: str, size: tuple[int, ...], changes: dict, ctx, filled: Fi
     return sim
 
 
-def _timed_steps(stepper, ctx) -> list[dict[str, float]]:
-    """GPU ms of each pass of :data:`TIMED_STEPS` consecutive steps. A dispatch of several steps
-    (the blocked pipeline's) is timed whole and shared out among them (its pass in ``passes()``
-    runs a single step)."""
+def _timed_steps(stepper, ctx) -> tuple[list[dict[str, float]], str]:
+    """(GPU ms of each pass of :data:`TIMED_STEPS` consecutive steps, each pass in its own query;
+    the timing method). A dispatch of several steps (the blocked pipeline's) is timed whole and
+    shared out among them (its pass in ``passes()`` runs a single step)."""
     steps = STEPS_PER_DISPATCH.get(stepper.params.pipeline, 1) if isinstance(stepper, Simulation) else 1
     if steps > 1 and not stepper.emitters:
         passes = [(stepper.params.pipeline, lambda: stepper.step(steps))]
     else:
         passes, steps = stepper.passes(), 1
-    times, _ = pass_seconds(ctx, passes, TIMED_STEPS)
-    return [{name: seconds * 1e3 / steps for name, seconds in step.items()} for step in times]
+    times, method = pass_seconds(ctx, passes, TIMED_STEPS)
+    return [{name: seconds * 1e3 / steps for name, seconds in step.items()} for step in times], method
 
 
 def _warm_up(stepper, ctx) -> None:
@@ -199,6 +234,24 @@ def _warm_up(stepper, ctx) -> None:
         batch *= 2
         stepper.step(batch)
         ctx.finish()
+
+
+def _wall_clock(stepper, ctx, steps: int) -> tuple[int, float, float]:
+    """(steps, wall seconds, host seconds spent issuing them) of batches of ``steps`` steps,
+    repeated until :data:`TIMED_SECONDS` have passed, so that one-off delays weigh little (on
+    NVIDIA's driver a single batch of 100 small steps after the warm-up read about 16 ms more
+    than the same steps in a longer run)."""
+    total, issuing = 0, 0.0
+    start = time.perf_counter()
+    while True:
+        before = time.perf_counter()
+        stepper.step(steps)
+        issuing += time.perf_counter() - before
+        total += steps
+        ctx.finish()
+        seconds = time.perf_counter() - start
+        if seconds >= TIMED_SECONDS:
+            return total, seconds, issuing
 
 
 def measure(
@@ -221,14 +274,15 @@ def measure(
     try:
         fill_fraction = filled.fraction if filled else fluid_fill(sim)
         _warm_up(stepper, ctx)
-        start = time.perf_counter()
-        stepper.step(steps)
-        ctx.finish()
-        seconds = time.perf_counter() - start
-        timed = _timed_steps(stepper, ctx)
+        timed_steps, seconds, issuing = _wall_clock(stepper, ctx, steps)
+        timed, method = _timed_steps(stepper, ctx)
         gpu_ms = {name: statistics.median(t[name] for t in timed) for name in timed[0]}
-        gpu_ms_per_step = sum(gpu_ms.values())
-        steps_per_second = steps / seconds
+        if method == TIMER_QUERY:
+            issue_seconds = issuing / timed_steps * steps
+            gpu_ms_per_step = queued_gpu_seconds(ctx, lambda: stepper.step(steps), issue_seconds) * 1e3 / steps
+        else:  # the passes each timed on their own by the wall clock
+            gpu_ms_per_step = sum(gpu_ms.values())
+        steps_per_second = timed_steps / seconds
         traffic = sim.bytes_per_cell_step()
         achieved = traffic * sim.cells * steps_per_second / 1e9
         gpu_bound = 1000.0 / gpu_ms_per_step if gpu_ms_per_step > 0 else float("nan")
@@ -238,7 +292,7 @@ def measure(
             width=sim.width,
             height=sim.height,
             depth=sim.depth,
-            steps=steps,
+            steps=timed_steps,
             seconds=seconds,
             steps_per_second=steps_per_second,
             cells_per_second=sim.cells * steps_per_second,

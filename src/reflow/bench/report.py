@@ -3,7 +3,7 @@ that refuse to mix renderers."""
 
 from __future__ import annotations
 
-from .measure import THESIS_TABLE1
+from .measure import THESIS_TABLE1, TIMED_SECONDS
 
 COLUMNS = (
     ("case", "{}"),
@@ -61,7 +61,8 @@ def markdown(report: dict) -> str:
     lines = [
         (
             f"Device: **{d['renderer']}** ({d['vendor']}, OpenGL {d['version']}); copy bandwidth "
-            f"{report['copy_gbps']:.1f} GB/s; {report['steps']} steps timed a run."
+            f"{report['copy_gbps']:.1f} GB/s; batches of {report['steps']} steps timed, repeated for at least "
+            f"{TIMED_SECONDS} s a run."
         ),
         "",
         "| " + " | ".join(name for name, _ in COLUMNS) + " | thesis (UHD 620) ms reint. + sim. |",

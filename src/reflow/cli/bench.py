@@ -24,7 +24,12 @@ def register(commands) -> None:
         help="grid sizes (default: Table 1's and 2048², 4096², 8192²; with --3d 64³, 128³, 256³, 512³)",
     )
     parser.add_argument("--3d", dest="three_d", action="store_true", help="3D grids of voxels (the default sizes)")
-    parser.add_argument("--steps", type=positive_int, default=200, help="steps timed a run (default 200)")
+    parser.add_argument(
+        "--steps",
+        type=positive_int,
+        default=200,
+        help="steps a timed batch; batches repeat for at least 0.5 s (default 200)",
+    )
     parser.add_argument(
         "--fill-seconds",
         type=non_negative_float,

@@ -23,13 +23,13 @@ def _query_and_wall(ctx, work) -> tuple[float, float]:
 def gpu_seconds(ctx, work) -> tuple[float, str]:
     """(seconds, method) of ``work()`` on ``ctx``'s GPU, on its own: the GPU idle before and after."""
     elapsed, wall = _query_and_wall(ctx, work)
-    if elapsed > 1e-6 or wall < 1e-4:
-        return elapsed, TIMER_QUERY
-    return wall, WALL_CLOCK
+    return (elapsed, TIMER_QUERY) if _reports(elapsed, wall) else (wall, WALL_CLOCK)
 
 
-#: Whether a context's timer queries report GPU time, learnt from its first timed step.
-_has_timer_queries: dict = {}
+def _reports(elapsed: float, wall: float) -> bool:
+    """Whether a timer query's result is GPU time: Mesa's llvmpipe answers 1 ns for compute work
+    (its fragment passes it does time)."""
+    return elapsed > 1e-6 or wall < 1e-4
 
 
 def pass_seconds(ctx, passes, steps: int) -> tuple[list[dict[str, float]], str]:
@@ -37,21 +37,20 @@ def pass_seconds(ctx, passes, steps: int) -> tuple[list[dict[str, float]], str]:
     ``passes``, (name, run) pairs; each pass runs exactly ``steps`` times. With timer queries the
     passes run back to back as in the step loop, each in its own query, with no wait between
     them: a pass timed on its own, after a glFinish, can read many times its in-stream time on
-    NVIDIA's driver (the 3D reintegration pass: 7 to 14 times). Without them, and in a context's
-    first timed step (which finds out whether they work), each pass is timed on its own."""
-    times = []
-    if ctx not in _has_timer_queries and steps > 0:
-        measured = {name: _query_and_wall(ctx, run) for name, run in passes}
-        _has_timer_queries[ctx] = any(elapsed > 0 for elapsed, _ in measured.values())
-        times.append({name: pair[0 if _has_timer_queries[ctx] else 1] for name, pair in measured.items()})
-        steps -= 1
-    if _has_timer_queries.get(ctx):
-        queries = [[ctx.query(time=True) for _ in passes] for _ in range(steps)]
-        for step in queries:  # all issued before the first result is read
+    NVIDIA's driver (the 3D reintegration pass: 7 to 14 times). Without them, and in the first
+    step (which finds out whether the queries time these passes), each pass is timed on its own."""
+    if steps <= 0:
+        return [], TIMER_QUERY
+    measured = {name: _query_and_wall(ctx, run) for name, run in passes}
+    queries = all(_reports(*pair) for pair in measured.values())
+    times = [{name: pair[0 if queries else 1] for name, pair in measured.items()}]
+    if queries:
+        issued = [[ctx.query(time=True) for _ in passes] for _ in range(steps - 1)]
+        for step in issued:  # all issued before the first result is read
             for query, (_, run) in zip(step, passes):
                 with query:
                     run()
-        times += [{name: query.elapsed / 1e9 for query, (name, _) in zip(step, passes)} for step in queries]
+        times += [{name: query.elapsed / 1e9 for query, (name, _) in zip(step, passes)} for step in issued]
     else:
-        times += [{name: _query_and_wall(ctx, run)[1] for name, run in passes} for _ in range(steps)]
-    return times, TIMER_QUERY if _has_timer_queries.get(ctx) else WALL_CLOCK
+        times += [{name: _query_and_wall(ctx, run)[1] for name, run in passes} for _ in range(steps - 1)]
+    return times, TIMER_QUERY if queries else WALL_CLOCK
