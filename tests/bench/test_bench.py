@@ -8,7 +8,16 @@ import pytest
 import reflow
 from reflow.bench import VARIANTS
 from reflow.bench.fragment import FragmentPipeline
-from reflow.bench.measure import FILL_BATCH, FILL_TARGET, FRAGMENT_VARIANTS, copy_bandwidth, fill, measure
+from reflow.bench.measure import (
+    FILL_BATCH,
+    FILL_TARGET,
+    FRAGMENT_VARIANTS,
+    TIMED_SECONDS,
+    copy_bandwidth,
+    fill,
+    measure,
+    queued_gpu_seconds,
+)
 from reflow.bench.report import compare, markdown
 from reflow.cli import main
 from reflow.sim import reference
@@ -63,6 +72,7 @@ def test_bench_json_has_every_field(capsys):
     for r in report["results"]:
         assert set(r) == RESULT_FIELDS
         assert r["steps"] % 20 == 0 and r["cells"] == 64 * 64 and r["steps_per_second"] > 0
+        assert r["seconds"] >= TIMED_SECONDS and r["gpu_ms_per_step"] > 0 and r["host_efficiency"] > 0
         assert set(r["gpu_ms"]) >= {"forces", "reintegrate"} and r["bytes_per_cell_step"] > 0
     assert report["fill_target"] == FILL_TARGET and report["fill_seconds_cap"] == 1.0
     thesis, full = (next(r for r in report["results"] if r["case"] == case) for case in ("thesis", "full"))
@@ -115,6 +125,16 @@ def test_sizes_that_do_not_fit_are_skipped(capsys):
     assert main(["bench", "--sizes", "32x32", "60000x60000", "--steps", "5", "--case", "full", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["skipped_sizes"] == ["60000x60000"] and len(report["results"]) == 1
+
+
+def test_queued_gpu_seconds_runs_the_work_it_times():
+    timed, plain = reflow.Simulation(32, 32), reflow.Simulation(32, 32)
+    mass = np.random.default_rng(0).uniform(0.5, 1.5, timed.shape)
+    for sim in (timed, plain):
+        sim.write(mass=mass)
+    seconds = queued_gpu_seconds(timed.ctx, lambda: timed.step(3), submit_seconds=1e-3)
+    plain.step(3)
+    assert seconds >= 0 and (timed.read()["mass"] == plain.read()["mass"]).all()
 
 
 def test_comparisons_refuse_other_renderers():
