@@ -133,8 +133,11 @@ def test_queued_gpu_seconds_runs_the_work_it_times():
     for sim in (timed, plain):
         sim.write(mass=mass)
     seconds = queued_gpu_seconds(timed.ctx, lambda: timed.step(3), submit_seconds=1e-3)
+    if seconds is None:  # a renderer whose compute work is not timed by queries: nothing ran
+        assert timed.step_count == 0
+        return
     plain.step(3)
-    assert seconds >= 0 and (timed.read()["mass"] == plain.read()["mass"]).all()
+    assert seconds > 0 and (timed.read()["mass"] == plain.read()["mass"]).all()
 
 
 def test_comparisons_refuse_other_renderers():

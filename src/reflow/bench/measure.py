@@ -159,14 +159,18 @@ def copy_bandwidth(ctx, nbytes: int, repeats: int = 5) -> tuple[float, str]:
         copier.release()
 
 
-def queued_gpu_seconds(ctx, work, submit_seconds: float) -> float:
+def queued_gpu_seconds(ctx, work, submit_seconds: float) -> float | None:
     """GPU seconds of ``work()`` (many dispatches) by one timer query, with all of it issued before
     the GPU reaches it: queued behind copies that keep the GPU busy for twice ``submit_seconds``,
     the host's time to issue it. So the figure is the GPU's alone, gaps between dispatches
-    included, however slow the host (a query a pass instead adds a few microseconds to each)."""
+    included, however slow the host (a query a pass instead adds a few microseconds to each).
+    None where the copies themselves are not timed by queries (llvmpipe runs compute work as
+    it is issued, so nothing queues behind it); ``work`` has then not run."""
     copier = _Copier(ctx, LEAD_COPY_BYTES)
     try:
-        one_copy, _ = gpu_seconds(ctx, copier.run)
+        one_copy, method = gpu_seconds(ctx, copier.run)
+        if method != TIMER_QUERY:
+            return None
         for _ in range(max(1, math.ceil(2 * submit_seconds / max(one_copy, 1e-6)))):
             copier.run()
         query = ctx.query(time=True)
@@ -277,11 +281,11 @@ def measure(
         timed_steps, seconds, issuing = _wall_clock(stepper, ctx, steps)
         timed, method = _timed_steps(stepper, ctx)
         gpu_ms = {name: statistics.median(t[name] for t in timed) for name in timed[0]}
+        queued = None
         if method == TIMER_QUERY:
-            issue_seconds = issuing / timed_steps * steps
-            gpu_ms_per_step = queued_gpu_seconds(ctx, lambda: stepper.step(steps), issue_seconds) * 1e3 / steps
-        else:  # the passes each timed on their own by the wall clock
-            gpu_ms_per_step = sum(gpu_ms.values())
+            queued = queued_gpu_seconds(ctx, lambda: stepper.step(steps), issuing / timed_steps * steps)
+        # without it, the passes' own times (each on its own by the wall clock, on llvmpipe)
+        gpu_ms_per_step = queued * 1e3 / steps if queued is not None else sum(gpu_ms.values())
         steps_per_second = timed_steps / seconds
         traffic = sim.bytes_per_cell_step()
         achieved = traffic * sim.cells * steps_per_second / 1e9
