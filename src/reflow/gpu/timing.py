@@ -32,25 +32,34 @@ def _reports(elapsed: float, wall: float) -> bool:
     return elapsed > 1e-6 or wall < 1e-4
 
 
+#: Whether timer queries time a kind of work (a context and the passes' functions), learnt from
+#: its first timed step: llvmpipe times its fragment passes but not its compute passes.
+_queries_time: dict[tuple, bool] = {}
+
+
 def pass_seconds(ctx, passes, steps: int) -> tuple[list[dict[str, float]], str]:
     """(per step, a dict of each pass's GPU seconds; method) over ``steps`` consecutive steps of
     ``passes``, (name, run) pairs; each pass runs exactly ``steps`` times. With timer queries the
     passes run back to back as in the step loop, each in its own query, with no wait between
     them: a pass timed on its own, after a glFinish, can read many times its in-stream time on
     NVIDIA's driver (the 3D reintegration pass: 7 to 14 times). Without them, and in the first
-    step (which finds out whether the queries time these passes), each pass is timed on its own."""
-    if steps <= 0:
-        return [], TIMER_QUERY
-    measured = {name: _query_and_wall(ctx, run) for name, run in passes}
-    queries = all(_reports(*pair) for pair in measured.values())
-    times = [{name: pair[0 if queries else 1] for name, pair in measured.items()}]
+    step of a kind of work (which finds out whether the queries time it), each pass is timed on
+    its own."""
+    kind = (ctx, tuple(getattr(run, "__qualname__", type(run).__name__) for _, run in passes))
+    times = []
+    if kind not in _queries_time and steps > 0:
+        measured = {name: _query_and_wall(ctx, run) for name, run in passes}
+        _queries_time[kind] = all(_reports(*pair) for pair in measured.values())
+        times.append({name: pair[0 if _queries_time[kind] else 1] for name, pair in measured.items()})
+        steps -= 1
+    queries = _queries_time.get(kind, True)
     if queries:
-        issued = [[ctx.query(time=True) for _ in passes] for _ in range(steps - 1)]
+        issued = [[ctx.query(time=True) for _ in passes] for _ in range(steps)]
         for step in issued:  # all issued before the first result is read
             for query, (_, run) in zip(step, passes):
                 with query:
                     run()
         times += [{name: query.elapsed / 1e9 for query, (name, _) in zip(step, passes)} for step in issued]
     else:
-        times += [{name: _query_and_wall(ctx, run)[1] for name, run in passes} for _ in range(steps - 1)]
+        times += [{name: _query_and_wall(ctx, run)[1] for name, run in passes} for _ in range(steps)]
     return times, TIMER_QUERY if queries else WALL_CLOCK
