@@ -181,3 +181,20 @@ def test_bench_refuses_an_unknown_variant(capsys):
         main(["bench", "--variants", "turbo"])
     assert exit_.value.code == 2
     assert "invalid choice: 'turbo'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "extra,message",
+    [
+        (["--compare", "old.json"], "compare = 'old.json' is not allowed: not the JSON of `reflow bench --json`"),
+        (["--compare", "missing.json"], "compare = 'missing.json' is not allowed: not a readable bench JSON"),
+        (["--markdown", "no/such/folder/b.md"], "its folder 'no/such/folder' does not exist"),
+        (["--plot", "b.jpg"], "plot = 'b.jpg' is not allowed: expected a .png file"),
+    ],
+)
+def test_bench_refuses_its_outputs_before_it_runs(tmp_path, monkeypatch, capsys, extra, message):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "old.json").write_text("[1, 2]")
+    monkeypatch.setattr("reflow.bench.run", lambda *a, **k: pytest.fail("the benchmark ran"))
+    assert main(["bench", "--sizes", "16x16", "--steps", "2", "--quiet", *extra]) == 2
+    assert message in capsys.readouterr().err

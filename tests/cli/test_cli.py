@@ -63,6 +63,11 @@ def test_demo_writes_gif_and_png_folders(tmp_path, out, count):
         (["demo", "--size", "12"], "WIDTHxHEIGHT"),
         (["demo", "--size", "0x10"], ">= 1"),
         (["demo", "--frames", "-3"], "integer >= 1"),
+        (["demo", "--scale", "100000"], "argument --scale: '100000' is not allowed: expected an integer in [1, 64]"),
+        (["demo", "--fps", "1000"], "argument --fps: '1000' is not allowed: expected an integer in [1, 240]"),
+        (["animate", "x.png", "--stir", "-1"], "argument --stir: '-1' is not allowed"),
+        (["animate", "x.png", "--seed", "-1"], "argument --seed: '-1' is not allowed"),
+        (["animate", "x.png", "--width", "8", "--size", "8x8"], "not allowed with argument --width"),
     ],
 )
 def test_demo_bad_arguments(argv, message, capsys):
@@ -74,6 +79,14 @@ def test_demo_bad_arguments(argv, message, capsys):
 def test_demo_bad_output(capsys, tmp_path):
     assert main(["demo", "--out", str(tmp_path / "demo.avi"), "--quiet"]) == 2
     assert ".mp4 or .gif" in capsys.readouterr().err
+
+
+def test_an_output_that_cannot_be_written_is_one_line(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["demo", "--frames", "2", "--size", "16x12", "--out", str(blocker / "demo.mp4"), "--quiet"]) == 1
+    error = capsys.readouterr().err
+    assert error.startswith("reflow demo: error: ") and error.count("\n") == 1 and "Traceback" not in error
 
 
 def test_info_names_the_renderer(capsys):

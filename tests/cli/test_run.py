@@ -80,6 +80,8 @@ def test_run_errors(tmp_path, monkeypatch, capsys):
     assert main(["run"]) == 2
     assert main(["run", "--resume", "missing.npz"]) == 2
     assert "no such file" in capsys.readouterr().err
+    assert main(["run", "--resume", "missing.npz", "--size", "64x48"]) == 2
+    assert "size = 64x48 is not allowed with --resume" in capsys.readouterr().err
 
 
 def test_scenes_lists_the_builtins(capsys):

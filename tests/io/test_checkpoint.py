@@ -99,6 +99,45 @@ def test_wrong_version_and_foreign_files_are_refused(rng, tmp_path):
         checkpoint.load(tmp_path / "other.npz")
 
 
+def _set(container, key, value):
+    container[key] = value
+
+
+@pytest.mark.parametrize(
+    "doctor,message",
+    [
+        (lambda meta, arrays: _set(arrays, "ledger", np.zeros(7)), "ledger = .* expected 1 finite float64 sums"),
+        (lambda meta, arrays: arrays["matter"].__setitem__((0, 0, 0), np.nan), "matter = 'not finite'"),
+        (lambda meta, arrays: arrays["matter"].__setitem__((0, 0, 0), -1.0), "negative mass"),
+        (lambda meta, arrays: arrays["motion"].__setitem__((0, 0, 0), 0.9), "offset outside its cell"),
+        (lambda meta, arrays: _set(arrays, "motion", arrays["motion"].astype(str)), "motion = .* expected float32"),
+        (lambda meta, arrays: _set(arrays, "solid", np.ones_like(arrays["solid"])), "mass inside an obstacle"),
+        (lambda meta, arrays: meta["emitters"][0].__setitem__("kind", "vortex"), "kind = 'vortex'"),
+        (lambda meta, arrays: _set(meta, "step_count", 1.5), "step_count = 1.5"),
+        (lambda meta, arrays: meta.pop("step_count"), "fields missing: step_count"),
+        (lambda meta, arrays: _set(meta, "retired", [1]), "retired = \\[1\\]"),
+        (lambda meta, arrays: _set(meta, "scene", 3), "metadata is corrupted \\(scene\\)"),
+        (lambda meta, arrays: meta["params"].__setitem__("bogus", 3), "params = \\['bogus'\\]"),
+    ],
+)
+def test_checkpoints_with_inconsistent_contents_are_refused(rng, tmp_path, doctor, message):
+    """A file that is a valid archive but whose contents no simulation wrote is refused, naming
+    the field, before anything reaches the GPU."""
+    path = tmp_path / "c.npz"
+    sim = reflow.Simulation(24, 16)
+    random_state(sim, rng, fill=0.5)
+    sim.add_source((6.0, 8.0), 2.0, velocity=(0.3, 0.0))
+    sim.step(3)
+    sim.save(path)
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(str(arrays["meta"]))
+    doctor(meta, arrays)
+    np.savez(path, **{**arrays, "meta": np.array(json.dumps(meta))})
+    with pytest.raises(ValueError, match=f"checkpoint = .*c.npz.* is not allowed: .*{message}"):
+        checkpoint.load(path)
+
+
 def test_periodic_checkpoints_keep_the_newest(rng, tmp_path):
     sim = reflow.Simulation(16, 16)
     series = CheckpointSeries(tmp_path / "ckpt", every=10, keep=2)

@@ -82,6 +82,8 @@ def test_mass_cannot_be_written_into_obstacles():
         (lambda s: s.add_sink((2, 2), 1.0, rate=-2.0), "rate"),
         (lambda s: s.step(-1), "n"),
         (lambda s: s.step(2.5), "n"),
+        (lambda s: s.write(mass=[[1.0, 2.0], [3.0]]), "mass"),
+        (lambda s: s.set_force_field(np.zeros((10, 10, 3))), "force_field"),
         (lambda s: s.render("curl"), "mode"),
         (lambda s: s.render("density", colormap="jet"), "colormap"),
         (lambda s: s.render("colour", colormap="inferno"), "colormap"),
@@ -97,6 +99,30 @@ def test_bad_calls_name_the_field(call, field):
     with pytest.raises(ValueError) as error:
         call(sim)
     assert str(error.value).startswith(field)
+
+
+def test_a_refused_force_field_keeps_the_one_in_use():
+    field = np.zeros((10, 12, 2))
+    field[..., 0] = 0.01
+    sim = reflow.Simulation(12, 10, gravity=(0.0, 0.0))
+    sim.write(mass=np.ones((10, 12)))
+    sim.set_force_field(field)
+    with pytest.raises(ValueError, match="force_field"):
+        sim.set_force_field(np.zeros((10, 12, 3)))
+    other = reflow.Simulation(12, 10, gravity=(0.0, 0.0))  # binds a field of its own, pushing the other way
+    other.set_force_field(-field)
+    other.step(1)
+    sim.step(20)
+    assert np.array_equal(sim.force_field, field.astype(np.float32))
+    assert sim.momentum()[0] > 0  # still pushed along +x by its own field
+
+
+def test_numpy_step_counts_are_stored_as_int(tmp_path):
+    sim = reflow.Simulation(8, 8)
+    sim.step(np.int64(3))
+    assert type(sim.step_count) is int and sim.step_count == 3
+    sim.save(tmp_path / "c.npz")
+    assert reflow.Simulation.load(tmp_path / "c.npz").step_count == 3
 
 
 def test_diagnostics_match_the_state(rng):

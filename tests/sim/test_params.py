@@ -10,8 +10,8 @@ from reflow import Params
 from reflow.sim.params import viscosity_limit
 
 BAD_PARAMS = [
-    ("dt", 0.0, "(0, 100]"),
-    ("dt", -1.0, "(0, 100]"),
+    ("dt", 0.0, "[1e-06, 100]"),
+    ("dt", -1.0, "[1e-06, 100]"),
     ("dt", math.nan, "finite"),
     ("dt", "fast", "real number"),
     ("diffusion_radius", 0.0, "[0.01, 0.49]"),
@@ -29,6 +29,8 @@ BAD_PARAMS = [
     ("gravity", (0.0,), "2 numbers"),
     ("gravity", (0.0, math.nan), "finite"),
     ("gravity", 9.81, "2 numbers"),
+    ("gravity", "ab", "2 numbers"),
+    ("dt", 1e-39, "[1e-06, 100]"),
     ("density_estimator", "sph", "'kernel', 'cell'"),
     ("equation_of_state", "ideal", "'tait', 'moroz'"),
     ("negative_pressure", "drop", "'keep', 'clip'"),
@@ -67,6 +69,8 @@ def test_simulation_rejects_unknown_parameter():
         reflow.Simulation(8, 8, viscosty=0.1)
     with pytest.raises(ValueError, match="viscosty"):
         reflow.Simulation(8, 8, viscosty=0.1)
+    with pytest.raises(ValueError, match="unknown parameter.*bogus"):
+        reflow.Simulation(8, 8, params={"bogus": 1})
 
 
 @pytest.mark.parametrize(
@@ -110,3 +114,12 @@ def test_viscosity_is_bounded_by_the_lattice_on_the_5x5_stencil():
     with pytest.raises(ValueError, match=r"^viscosity = 0\.6 is not allowed: must lie in \[0, 0\.4862\]"):
         Params(stencil_radius=2, viscosity=0.6)
     assert Params(stencil_radius=2, viscosity=0.48).viscosity == 0.48
+
+
+def test_a_kernel_without_neighbours_bounds_the_viscosity_by_its_width():
+    """With h <= 1 no neighbour lies within the kernel: the lattice's limit has no pair to
+    count, and the bound is h^2 / 8."""
+    p = Params(kernel_radius=0.7, viscosity=0.05)
+    assert p.kernel_radius == 0.7
+    with pytest.raises(ValueError, match=r"viscosity = 0.1 is not allowed: must lie in \[0, 0.06125\]"):
+        Params(kernel_radius=0.7)

@@ -52,7 +52,10 @@ def test_dam_break_stays_weakly_compressible_and_advances(small):
     assert result["rms front error"] <= result["front error"]
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN + ": at a 16-cell column the front lags Martin & Moyce's by up to 42 %")
+@pytest.mark.xfail(
+    strict=True,
+    reason=KNOWN + ": at a 16-cell column (Reynolds number 1.3) the front lags Martin & Moyce's by up to 49 %",
+)
 def test_dam_break_front_within_tolerance(small):
     assert small("dam-break")["front error"] <= small("dam-break").figure("front error").limit
 

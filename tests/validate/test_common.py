@@ -8,7 +8,7 @@ import pytest
 from reflow.sim.params import Params
 from reflow.validate import common, martin_moyce
 from reflow.validate.common import Figure, Result, Units
-from reflow.validate.setup import DEFAULT, gravity
+from reflow.validate.setup import COLLAPSE, gravity
 
 
 @pytest.mark.parametrize(
@@ -61,10 +61,10 @@ def test_rest_mass_and_speed_of_sound():
 
 
 def test_gravity_follows_the_mach_number():
-    p = DEFAULT.params(32)
+    p = COLLAPSE.params(32)
     c = common.speed_of_sound(p)
     g = -p.gravity[1]
-    assert 2 * math.sqrt(g * 32) == pytest.approx(DEFAULT.mach * c)  # Ritter's front speed is Ma c
+    assert 2 * math.sqrt(g * 32) == pytest.approx(COLLAPSE.mach * c)  # Ritter's front speed is Ma c
     assert gravity(p, 0.2, 32) == pytest.approx(4 * g)
     assert c * p.dt <= p.stencil_radius - p.diffusion_radius  # sound crosses less than the stencil's reach
 
@@ -87,7 +87,7 @@ def test_the_dam_break_starts_in_hydrostatic_equilibrium(eos, exponent):
     from reflow.sim import reference
     from reflow.validate.dam_break import hydrostatic_mass
 
-    p = DEFAULT.params(16).replace(equation_of_state=eos, exponent=exponent)
+    p = COLLAPSE.params(16).replace(equation_of_state=eos, exponent=exponent)
     g = -p.gravity[1]
     mass = hydrostatic_mass(p, 16)
     density = mass / common.rest_mass(p) * p.rest_density

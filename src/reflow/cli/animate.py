@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .arguments import grid_size, positive_int
+from .arguments import grid_size, int_in, non_negative_float, positive_int
 
 
 def register(commands) -> None:
@@ -16,18 +16,21 @@ def register(commands) -> None:
     )
     parser.add_argument("image", help="the picture (any format Pillow reads)")
     parser.add_argument("-o", "--out", default=None, help="output .mp4, .gif or folder/ (default: IMAGE.mp4)")
-    parser.add_argument("--width", type=positive_int, default=256, help="grid width; the height follows the picture")
-    parser.add_argument("--size", type=grid_size, metavar="WxH", help="grid size (instead of --width)")
+    grid = parser.add_mutually_exclusive_group()
+    grid.add_argument("--width", type=positive_int, default=256, help="grid width; the height follows the picture")
+    grid.add_argument("--size", type=grid_size, metavar="WxH", help="grid size (instead of --width)")
     parser.add_argument("--frames", type=positive_int, default=200, help="frames (default 200)")
     parser.add_argument("--steps-per-frame", type=positive_int, default=5, help="steps between frames (default 5)")
-    parser.add_argument("--stir", type=float, default=0.002, help="peak acceleration of the stir (0: none)")
+    parser.add_argument(
+        "--stir", type=non_negative_float, default=0.002, help="peak acceleration of the stir (0: none)"
+    )
     parser.add_argument(
         "--force", metavar="FIELD.npy", help="a chosen force field instead of the stir: an (H, W, 2) acceleration array"
     )
     parser.add_argument("--gravity", type=float, default=0.0, help="downward gravity (default 0)")
     parser.add_argument("--mass", choices=("uniform", "alpha", "brightness"), default="uniform", help="mass from")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the stir pattern")
-    parser.add_argument("--fps", type=positive_int, default=30, help="frames per second")
+    parser.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the stir pattern")
+    parser.add_argument("--fps", type=int_in(1, 240), default=30, help="frames per second")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 

@@ -35,6 +35,17 @@ def positive_int(text: str) -> int:
     return int(text)
 
 
+def int_in(low: int, high: int):
+    """An argument type: an integer in [low, high] (the limits scene files put on the same keys)."""
+
+    def parse(text: str) -> int:
+        if not text.strip().lstrip("-").isdigit() or not low <= int(text) <= high:
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed: expected an integer in [{low}, {high}]")
+        return int(text)
+
+    return parse
+
+
 def non_negative_float(text: str) -> float:
     try:
         value = float(text)

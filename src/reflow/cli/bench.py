@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from ..bench.measure import FILL_SECONDS, FILL_TARGET, VARIANTS
+from ..io.atomic import atomic_write
 from .arguments import non_negative_float, positive_int, scene_size
 
 
@@ -68,6 +69,9 @@ def run(args) -> int:
     if args.three_d and any(len(size) != 3 for size in sizes):
         bad = next("x".join(map(str, size)) for size in sizes if len(size) != 3)
         raise ValueError(f"sizes = {bad} is not allowed with --3d: give WxHxD")
+    old = _earlier_run(args.compare) if args.compare else None
+    for name, path, suffix in (("markdown", args.markdown, None), ("plot", args.plot, ".png")):
+        _check_output(name, path, suffix)
     cases = CASES if args.case == "both" else (args.case,)
     variants = ("default",) if args.variants is None else tuple(dict.fromkeys(args.variants or VARIANTS))
     total = len(jobs(sizes, cases, variants))
@@ -78,15 +82,41 @@ def run(args) -> int:
     else:
         print(table(report))
     if args.markdown:
-        Path(args.markdown).write_text(markdown(report), encoding="utf-8")
+        with atomic_write(args.markdown) as file:
+            file.write(markdown(report).encode("utf-8"))
     if args.plot:
         plot(report, args.plot)
-    if args.compare:
-        try:
-            old = json.loads(Path(args.compare).read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as error:
-            raise ValueError(
-                f"compare = {args.compare!r} is not allowed: not a readable bench JSON ({error})"
-            ) from None
+    if old is not None:
         print(compare(report, old))
     return 0
+
+
+def _earlier_run(path: str) -> dict:
+    """The report of an earlier ``--json`` run, checked before anything is measured."""
+    try:
+        old = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"compare = {path!r} is not allowed: not a readable bench JSON ({error})") from None
+    results = old.get("results") if isinstance(old, dict) else None
+    keys = ("case", "variant", "width", "height", "steps_per_second")
+    if (
+        not isinstance(old.get("device") if isinstance(old, dict) else None, dict)
+        or "renderer" not in old["device"]
+        or not isinstance(results, list)
+        or not all(isinstance(r, dict) and all(k in r for k in keys) for r in results)
+    ):
+        raise ValueError(f"compare = {path!r} is not allowed: not the JSON of `reflow bench --json`")
+    return old
+
+
+def _check_output(name: str, path: str | None, suffix: str | None) -> None:
+    """Refuse an output that could not be written, before the benchmark runs."""
+    if path is None:
+        return
+    target = Path(path)
+    if suffix and target.suffix.lower() != suffix:
+        raise ValueError(f"{name} = {path!r} is not allowed: expected a {suffix} file")
+    if target.is_dir():
+        raise ValueError(f"{name} = {path!r} is not allowed: it is a folder; give the file's name")
+    if not target.parent.is_dir():
+        raise ValueError(f"{name} = {path!r} is not allowed: its folder {str(target.parent)!r} does not exist")

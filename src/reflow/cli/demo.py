@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..sim.simulation import RENDER_MODES, VOLUME_MODES
-from .arguments import grid_size, positive_int, scene_size
+from .arguments import grid_size, int_in, positive_int, scene_size
 
 SCENES_2D = ("two-sources",)
 SCENES_3D = ("two-sources-3d", "dam-break-3d")
@@ -36,8 +36,8 @@ def register(commands) -> None:
     parser.add_argument(
         "--picture", type=grid_size, default=(384, 384), metavar="WxH", help="3D: the picture's size (default 384x384)"
     )
-    parser.add_argument("--scale", type=positive_int, default=1, help="integer upscaling of each frame (default 1)")
-    parser.add_argument("--fps", type=positive_int, default=30, help="frames per second of the video (default 30)")
+    parser.add_argument("--scale", type=int_in(1, 64), default=1, help="integer upscaling of each frame (default 1)")
+    parser.add_argument("--fps", type=int_in(1, 240), default=30, help="frames per second of the video (default 30)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 

@@ -35,3 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     except (GLUnavailableError, ValueError) as error:
         print(f"reflow {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except OSError as error:  # a file that cannot be written or read: one line, not a traceback
+        where = f": {error.filename}" if error.filename else ""
+        print(f"reflow {args.command}: error: {error.strerror or error}{where}", file=sys.stderr)
+        return 1

@@ -28,6 +28,10 @@ def run(args) -> int:
 
     if args.scene is None and args.resume is None:
         raise ValueError("scene = None is not allowed: give a scene file or built-in name, or --resume CHECKPOINT")
+    if args.resume is not None and args.size is not None:
+        raise ValueError(
+            f"size = {'x'.join(map(str, args.size))} is not allowed with --resume: the checkpoint holds its grid"
+        )
     if launched_ranks() > 1:  # mpiexec -n K reflow run ...: one grid split between the ranks
         from ..parallel.run import run as run_distributed
 

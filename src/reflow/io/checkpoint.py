@@ -87,6 +87,14 @@ def read(path) -> tuple[dict, dict]:
             f"format version {meta.get('format_version')!r} (written by reflow {meta.get('reflow_version')}); "
             f"this reflow {__version__} reads version {FORMAT_VERSION}",
         )
+    missing = [key for key in (*RECORDS, "scene") if key not in meta]
+    if missing:
+        raise _corrupt(path, f"not a reflow checkpoint (fields missing: {', '.join(missing)})")
+    scene = meta["scene"]
+    if scene is not None and not (
+        isinstance(scene, dict) and all(isinstance(scene.get(key), str) for key in ("text", "name", "base"))
+    ):
+        raise _corrupt(path, "its metadata is corrupted (scene)")
     sides = grid_size(meta)
     if not all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in sides):
         raise _corrupt(path, f"its metadata is corrupted (grid {sides!r})")

@@ -15,6 +15,8 @@ import numpy as np
 from . import reference
 from .validate import fail, in_range, vector
 
+KINDS = ("source", "sink")
+
 #: The local size of every pass (include/grid.glsl), x first, by dimension.
 WORKGROUP = {2: (16, 16), 3: (8, 8, 4)}
 CIRCLE, RECTANGLE = 0, 1
@@ -47,6 +49,8 @@ class Emitter:
     @staticmethod
     def make(kind, position, radius, size, velocity=None, colour=(0.0, 0.0, 0.0), rate=None, density=None, dims=None):
         """A validated emitter in ``dims`` dimensions (default: the length of ``position``)."""
+        if kind not in KINDS:
+            raise fail("kind", kind, f"choose from {', '.join(KINDS)}")
         if dims is None:
             dims = len(position) if isinstance(position, (tuple, list, np.ndarray)) else 2
         position = vector("position", position, dims, -1e6, 1e6)

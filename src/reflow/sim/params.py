@@ -25,6 +25,8 @@ PIPELINES = ("fused", "separate", "blocked")
 STORAGES = ("fp32", "packed")
 DIMENSIONS = (2, 3)
 
+#: The shortest step: the speed limit ``R / dt`` and the packed velocities' scale stay far inside float32.
+MIN_DT = 1e-6
 MIN_DIFFUSION_RADIUS = 0.01
 MAX_DIFFUSION_RADIUS = 0.49
 MAX_STIFFNESS = 1e6
@@ -40,7 +42,7 @@ class Params:
     """Physical and numerical parameters of a simulation.
 
     dt:
-        Time advanced by one step.
+        Time advanced by one step, in [1e-6, 100].
     diffusion_radius:
         Half-width ``r`` of the box over which reintegration spreads a
         particle's mass, in cells. At most 0.49 so that a box beside a wall
@@ -114,7 +116,7 @@ class Params:
             raise fail("stencil_radius", self.stencil_radius, "choose 1 (3x3 stencil) or 2 (5x5 stencil)")
         set_("stencil_radius", int(self.stencil_radius))
         radius = self.stencil_radius
-        set_("dt", in_range("dt", self.dt, 0.0, 100.0, low_open=True))
+        set_("dt", in_range("dt", self.dt, MIN_DT, 100.0))
         r = number("diffusion_radius", self.diffusion_radius)
         if not MIN_DIFFUSION_RADIUS <= r <= MAX_DIFFUSION_RADIUS:
             raise fail(
@@ -217,6 +219,8 @@ def viscosity_limit(p: Params) -> float:
         # A pair's weight at rest: m (2 / rho) r W'(r) / (r^2 + eta^2 h^2), with m / rho = 1 / lattice;
         # the checkerboard doubles its v_ij.
         rate -= 2.0 * (2.0 / lattice) * r * kernel_dw(r, h, dims) / (r * r + VISCOSITY_SOFTENING * h * h)
+    if rate == 0.0:  # no neighbour within the kernel's reach: the viscosity has no pair to act on
+        return h * h / 8.0 / p.dt
     return min(h * h / 8.0, VISCOSITY_MARGIN * 2.0 / rate) / p.dt
 
 

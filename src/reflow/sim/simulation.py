@@ -19,7 +19,7 @@ from ..gpu.timing import pass_seconds
 from ..render.camera import Camera
 from ..render.colormap import COLORMAP_NAMES, glsl_samples
 from . import reference, storage
-from .emitters import WORKGROUP, Emitter, ledger_slots, table
+from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
 from .params import SAFETY_MARGIN, Params, field_names
 from .validate import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 
@@ -41,6 +41,25 @@ DEFAULT_COLORMAPS = {"density": "inferno", "speed": "inferno", "vorticity": "coo
 def _has_density_pass(p: Params) -> bool:
     """The "kernel" estimator needs its own pass (and buffer) unless the step is fused."""
     return p.pipeline == "separate" and p.density_estimator == "kernel"
+
+
+def _check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int) -> None:
+    """A snapshot's state arrays: what the shaders wrote, or refused with the field that is not."""
+    shape = solid.shape
+    for name, values, width in (("motion", motion, 2 * dims), ("matter", matter, 4)):
+        if values.dtype != np.float32 or values.shape != (*shape, width):
+            raise fail(name, f"{values.dtype} {values.shape}", f"expected float32 {(*shape, width)}")
+        if not np.isfinite(values).all():
+            raise fail(name, "not finite", "every value must be finite")
+    if solid.dtype != np.bool_:
+        raise fail("solid", solid.dtype, "expected a bool mask")
+    if np.abs(motion[..., :dims]).max(initial=0.0) > 0.5:
+        raise fail("motion", "an offset outside its cell", "offsets lie in [-0.5, 0.5]")
+    mass = matter[..., 0]
+    if (mass < 0).any():
+        raise fail("matter", "a negative mass", "masses are >= 0")
+    if (mass[solid] != 0).any():
+        raise fail("matter", "mass inside an obstacle", "obstacle cells hold no mass")
 
 
 class UnknownParameterError(TypeError, ValueError):
@@ -163,14 +182,14 @@ class Simulation:
     # --- parameters ---------------------------------------------------------------
 
     def _make_params(self, params: Params | None, changes: dict) -> Params:
-        known = set(field_names())
-        unknown = sorted(set(changes) - known)
-        if unknown:
-            raise UnknownParameterError(
-                f"unknown parameter(s) {', '.join(unknown)}: the parameters are {', '.join(sorted(known))}"
-            )
         if isinstance(params, dict):
             params, changes = None, {**params, **changes}
+        known = set(field_names())
+        unknown = sorted(set(changes) - known, key=str)
+        if unknown:
+            raise UnknownParameterError(
+                f"unknown parameter(s) {', '.join(map(str, unknown))}: the parameters are {', '.join(sorted(known))}"
+            )
         if params is not None and not isinstance(params, Params):
             raise fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
         if params is None:
@@ -346,9 +365,10 @@ class Simulation:
         sources or sinks, which act between every two steps, it runs one step a dispatch."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise fail("n", n, "expected an integer number of steps >= 0")
+        n = int(n)
         per_dispatch = STEPS_PER_DISPATCH.get(self._params.pipeline, 1)
         if per_dispatch > 1 and not self._emitters:
-            blocks, rest = divmod(int(n), per_dispatch)
+            blocks, rest = divmod(n, per_dispatch)
             for _ in range(blocks):
                 self._fused(per_dispatch)
             if rest:
@@ -497,17 +517,16 @@ class Simulation:
     def set_force_field(self, field) -> None:
         """An acceleration field (H, W, 2) (3D: (D, H, W, 3)), added to gravity in every cell, or None
         to remove it."""
+        checked = None
+        if field is not None:  # checked before anything changes, so that a refused field loses nothing
+            shape = self.shape + (self.dimensions,)
+            checked = array("force_field", field, shape, -1e6, 1e6, indexed=self._index_name).astype(np.float32)
         if self._force_buffer is not None:
             self._force_buffer.release()
             self._force_buffer = None
-        if field is None:
-            self._force_field = None
-        else:
-            shape = self.shape + (self.dimensions,)
-            self._force_field = array("force_field", field, shape, -1e6, 1e6, indexed=self._index_name).astype(
-                np.float32
-            )
-            padded = self._force_field  # a vec4 a cell in 3D (include/layout.glsl)
+        self._force_field = checked
+        if checked is not None:
+            padded = checked  # a vec4 a cell in 3D (include/layout.glsl)
             if self.dimensions == 3:
                 padded = np.concatenate([padded, np.zeros(self.shape + (1,), np.float32)], axis=-1)
             self._force_buffer = self.ctx.buffer(np.ascontiguousarray(padded).tobytes())
@@ -872,22 +891,47 @@ class Simulation:
     def from_snapshot(cls, snapshot: dict, *, ctx: moderngl.Context | None = None) -> Simulation:
         """The simulation of a :meth:`snapshot`: stepping it gives bit for bit what the original would."""
         sides = snapshot["solid"].shape[::-1]  # (width, height[, depth])
-        sim = cls(*sides[:2], sides[2] if len(sides) == 3 else None, Params(**snapshot["params"]), ctx=ctx)
-        sim._solid = snapshot["solid"].astype(bool)
+        if not isinstance(snapshot["params"], dict):
+            raise fail("params", snapshot["params"], "expected a table of parameters")
+        unknown = sorted(set(snapshot["params"]) - {f.name for f in dataclasses.fields(Params)})
+        if unknown:
+            raise fail("params", unknown, "not parameters of reflow.Params")
+        params = Params(**snapshot["params"])
+        solid, motion, matter = (np.asarray(snapshot[key]) for key in ("solid", "motion", "matter"))
+        _check_state(solid, motion, matter, len(sides))
+        step_count = integer("step_count", snapshot["step_count"], 0, 2**62)
+        time = in_range("time", snapshot["time"], 0.0, math.inf)
+        removed = in_range("removed_by_obstacles", snapshot["removed_by_obstacles"], 0.0, math.inf)
+        retired = snapshot["retired"]
+        if not isinstance(retired, dict) or set(retired) != set(KINDS):
+            raise fail("retired", retired, f"expected a table of the mass that retired {' and '.join(KINDS)}s moved")
+        retired = {kind: in_range(f"retired.{kind}", value, 0.0, math.inf) for kind, value in retired.items()}
+        emitters = snapshot["emitters"]
+        if not isinstance(emitters, list) or not all(isinstance(e, dict) for e in emitters):
+            raise fail("emitters", emitters, "expected a list of sources and sinks")
+        emitters = [Emitter.make(**e) for e in emitters]
+        slots = ledger_slots(emitters, motion.shape[:-1])
+        ledger = np.asarray(snapshot["ledger"])
+        needed = slots[-1][0] + slots[-1][1] if slots else 0
+        if ledger.dtype != np.float64 or ledger.shape != (needed,) or not np.isfinite(ledger).all():
+            raise fail("ledger", f"{ledger.dtype} {ledger.shape}", f"expected {needed} finite float64 sums")
+
+        sim = cls(*sides[:2], sides[2] if len(sides) == 3 else None, params, ctx=ctx)
+        sim._solid = solid.astype(bool)
         if sim._params.storage == "fp32":
             sim._solid_buffer.write(sim._solid.astype(np.uint32).tobytes())
-        sim._write_raw(snapshot["motion"], snapshot["matter"])
+        sim._write_raw(motion, matter)
         if snapshot["force_field"] is not None:
             sim.set_force_field(snapshot["force_field"])
-        if snapshot["emitters"]:
-            sim._emitters = [Emitter.make(**e) for e in snapshot["emitters"]]
-            sim._emitter_slots = ledger_slots(sim._emitters, sim.shape)
-            sim._ledger = sim.ctx.buffer(np.ascontiguousarray(snapshot["ledger"], np.float64).tobytes())
+        if emitters:
+            sim._emitters = emitters
+            sim._emitter_slots = slots
+            sim._ledger = sim.ctx.buffer(np.ascontiguousarray(ledger).tobytes())
             sim._upload_emitters()
-        sim.step_count = int(snapshot["step_count"])
-        sim.time = float(snapshot["time"])
-        sim._removed_by_obstacles = float(snapshot["removed_by_obstacles"])
-        sim._retired = {kind: float(value) for kind, value in snapshot["retired"].items()}
+        sim.step_count = step_count
+        sim.time = time
+        sim._removed_by_obstacles = removed
+        sim._retired = retired
         return sim
 
     def save(self, path) -> None:

@@ -59,6 +59,8 @@ def choice(name: str, value, choices) -> str:
 
 def vector(name: str, value, n: int, low: float = -math.inf, high: float = math.inf) -> tuple[float, ...]:
     """``n`` finite numbers, each in [low, high]; a bad element is named ``name[i]``."""
+    if isinstance(value, (str, bytes)):
+        raise fail(name, value, f"expected {n} numbers")
     try:
         items = tuple(value)
     except TypeError:
@@ -73,7 +75,10 @@ def array(
 ) -> np.ndarray:
     """A finite real array of exactly ``shape``, as float64, every value in [low, high]; ``indexed``
     names the grid's axes for the error message."""
-    result = np.asarray(value)
+    try:
+        result = np.asarray(value)
+    except ValueError:  # ragged nested lists
+        raise fail(name, describe(value), f"expected a real-valued array of shape {shape}") from None
     if result.dtype.kind not in "iuf":
         raise fail(name, describe(value), f"expected a real-valued (integer or float) array of shape {shape}")
     if result.shape != shape:

@@ -35,7 +35,7 @@ import numpy as np
 from .common import Figure, Result, Timer, Units, check_size, device, flow_speed, params_text, rest_mass
 from .common import speed_of_sound as sound
 from .martin_moyce import COLUMN_METRES, digitised, front
-from .setup import DEFAULT, Physics
+from .setup import COLLAPSE, Physics
 
 NAME = "dam-break"
 #: Fluid depth, in cells of fluid (``sum_y m / m_rest``), that makes a cell column part of the surge.
@@ -115,7 +115,7 @@ class Collapse:
 _RUNS: dict[tuple, Collapse] = {}
 
 
-def collapse(column: int, physics: Physics = DEFAULT, *, settle: float = 0.0, samples: int = 96) -> Collapse:
+def collapse(column: int, physics: Physics = COLLAPSE, *, settle: float = 0.0, samples: int = 96) -> Collapse:
     """Run the dam break of a ``column``-cell square column and record its front (once a process
     for the same arguments)."""
     key = (column, physics, settle, samples)
@@ -229,7 +229,7 @@ def describe(run: Collapse) -> dict:
     }
 
 
-def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
+def run(size: str = "full", physics: Physics = COLLAPSE) -> Result:
     s = SIZES[check_size(size)]
     timer = Timer()
     collapse_run = collapse(s.column, physics, settle=s.settle, samples=s.samples)

@@ -36,7 +36,7 @@ from ..render import fields
 from ..sim.params import Params
 from .common import Figure, Result, Timer, Units, check_size, device, mean_speed, params_text, rest_mass
 from .common import speed_of_sound as sound
-from .setup import DEFAULT, Physics
+from .setup import AT_REST, Physics
 
 NAME = "hydrostatic"
 #: ``g D / c²``: the column's bottom is this much denser than its top (1 %: ``c = 10 sqrt(g D)``,
@@ -79,7 +79,7 @@ SIZES = {
 }
 
 
-def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
+def run(size: str = "full", physics: Physics = AT_REST) -> Result:
     from ..sim.simulation import Simulation
 
     s = SIZES[check_size(size)]

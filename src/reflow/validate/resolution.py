@@ -1,26 +1,34 @@
 """Resolution: the dam break at three column sizes; the front curve must converge.
 
 The dam break of :mod:`~reflow.validate.dam_break` runs with the column ``a`` cells wide for
-each ``a`` of :attr:`Size.columns`, with the same dimensionless set-up (gravity from the same
-Mach number, the same tank in column widths). The fronts ``Z(T)`` are compared on a common
+each ``a`` of :attr:`Size.columns`, as the same flow: the same tank in column widths, gravity
+from the same Mach number, and the same Reynolds number ``sqrt(g a) a / ν``. Since
+``sqrt(g a)`` is the same number of cells a step at every size (a fixed fraction of the speed
+of sound), that is a viscosity in cells² a step that grows with the column:
+``ν = ν_finest · a / a_finest``, the finest column running with the physics' own viscosity
+(so that it is the dam-break case's run at that size). With a fixed viscosity in cells the
+Reynolds number would double with every doubling of the column, and the runs would be three
+different flows. The fronts ``Z(T)`` are compared on a common
 grid of ``T`` from :data:`T_FROM` to the end: ``d1`` is the mean ``|Z_2 - Z_1|`` of the
 coarsest pair, ``d2`` that of the finest. Measured:
 
 - ``d2/d1``: below 1 when the differences shrink (the tolerance);
 - ``order``: ``log(d1/d2) / log(ratio)`` for a constant refinement ratio (information);
+- ``Re``: the Reynolds number of all three runs (information);
 - ``d1``, ``d2`` and each run's worst error against Martin & Moyce (information).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .common import Figure, Result, Timer, check_size
-from .dam_break import T_END, collapse, describe, draw_front, errors
-from .setup import DEFAULT, Physics
+from .dam_break import T_END, collapse, describe, draw_front, errors, reynolds
+from .setup import COLLAPSE, Physics
 
 NAME = "resolution"
 #: The curves are compared from this T on (before it the fronts have moved less than a cell at
@@ -41,10 +49,10 @@ SIZES = {
 }
 
 
-def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
+def run(size: str = "full", physics: Physics = COLLAPSE) -> Result:
     s = SIZES[check_size(size)]
     timer = Timer()
-    runs = [collapse(a, physics) for a in s.columns]
+    runs = [collapse(a, same_flow(physics, a, s.columns[-1])) for a in s.columns]
     grid = np.linspace(T_FROM, T_END, round((T_END - T_FROM) / 0.025) + 1)
     curves = [np.interp(grid, r.T, r.Z) for r in runs]
     d1 = float(np.abs(curves[1] - curves[0]).mean())
@@ -57,6 +65,7 @@ def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
         Figure("d1", d1, format=".3f"),
         Figure("d2", d2, format=".3f"),
         Figure("order", order, format=".2f"),
+        Figure("Re", reynolds(runs[-1]), format=".3g"),
     ]
     for r in runs:
         figures.append(Figure(f"front error a={r.column}", float(np.abs(errors(r)[2]).max()), format=".1%"))
@@ -65,13 +74,21 @@ def run(size: str = "full", physics: Physics = DEFAULT) -> Result:
         size,
         figures,
         runs[-1].device,
-        details=dict(describe(runs[-1]), columns=", ".join(str(a) for a in s.columns)),
+        details=dict(
+            describe(runs[-1]),
+            columns=", ".join(f"{r.column} (ν {r.params.viscosity:g})" for r in runs),
+        ),
         series={"runs": runs, "grid": grid, "curves": curves},
         plot=plot,
     )
     result.footer = f"{result.details['params']} (a = {runs[-1].column}); columns {result.details['columns']} cells"
     result.seconds = timer.seconds
     return result
+
+
+def same_flow(physics: Physics, column: int, finest: int) -> Physics:
+    """``physics`` for a ``column``-cell column with the Reynolds number it has at ``finest`` cells."""
+    return dataclasses.replace(physics, viscosity=physics.viscosity * column / finest)
 
 
 def plot(result: Result, figure) -> None:

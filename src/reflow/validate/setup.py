@@ -20,11 +20,20 @@ The other choices, and what they were chosen on (``docs/validation.md`` has the 
   1.6 % at 0.3 and 1.4 % at 0.4 (with tension kept, below), and the column blows up past
   0.54, the lattice's stability limit that ``Params`` now enforces with a margin (0.486);
   0.3 keeps well below that edge;
-- ``r = 0.4`` and ``dt = 1``: reflow's defaults;
+- ``dt = 1``: reflow's default;
+- the box's half-width ``r``: 0.4 (reflow's default) for the column at rest, 0.49 (the widest
+  that walls allow) for the collapsing column. With ``r = 0.4`` a particle moves up to 0.1 of
+  a cell before any of its mass leaves its cell, so a column at rest stays quiet, but in a
+  collapse the mass gathers in clumps with empty cells between them (the kernel density of
+  such a clump is below ``ρ0``, so its clipped pressure is zero and nothing spreads it), and
+  the front runs further ahead of the data with every doubling of the column. With
+  ``r = 0.49`` mass leaves a cell at the least motion: the collapse converges under
+  refinement (at a fixed Reynolds number, see the resolution case), and the column at rest is
+  noisier;
 - negative pressure clipped (``p = max(p, 0)``): the kernel density is deficient at a free
   surface, and Tait's equation turns the deficit into a tension proportional to ``k``, which
   kept the column at rest boiling (1.6 % of ``sqrt(gD)``, a pressure slope 26 % too steep);
-  clipped, it comes to rest (0.98 %, slope 2 % shallow) and the dam break's front runs ahead.
+  clipped, it comes to rest (0.98 %, slope 2 % shallow).
 """
 
 from __future__ import annotations
@@ -69,5 +78,7 @@ def gravity(params: Params, mach: float, column: float) -> float:
     return (mach * speed_of_sound(params) / 2.0) ** 2 / column
 
 
-#: The choices of the validation cases (see the module's docstring and docs/validation.md).
-DEFAULT = Physics()
+#: The choices for the column at rest (the hydrostatic case; see the module's docstring).
+AT_REST = Physics()
+#: The choices for the collapsing column (the dam-break and resolution cases).
+COLLAPSE = Physics(diffusion_radius=0.49)
