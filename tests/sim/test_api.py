@@ -170,16 +170,42 @@ def symmetric_set_up(rng, w, h):
     return mass, velocity
 
 
-def test_mirror_symmetry(rng):
-    """A set-up symmetric under x -> W - x stays symmetric. The method is exactly symmetric
-    (tests/sim/test_reference.py); float32 rounding, which sums the stencil in a mirrored
-    order, grows about tenfold every 10 steps, so the GPU is checked over 20."""
-    sim = reflow.Simulation(40, 30)
+@pytest.mark.parametrize(
+    "params",
+    [{}, {"stencil_radius": 2}, {"pipeline": "fused"}, {"pipeline": "blocked"}, {"storage": "packed"}],
+    ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()) or "default",
+)
+def test_mirror_symmetry_is_exact(rng, params):
+    """A set-up symmetric under x -> W - x, walls and an obstacle included, stays symmetric bit
+    for bit: every stencil sum adds a neighbour to its mirror image first (shaders/include/grid.glsl),
+    a box's two pieces are split symmetrically (boxes.glsl), and packed words are signed. The flow
+    is chaotic, so a rounding that differed on the two sides would grow to the flow's scale within
+    a few hundred steps."""
+    sim = reflow.Simulation(40, 30, **params)
     mass, velocity = symmetric_set_up(rng, 40, 30)
+    solid = np.zeros((30, 40), bool)
+    solid[14:18, 17:23] = True
+    mass[solid], velocity[solid] = 0.0, 0.0
+    sim.set_obstacles(solid)
     sim.write(mass=mass, velocity=velocity)
-    sim.step(20)
-    m = sim.read()["mass"]
-    assert np.abs(m - m[:, ::-1]).max() < 1e-4 * m.max()
+    sim.step(300)
+    s = sim.read()
+    assert s["mass"].max() > 0 and np.abs(s["velocity"]).max() > 1e-3  # the flow did not just stop
+    assert np.array_equal(s["mass"], s["mass"][:, ::-1])
+    assert np.array_equal(s["velocity"][..., 0], -s["velocity"][:, ::-1, 0])
+    assert np.array_equal(s["velocity"][..., 1], s["velocity"][:, ::-1, 1])
+
+
+def test_mirror_symmetry_is_exact_in_3d(rng):
+    sim = reflow.Simulation(24, 16, 6)
+    mass = np.zeros((6, 16, 24))
+    mass[:, 2:10, 3:12] = rng.uniform(0.5, 1.5, (6, 8, 9))
+    mass = mass + mass[..., ::-1]
+    sim.write(mass=mass)
+    sim.step(150)
+    s = sim.read()
+    assert np.array_equal(s["mass"], s["mass"][..., ::-1])
+    assert np.array_equal(s["velocity"][..., 0], -s["velocity"][..., ::-1, 0])
 
 
 def test_paint_and_removed_emitters_stay_counted():

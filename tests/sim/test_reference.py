@@ -136,7 +136,7 @@ def decoded_state(sim, solid):
     )
 
 
-# The packed storage's resolution: offsets 1/65535, velocities (R/dt)/32767, colour 1/1023; the separate
+# The packed storage's resolution: offsets 0.5/32767, velocities (R/dt)/32767, colour 1/1023; the separate
 # pipeline also stores the forces stage's velocities packed, which moves the boxes by as much.
 PACKED_TOLERANCE = {"mass": 3e-4, "offset": 3e-4, "velocity": 3e-4, "colour": 1.5e-3}
 

@@ -257,16 +257,27 @@ def box_overlap(centre, k, r):
 
     Returns ``(fraction, middle)``: the fraction of the box's mass in the cell and the middle of the
     overlap relative to cell ``k``'s centre. Since ``2r < 1`` the box spans at most two cells, split at
-    ``edge``: the lower one takes ``t`` and the upper one exactly ``1 - t``, so the fractions of all
-    receivers sum to 1 to one rounding, whatever ``r``: that keeps mass conservation exact.
+    ``edge``. The smaller piece's share is divided out and the larger takes exactly the rest, so the
+    fractions of all receivers sum to 1 to one rounding, whatever ``r`` (that keeps mass conservation
+    exact), and a mirrored box (``centre -> -centre``, ``k -> -k``) gets exactly the mirrored shares.
     """
     a = centre - r
     b = centre + r
     lower = np.floor(a + 0.5)
     edge = lower + 0.5
-    t = np.clip((edge - a) / (b - a), 0.0, 1.0)
+    below, above, width = edge - a, b - edge, b - a
+    lower_share = np.where(
+        above <= 0.0,
+        1.0,
+        np.where(below < above, below / width, np.where(above < below, 1.0 - above / width, 0.5)),
+    )
+    upper_share = np.where(
+        above <= 0.0,
+        0.0,
+        np.where(below < above, 1.0 - below / width, np.where(above < below, above / width, 0.5)),
+    )
     in_lower, in_upper = k == lower, k == lower + 1.0
-    fraction = np.where(in_lower, t, np.where(in_upper, 1.0 - t, 0.0))
+    fraction = np.where(in_lower, lower_share, np.where(in_upper, upper_share, 0.0))
     middle = np.where(in_lower, 0.5 * (a + np.minimum(b, edge)), 0.5 * (edge + b)) - k
     return fraction, np.where(in_lower | in_upper, middle, 0.0)
 

@@ -63,7 +63,7 @@ def pack(motion: np.ndarray, matter: np.ndarray, solid: np.ndarray, scale: float
     """uint32 words of the packed layout: (H, W, 4) in 2D; (D, H, W, 5) in 3D, the motion's
     three words, then the matter's two (mass, colour)."""
     dims = motion.shape[-1] // 2
-    offset = _unorm(motion[..., :dims].astype(np.float64) + 0.5, 16)
+    offset = _snorm16(2.0 * motion[..., :dims].astype(np.float64))
     velocity = _snorm16(motion[..., dims:].astype(np.float64) / scale)
     mass = matter[..., 0].astype(np.float32).view(np.uint32)
     words = np.empty(motion.shape[:-1] + (4 if dims == 2 else 5,), np.uint32)
@@ -86,14 +86,14 @@ def unpack(words: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
     low, high = words & 0xFFFF, words >> 16
     motion = np.empty(words.shape[:-1] + (2 * dims,), np.float32)
     matter = np.empty(words.shape[:-1] + (4,), np.float32)
-    motion[..., 0] = low[..., 0] / 65535.0 - 0.5
-    motion[..., 1] = high[..., 0] / 65535.0 - 0.5
+    motion[..., 0] = 0.5 * _signed(low[..., 0])
+    motion[..., 1] = 0.5 * _signed(high[..., 0])
     if dims == 2:
         motion[..., 2] = _signed(low[..., 1]) * scale
         motion[..., 3] = _signed(high[..., 1]) * scale
         mass, colour = words[..., 2], words[..., 3]
     else:
-        motion[..., 2] = low[..., 1] / 65535.0 - 0.5
+        motion[..., 2] = 0.5 * _signed(low[..., 1])
         motion[..., 3] = _signed(high[..., 1]) * scale
         motion[..., 4] = _signed(low[..., 2]) * scale
         motion[..., 5] = _signed(high[..., 2]) * scale

@@ -58,6 +58,12 @@ ivecD stencil_offset(int k) {
 
 const int STENCIL_CENTRE = STENCIL_CELLS / 2;  // the offset 0
 
+// The index of offset k mirrored in x. The loops that sum over the stencil visit the offsets
+// with d.x >= 0 and add each one with d.x > 0 to its mirror image first: a set-up symmetric
+// under x -> -x then sums the same numbers in the same order on both sides, and stays
+// symmetric bit for bit.
+int mirror_index(int k) { return k - 2 * stencil_offset(k).x; }
+
 // A set of stencil offsets (e.g. the solid neighbours), one bit an offset.
 #if STENCIL_CELLS <= 32
 #define StencilMask uint

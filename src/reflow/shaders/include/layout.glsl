@@ -5,8 +5,9 @@
 // In 2D:
 //   fp32:   two vec4 a cell, motion = (offset.xy, velocity.xy), matter = (mass, colour.rgb),
 //           obstacles in a buffer of their own (32 + 4 bytes a cell);
-//   packed: one uvec4 a cell (16 bytes): offset as unorm16 pairs, velocity as snorm16 pairs
-//           of +-velocity_scale, mass as fp32 (so mass conservation stays exact), colour as
+//   packed: one uvec4 a cell (16 bytes): offset as snorm16 pairs of +-0.5 and velocity as
+//           snorm16 pairs of +-velocity_scale (signed, so that a mirrored cell stores exactly
+//           the mirrored words), mass as fp32 (so mass conservation stays exact), colour as
 //           10-10-10 unorm with the obstacle flag in bit 30.
 // In 3D:
 //   fp32:   motion = two vec4 a cell (offset.xyz, 0), (velocity.xyz, 0); matter and obstacles
@@ -92,8 +93,8 @@ Cell load_cell(ivec3 cell) {
     uint i = cell_index(cell);
     uvec3 q = uvec3(motion_in[3u * i], motion_in[3u * i + 1u], motion_in[3u * i + 2u]);
     uvec2 matter = matter_in[i];
-    vec2 offset_xy = unpackUnorm2x16(q.x) - 0.5;
-    float offset_z = unpackUnorm2x16(q.y).x - 0.5;
+    vec2 offset_xy = 0.5 * unpackSnorm2x16(q.x);
+    float offset_z = 0.5 * unpackSnorm2x16(q.y).x;
     vec3 velocity = vec3(unpackSnorm2x16(q.y).y, unpackSnorm2x16(q.z)) * velocity_scale;
     return Cell(vec3(offset_xy, offset_z), velocity, uintBitsToFloat(matter.x), unpack_colour(matter.y));
 }
@@ -102,8 +103,8 @@ Cell load_cell(ivec3 cell) {
 void store_moved(ivec3 cell, Cell moved) {
     vec3 v = moved.velocity / velocity_scale;
     uint i = 3u * cell_index(cell);
-    motion_out[i] = packUnorm2x16(moved.offset.xy + 0.5);
-    motion_out[i + 1u] = (packUnorm2x16(vec2(moved.offset.z + 0.5, 0.0)) & 0xFFFFu)
+    motion_out[i] = packSnorm2x16(2.0 * moved.offset.xy);
+    motion_out[i + 1u] = (packSnorm2x16(vec2(2.0 * moved.offset.z, 0.0)) & 0xFFFFu)
                          | (packSnorm2x16(vec2(0.0, v.x)) & 0xFFFF0000u);
     motion_out[i + 2u] = packSnorm2x16(v.yz);
 }
@@ -132,13 +133,13 @@ float load_mass(ivec2 cell) {
 
 Cell load_cell(ivec2 cell) {
     uvec4 q = state_in[cell_index(cell)];
-    return Cell(unpackUnorm2x16(q.x) - 0.5, unpackSnorm2x16(q.y) * velocity_scale, uintBitsToFloat(q.z),
+    return Cell(0.5 * unpackSnorm2x16(q.x), unpackSnorm2x16(q.y) * velocity_scale, uintBitsToFloat(q.z),
                 unpack_colour(q.w));
 }
 
 void store_cell(ivec2 cell, Cell c) {
     uint i = cell_index(cell);
-    state_out[i] = uvec4(packUnorm2x16(c.offset + 0.5), packSnorm2x16(c.velocity / velocity_scale),
+    state_out[i] = uvec4(packSnorm2x16(2.0 * c.offset), packSnorm2x16(c.velocity / velocity_scale),
                          floatBitsToUint(c.mass), pack_colour(c.colour) | (state_in[i].w & SOLID_FLAG));
 }
 

@@ -19,74 +19,107 @@ uniform vecD brush_velocity;
 
 const Cell EMPTY_CELL = Cell(vecD(0.0), vecD(0.0), 0.0, vec3(0.0));
 
-// rho_i = sum_j m_j W(|x_i - x_j|, h), for a cell with mass.
+// One neighbour's term of the density sum.
+float density_term(ivecD cell, Cell me, int k) {
+    ivecD d = stencil_offset(k);
+    Cell them = state_at(cell + d);
+    vecD x_ij = me.offset - (vecD(d) + them.offset);
+    return them.mass * kernel_w(length(x_ij), kernel_radius);
+}
+
+// rho_i = sum_j m_j W(|x_i - x_j|, h), for a cell with mass; mirror pairs first (grid.glsl).
 float sph_density(ivecD cell, Cell me) {
     float rho = 0.0;
     for (int k = 0; k < STENCIL_CELLS; k++) {
-        ivecD d = stencil_offset(k);
-        Cell them = state_at(cell + d);
-        vecD x_ij = me.offset - (vecD(d) + them.offset);
-        rho += them.mass * kernel_w(length(x_ij), kernel_radius);
+        if (stencil_offset(k).x < 0) continue;
+        float pair = density_term(cell, me, k);
+        if (stencil_offset(k).x > 0) pair += density_term(cell, me, mirror_index(k));
+        rho += pair;
     }
     return rho;
+}
+
+// One neighbour's pressure and viscous acceleration on a cell with mass (zero for a solid,
+// empty or coincident neighbour); records a solid neighbour in solid_cells.
+vecD pair_acceleration(ivecD cell, Cell me, int k, float p_i, float rho_i, inout StencilMask solid_cells) {
+    ivecD d = stencil_offset(k);
+    ivecD other = cell + d;
+    if (solid_at(other)) {
+        solid_cells = mask_with(solid_cells, k);
+        return vecD(0.0);
+    }
+    if (k == STENCIL_CENTRE) return vecD(0.0);
+    float h = kernel_radius;
+    Cell them = state_at(other);
+    vecD x_ij = me.offset - (vecD(d) + them.offset);
+    float dist = length(x_ij);
+    if (them.mass <= 0.0 || dist <= MIN_DISTANCE || dist >= h) return vecD(0.0);
+    vecD grad = kernel_dw(dist, h) / dist * x_ij;
+    float rho_raw = density_at(other);
+    float rho_j = max(rho_raw, DENSITY_FLOOR * rest_density);
+    return pressure_term(p_i, rho_i, equation_of_state(rho_raw), rho_j, them.mass, grad)
+         + viscosity_term(viscosity, rho_i, rho_j, them.mass, x_ij, grad, me.velocity - them.velocity, h);
 }
 
 // The forces stage ("simulation"): SPH pressure and viscosity, gravity, the force field and
 // the brush; then the speed clamp and the walls. The new velocity of a cell with mass.
 vecD forces_velocity(ivecD cell, Cell me) {
-    float h = kernel_radius;
-    float floor_rho = DENSITY_FLOOR * rest_density;
     float rho = density_at(cell);
-    float rho_i = max(rho, floor_rho);
+    float rho_i = max(rho, DENSITY_FLOOR * rest_density);
     float p_i = equation_of_state(rho);
     vecD accel = gravity + load_force(cell)
                + brush_force(vecD(cell) + 0.5 + me.offset, me.velocity, brush_centre, brush_shape.x, brush_shape.y,
                              brush_velocity);
     StencilMask solid_cells = EMPTY_MASK;
     for (int k = 0; k < STENCIL_CELLS; k++) {
-        ivecD d = stencil_offset(k);
-        ivecD other = cell + d;
-        if (solid_at(other)) { solid_cells = mask_with(solid_cells, k); continue; }
-        if (k == STENCIL_CENTRE) continue;
-        Cell them = state_at(other);
-        vecD x_ij = me.offset - (vecD(d) + them.offset);
-        float dist = length(x_ij);
-        if (them.mass <= 0.0 || dist <= MIN_DISTANCE || dist >= h) continue;
-        vecD grad = kernel_dw(dist, h) / dist * x_ij;
-        float rho_raw = density_at(other);
-        float rho_j = max(rho_raw, floor_rho);
-        accel += pressure_term(p_i, rho_i, equation_of_state(rho_raw), rho_j, them.mass, grad);
-        accel += viscosity_term(viscosity, rho_i, rho_j, them.mass, x_ij, grad, me.velocity - them.velocity, h);
+        if (stencil_offset(k).x < 0) continue;  // mirror pairs first (grid.glsl)
+        vecD pair = pair_acceleration(cell, me, k, p_i, rho_i, solid_cells);
+        if (stencil_offset(k).x > 0) pair += pair_acceleration(cell, me, mirror_index(k), p_i, rho_i, solid_cells);
+        accel += pair;
     }
     vecD displacement = clamp_displacement(dt * (me.velocity + dt * accel));
     return confine_to_fluid(me.offset, displacement, solid_cells) / dt;
 }
 
-// Reintegration: the parts of the neighbours' moved boxes that overlap this cell: mass,
-// and mass-weighted position, velocity and colour.
-Cell gather(ivecD cell) {
-    float mass = 0.0;
-    vecD weighted_offset = vecD(0.0);
-    vecD weighted_velocity = vecD(0.0);
-    vec3 weighted_colour = vec3(0.0);
-    for (int k = 0; k < STENCIL_CELLS; k++) {
-        ivecD d = stencil_offset(k);
-        Cell them = moved_at(cell + d);
-        if (them.mass <= 0.0) continue;
-        vecD centre = them.offset + dt * them.velocity;
-        float fraction = 1.0;
-        vecD middle;
-        for (int axis = 0; axis < DIMENSIONS; axis++) {
-            vec2 overlap = box_overlap(centre[axis], float(-d[axis]), diffusion_radius);
-            fraction *= overlap[0];
-            middle[axis] = overlap[1];
-        }
-        float share = fraction * them.mass;
-        mass += share;
-        weighted_offset += share * middle;
-        weighted_velocity += share * them.velocity;
-        weighted_colour += share * them.colour;
+// What one neighbour's moved box gives a cell: mass, and mass-weighted position, velocity, colour.
+struct Share {
+    float mass;
+    vecD offset;
+    vecD velocity;
+    vec3 colour;
+};
+
+Share box_share(ivecD cell, int k) {
+    ivecD d = stencil_offset(k);
+    Cell them = moved_at(cell + d);
+    if (them.mass <= 0.0) return Share(0.0, vecD(0.0), vecD(0.0), vec3(0.0));
+    vecD centre = them.offset + dt * them.velocity;
+    float fraction = 1.0;
+    vecD middle;
+    for (int axis = 0; axis < DIMENSIONS; axis++) {
+        vec2 overlap = box_overlap(centre[axis], float(-d[axis]), diffusion_radius);
+        fraction *= overlap[0];
+        middle[axis] = overlap[1];
     }
-    if (mass <= 0.0) return EMPTY_CELL;
-    return Cell(clamp(weighted_offset / mass, -0.5, 0.5), weighted_velocity / mass, mass, weighted_colour / mass);
+    float share = fraction * them.mass;
+    return Share(share, share * middle, share * them.velocity, share * them.colour);
+}
+
+Share add(Share a, Share b) {
+    return Share(a.mass + b.mass, a.offset + b.offset, a.velocity + b.velocity, a.colour + b.colour);
+}
+
+// Reintegration: the parts of the neighbours' moved boxes that overlap this cell: mass,
+// and mass-weighted position, velocity and colour; mirror pairs first (grid.glsl).
+Cell gather(ivecD cell) {
+    Share total = Share(0.0, vecD(0.0), vecD(0.0), vec3(0.0));
+    for (int k = 0; k < STENCIL_CELLS; k++) {
+        if (stencil_offset(k).x < 0) continue;
+        Share pair = box_share(cell, k);
+        if (stencil_offset(k).x > 0) pair = add(pair, box_share(cell, mirror_index(k)));
+        total = add(total, pair);
+    }
+    if (total.mass <= 0.0) return EMPTY_CELL;
+    return Cell(clamp(total.offset / total.mass, -0.5, 0.5), total.velocity / total.mass, total.mass,
+                total.colour / total.mass);
 }
