@@ -161,10 +161,13 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
     sides = _grid_size(scene, size)
     units = _Units(scene, sides)
     depth = sides[2] if len(sides) == 3 else None
-    if simulation is None:
-        sim = Simulation(*sides[:2], depth, scene.params, ctx=ctx)
-    else:
-        sim = simulation(*sides[:2], depth, scene.params)
+    try:
+        if simulation is None:
+            sim = Simulation(*sides[:2], depth, scene.params, ctx=ctx)
+        else:
+            sim = simulation(*sides[:2], depth, scene.params)
+    except ValueError as error:  # a grid the device cannot hold: name the scene and its table
+        raise SceneError(f"{scene.name}: grid: {error}") from None
     shape, dims = sim.shape, sim.dimensions
     rest = scene.params.rest_density
     centres = sdf.cell_centres(shape)  # once: every shape is evaluated there

@@ -82,9 +82,9 @@ class Params:
         physics every way.
     storage:
         ``"fp32"``: 32 bytes a cell (48 in 3D); ``"packed"``: 16 (20 in 3D): 16-bit offsets and
-        velocities, fp32 mass so conservation stays exact, 10-bit colour (the rounding breaks
-        mirror symmetry and momentum conservation at about 1e-3 and 1e-4); see
-        ``shaders/include/layout.glsl``.
+        velocities, fp32 mass so conservation stays exact, 10-bit colour (mirror symmetry stays
+        exact; the velocities' rounding lets momentum drift by about 3e-5 of its scale in 100
+        steps); see ``shaders/include/layout.glsl``.
     max_speed:
         Per-component speed clamp. ``None`` means the largest speed the
         invariant ``dt * max_speed + diffusion_radius <= stencil_radius``

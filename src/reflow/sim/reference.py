@@ -265,17 +265,10 @@ def box_overlap(centre, k, r):
     b = centre + r
     lower = np.floor(a + 0.5)
     edge = lower + 0.5
-    below, above, width = edge - a, b - edge, b - a
-    lower_share = np.where(
-        above <= 0.0,
-        1.0,
-        np.where(below < above, below / width, np.where(above < below, 1.0 - above / width, 0.5)),
-    )
-    upper_share = np.where(
-        above <= 0.0,
-        0.0,
-        np.where(below < above, 1.0 - below / width, np.where(above < below, above / width, 0.5)),
-    )
+    below, above = edge - a, b - edge
+    smaller = np.maximum(np.minimum(below, above), 0.0) / (b - a)  # the smaller piece's share
+    lower_share = np.where(below < above, smaller, np.where(above < below, 1.0 - smaller, 0.5))
+    upper_share = np.where(above < below, smaller, np.where(below < above, 1.0 - smaller, 0.5))
     in_lower, in_upper = k == lower, k == lower + 1.0
     fraction = np.where(in_lower, lower_share, np.where(in_upper, upper_share, 0.0))
     middle = np.where(in_lower, 0.5 * (a + np.minimum(b, edge)), 0.5 * (edge + b)) - k

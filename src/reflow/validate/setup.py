@@ -33,7 +33,7 @@ The other choices, and what they were chosen on (``docs/validation.md`` has the 
 - negative pressure clipped (``p = max(p, 0)``): the kernel density is deficient at a free
   surface, and Tait's equation turns the deficit into a tension proportional to ``k``, which
   kept the column at rest boiling (1.6 % of ``sqrt(gD)``, a pressure slope 26 % too steep);
-  clipped, it comes to rest (0.98 %, slope 2 % shallow).
+  clipped, it comes to rest (0.53 %, slope 1.3 % shallow).
 """
 
 from __future__ import annotations

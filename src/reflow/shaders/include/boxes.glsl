@@ -5,8 +5,9 @@
 // box's mass, middle of the overlap relative to cell k's centre).
 // Since 2r < 1 the box spans at most two cells, split at `edge`. The smaller piece's share
 // is divided out and the larger one takes exactly the rest, so the fractions of all receivers
-// sum to 1 to one rounding, whatever r; and a mirrored box (centre -> -centre, k -> -k) gets
-// exactly the mirrored shares, since its pieces are the same two lengths swapped.
+// sum to 1 to one rounding, whatever r (two shares divided out separately would not, and
+// their roundings drift the total mass); and a mirrored box (centre -> -centre, k -> -k)
+// gets exactly the mirrored shares, since its pieces are the same two lengths swapped.
 vec2 box_overlap(float centre, float k, float r) {
     float a = centre - r;
     float b = centre + r;
@@ -14,22 +15,14 @@ vec2 box_overlap(float centre, float k, float r) {
     float edge = lower + 0.5;
     float below = edge - a;  // the length in the lower cell, if the box spans two
     float above = b - edge;  // the length in the upper cell (<= 0: the box lies in the lower one)
-    float width = b - a;
-    float lower_share, upper_share;
-    if (above <= 0.0) {
-        lower_share = 1.0;
-        upper_share = 0.0;
-    } else if (below < above) {
-        lower_share = below / width;
-        upper_share = 1.0 - lower_share;
-    } else if (above < below) {
-        upper_share = above / width;
-        lower_share = 1.0 - upper_share;
-    } else {
-        lower_share = 0.5;
-        upper_share = 0.5;
+    float smaller = max(min(below, above), 0.0) / (b - a);  // the smaller piece's share
+    if (k == lower) {
+        float share = below < above ? smaller : (above < below ? 1.0 - smaller : 0.5);
+        return vec2(share, 0.5 * (a + min(b, edge)) - k);
     }
-    if (k == lower) return vec2(lower_share, 0.5 * (a + min(b, edge)) - k);
-    if (k == lower + 1.0) return vec2(upper_share, 0.5 * (edge + b) - k);
+    if (k == lower + 1.0) {
+        float share = above < below ? smaller : (below < above ? 1.0 - smaller : 0.5);
+        return vec2(share, 0.5 * (edge + b) - k);
+    }
     return vec2(0.0);
 }

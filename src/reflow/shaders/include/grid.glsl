@@ -58,11 +58,14 @@ ivecD stencil_offset(int k) {
 
 const int STENCIL_CENTRE = STENCIL_CELLS / 2;  // the offset 0
 
-// The index of offset k mirrored in x. The loops that sum over the stencil visit the offsets
-// with d.x >= 0 and add each one with d.x > 0 to its mirror image first: a set-up symmetric
-// under x -> -x then sums the same numbers in the same order on both sides, and stays
-// symmetric bit for bit.
-int mirror_index(int k) { return k - 2 * stencil_offset(k).x; }
+// The stencil's rows along x: W of them in 2D, W*W in 3D; row j's middle offset (0, dy[, dz]) is
+// k = j * W + R, and k + dx and k - dx are mirror images. The loops that sum over the stencil
+// visit it row by row, the middle first and then each pair (k + dx, k - dx) added together: a
+// set-up symmetric under x -> -x then sums the same numbers in the same order on both sides
+// and stays symmetric bit for bit.
+const int STENCIL_ROWS = STENCIL_CELLS / STENCIL_WIDTH;
+
+int row_middle(int row) { return row * STENCIL_WIDTH + STENCIL_RADIUS; }
 
 // A set of stencil offsets (e.g. the solid neighbours), one bit an offset.
 #if STENCIL_CELLS <= 32

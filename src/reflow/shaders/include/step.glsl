@@ -27,21 +27,23 @@ float density_term(ivecD cell, Cell me, int k) {
     return them.mass * kernel_w(length(x_ij), kernel_radius);
 }
 
-// rho_i = sum_j m_j W(|x_i - x_j|, h), for a cell with mass; mirror pairs first (grid.glsl).
+// rho_i = sum_j m_j W(|x_i - x_j|, h), for a cell with mass, in mirror pairs (grid.glsl).
 float sph_density(ivecD cell, Cell me) {
-    float rho = 0.0;
-    for (int k = 0; k < STENCIL_CELLS; k++) {
-        if (stencil_offset(k).x < 0) continue;
-        float pair = density_term(cell, me, k);
-        if (stencil_offset(k).x > 0) pair += density_term(cell, me, mirror_index(k));
-        rho += pair;
+    precise float rho = 0.0;
+    for (int row = 0; row < STENCIL_ROWS; row++) {
+        int k = row_middle(row);
+        rho += density_term(cell, me, k);
+        rho += density_term(cell, me, k + 1) + density_term(cell, me, k - 1);
+#if STENCIL_RADIUS == 2
+        rho += density_term(cell, me, k + 2) + density_term(cell, me, k - 2);
+#endif
     }
     return rho;
 }
 
 // One neighbour's pressure and viscous acceleration on a cell with mass (zero for a solid,
 // empty or coincident neighbour); records a solid neighbour in solid_cells.
-vecD pair_acceleration(ivecD cell, Cell me, int k, float p_i, float rho_i, inout StencilMask solid_cells) {
+vecD neighbour_acceleration(ivecD cell, Cell me, int k, float p_i, float rho_i, inout StencilMask solid_cells) {
     ivecD d = stencil_offset(k);
     ivecD other = cell + d;
     if (solid_at(other)) {
@@ -67,15 +69,19 @@ vecD forces_velocity(ivecD cell, Cell me) {
     float rho = density_at(cell);
     float rho_i = max(rho, DENSITY_FLOOR * rest_density);
     float p_i = equation_of_state(rho);
-    vecD accel = gravity + load_force(cell)
+    precise vecD accel = gravity + load_force(cell)
                + brush_force(vecD(cell) + 0.5 + me.offset, me.velocity, brush_centre, brush_shape.x, brush_shape.y,
                              brush_velocity);
     StencilMask solid_cells = EMPTY_MASK;
-    for (int k = 0; k < STENCIL_CELLS; k++) {
-        if (stencil_offset(k).x < 0) continue;  // mirror pairs first (grid.glsl)
-        vecD pair = pair_acceleration(cell, me, k, p_i, rho_i, solid_cells);
-        if (stencil_offset(k).x > 0) pair += pair_acceleration(cell, me, mirror_index(k), p_i, rho_i, solid_cells);
-        accel += pair;
+    for (int row = 0; row < STENCIL_ROWS; row++) {  // in mirror pairs (grid.glsl)
+        int k = row_middle(row);
+        accel += neighbour_acceleration(cell, me, k, p_i, rho_i, solid_cells);
+        accel += neighbour_acceleration(cell, me, k + 1, p_i, rho_i, solid_cells)
+               + neighbour_acceleration(cell, me, k - 1, p_i, rho_i, solid_cells);
+#if STENCIL_RADIUS == 2
+        accel += neighbour_acceleration(cell, me, k + 2, p_i, rho_i, solid_cells)
+               + neighbour_acceleration(cell, me, k - 2, p_i, rho_i, solid_cells);
+#endif
     }
     vecD displacement = clamp_displacement(dt * (me.velocity + dt * accel));
     return confine_to_fluid(me.offset, displacement, solid_cells) / dt;
@@ -110,14 +116,16 @@ Share add(Share a, Share b) {
 }
 
 // Reintegration: the parts of the neighbours' moved boxes that overlap this cell: mass,
-// and mass-weighted position, velocity and colour; mirror pairs first (grid.glsl).
+// and mass-weighted position, velocity and colour, in mirror pairs (grid.glsl).
 Cell gather(ivecD cell) {
-    Share total = Share(0.0, vecD(0.0), vecD(0.0), vec3(0.0));
-    for (int k = 0; k < STENCIL_CELLS; k++) {
-        if (stencil_offset(k).x < 0) continue;
-        Share pair = box_share(cell, k);
-        if (stencil_offset(k).x > 0) pair = add(pair, box_share(cell, mirror_index(k)));
-        total = add(total, pair);
+    precise Share total = Share(0.0, vecD(0.0), vecD(0.0), vec3(0.0));
+    for (int row = 0; row < STENCIL_ROWS; row++) {
+        int k = row_middle(row);
+        total = add(total, box_share(cell, k));
+        total = add(total, add(box_share(cell, k + 1), box_share(cell, k - 1)));
+#if STENCIL_RADIUS == 2
+        total = add(total, add(box_share(cell, k + 2), box_share(cell, k - 2)));
+#endif
     }
     if (total.mass <= 0.0) return EMPTY_CELL;
     return Cell(clamp(total.offset / total.mass, -0.5, 0.5), total.velocity / total.mass, total.mass,
