@@ -64,6 +64,20 @@ def test_run_writes_every_output_and_resumes_exactly(tmp_path, monkeypatch):
         assert np.array_equal(final[name], again[name]), name
 
 
+def test_a_resumed_run_continues_its_diagnostics_log(tmp_path, monkeypatch):
+    """Resumed into the same outputs, the log keeps the rows before the checkpoint and the
+    accounting error keeps its baseline: the log reads as the uninterrupted run's."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.toml").write_text(SCENE)
+    assert main(["run", "s.toml", "--quiet"]) == 0
+    whole = DiagnosticsLog.read("out/run.csv")
+    assert main(["run", "s.toml", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--quiet"]) == 0
+    resumed = DiagnosticsLog.read("out/run.csv")
+    assert list(resumed["step"]) == list(whole["step"])
+    for column in ("mass", "injected", "accounting_error"):
+        assert np.array_equal(resumed[column], whole[column]), column
+
+
 def test_resume_without_a_scene_file_uses_the_saved_scene(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "s.toml").write_text(SCENE)

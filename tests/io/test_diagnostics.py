@@ -200,3 +200,23 @@ def test_3d_logs_have_momentum_z(rng, tmp_path):
         log.record(sim)
         with pytest.raises(ValueError, match="this log records a 3D simulation"):
             log.record(reflow.Simulation(4, 4))
+
+
+def test_resuming_keeps_the_earlier_rows_and_refuses_a_damaged_log(tmp_path):
+    path = tmp_path / "run.csv"
+    sim = reflow.Simulation(16, 12)
+    sim.add_source((8.0, 8.0), 2.0, velocity=(0.2, 0.0), rate=1.0)
+    with DiagnosticsLog(path) as log:
+        for _ in range(4):
+            log.record(sim)
+            sim.step(5)
+    assert list(DiagnosticsLog.read(path)["step"]) == [0, 5, 10, 15]
+    with DiagnosticsLog(path, resume_at=10) as log:  # a checkpoint at step 10, the run now at 20
+        log.record(sim)
+    kept = DiagnosticsLog.read(path)
+    assert list(kept["step"]) == [0, 5, 20]
+    assert abs(kept["accounting_error"][-1]) < 1e-5 * kept["mass"][-1]  # against the first row's baseline
+    path.write_text("not,a,log\n1,2,3\n")
+    with pytest.raises(ValueError, match="run.csv"):
+        DiagnosticsLog(path, resume_at=10)
+    assert path.read_text() == "not,a,log\n1,2,3\n"

@@ -51,17 +51,29 @@ class DiagnosticsLog:
     ``|accounting_error| > tolerance * max(|mass|, |mass0|)``, one :class:`MassDriftWarning`
     names the step, and :attr:`drift_started_at` keeps it.
 
+    With ``resume_at`` (a run resumed from a checkpoint at that step), the rows of an existing
+    log at ``path`` before that step are kept ahead of the new ones, and its first row stays
+    the baseline, so that the accounting error is that of the whole run.
+
     Use as a context manager. Rows go to a hidden temporary file beside ``path``, flushed one
     by one, which replaces ``path`` when the block exits, also by an exception, so that a
     crashed run keeps what it recorded; a log with no record, or whose write failed, leaves
     the previous file in place. After a hard crash (the process killed) the rows are in
     ``.<name>-*.partial`` beside ``path``."""
 
-    def __init__(self, path: str | os.PathLike, *, tolerance: float = 1e-5):
+    def __init__(self, path: str | os.PathLike, *, tolerance: float = 1e-5, resume_at: int | None = None):
         self.path = Path(path)
         self.tolerance = number("tolerance", tolerance)
         if self.tolerance <= 0:
             raise fail("tolerance", tolerance, "must be > 0 (the accounting error allowed, relative to the mass)")
+        #: The earlier log's header and rows before ``resume_at``, written ahead of the new rows.
+        self._earlier: tuple[list[str], list[list[str]]] | None = None
+        if resume_at is not None and self.path.is_file():
+            earlier = self.read(self.path)  # checked: a damaged log is refused, not overwritten
+            with open(self.path, newline="", encoding="utf-8") as file:
+                header, *rows = list(csv.reader(file))
+            kept = [row for row, step in zip(rows, earlier["step"]) if step < resume_at]
+            self._earlier = (header, kept)
         #: Rows written so far.
         self.records = 0
         #: Step of the first record whose accounting error exceeded the tolerance, or None.
@@ -98,6 +110,11 @@ class DiagnosticsLog:
         if self._columns is None:
             self._write(columns)  # the header, once the simulation's dimensions are known
             self._columns = columns
+            if self._earlier is not None and self._earlier[0] == list(columns) and self._earlier[1]:
+                for earlier_row in self._earlier[1]:
+                    self._write(earlier_row)
+                first = dict(zip(columns, self._earlier[1][0]))
+                self._baseline = (float(first["mass"]), float(first["injected"]), float(first["removed"]))
         elif columns != self._columns:
             dims = 3 if self._columns == COLUMNS_3D else 2
             raise ValueError(f"sim = {sim!r} is not allowed: this log records a {dims}D simulation")

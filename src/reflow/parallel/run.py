@@ -71,7 +71,15 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
         if outputs.diagnostics is not None:
             diagnostics = outputs.diagnostics
             log = (
-                stack.enter_context(DiagnosticsLog(diagnostics.file, tolerance=diagnostics.tolerance)) if root else None
+                stack.enter_context(
+                    DiagnosticsLog(
+                        diagnostics.file,
+                        tolerance=diagnostics.tolerance,
+                        resume_at=sim.step_count if sim.step_count > 0 else None,
+                    )
+                )
+                if root
+                else None
             )
 
             def record(log=log):

@@ -32,7 +32,13 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             writer_of_frames = stack.enter_context(kind(frames.folder, frames.fields))
             every.append((frames.every, lambda w=writer_of_frames: w.write(sim)))
         if outputs.diagnostics is not None:
-            log = stack.enter_context(DiagnosticsLog(outputs.diagnostics.file, tolerance=outputs.diagnostics.tolerance))
+            log = stack.enter_context(
+                DiagnosticsLog(
+                    outputs.diagnostics.file,
+                    tolerance=outputs.diagnostics.tolerance,
+                    resume_at=sim.step_count if sim.step_count > 0 else None,  # a resumed run continues its log
+                )
+            )
             log.record(sim)
             every.append((outputs.diagnostics.every, lambda: log.record(sim)))
         if outputs.checkpoints is not None:
