@@ -117,6 +117,15 @@ def test_a_refused_force_field_keeps_the_one_in_use():
     assert sim.momentum()[0] > 0  # still pushed along +x by its own field
 
 
+def test_obstacles_that_cover_a_source_say_so():
+    sim = reflow.Simulation(16, 12)
+    sim.add_source((8.0, 6.0), 2.0, rate=1.0)
+    solid = np.zeros((12, 16), bool)
+    solid[3:10, 5:12] = True
+    with pytest.warns(UserWarning, match=r"the source at \(8.0, 6.0\) now covers no fluid cell"):
+        sim.set_obstacles(solid)
+
+
 def test_numpy_step_counts_are_stored_as_int(tmp_path):
     sim = reflow.Simulation(8, 8)
     sim.step(np.int64(3))

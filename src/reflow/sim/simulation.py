@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import moderngl
 import numpy as np
@@ -513,6 +514,13 @@ class Simulation:
             self._solid_buffer.write(solid.astype(np.uint32).tobytes())
         if self._emitters:
             self._upload_emitters()
+            for e in self._emitters:
+                if not (e.covers(self.shape) & ~solid).any():
+                    warnings.warn(
+                        f"the {e.kind} at {e.position} now covers no fluid cell: it moves no mass until the "
+                        "obstacles leave it some",
+                        stacklevel=2,
+                    )
 
     def set_force_field(self, field) -> None:
         """An acceleration field (H, W, 2) (3D: (D, H, W, 3)), added to gravity in every cell, or None
