@@ -62,7 +62,8 @@ const int STENCIL_CENTRE = STENCIL_CELLS / 2;  // the offset 0
 // k = j * W + R, and k + dx and k - dx are mirror images. The loops that sum over the stencil
 // visit it row by row, the middle first and then each pair (k + dx, k - dx) added together: a
 // set-up symmetric under x -> -x then sums the same numbers in the same order on both sides
-// and stays symmetric bit for bit.
+// and stays symmetric bit for bit. The sums are `precise`, so that no compiler reorders or
+// fuses their additions (NVIDIA's did, differently on the two sides).
 const int STENCIL_ROWS = STENCIL_CELLS / STENCIL_WIDTH;
 
 int row_middle(int row) { return row * STENCIL_WIDTH + STENCIL_RADIUS; }
