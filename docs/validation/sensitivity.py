@@ -29,7 +29,7 @@ DAM_BREAK = [
     ("ν 0.45", {"viscosity": 0.45}, {}),
     ("settled behind a gate for 0.5 √(a/g) first", {}, {"settle": 0.5}),
     ("3×3 stencil (R 1, ν 0.1)", {"stencil_radius": 1, "viscosity": 0.1}, {}),
-    ("diffusion radius 0.4 (reflow's default)", {"diffusion_radius": 0.4}, {}),
+    ("diffusion radius 0.4", {"diffusion_radius": 0.4}, {}),
 ]
 
 #: Diffusion radii against the column, at the validation's fixed viscosity.

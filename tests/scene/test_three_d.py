@@ -275,7 +275,7 @@ def test_3d_scene_with_obstacles_conserves_mass(tmp_path):
     solid = sim.obstacles
     assert solid[:, :, 14].sum() == 12 * 16 - 4 * 4 and solid[:, :, 11].any()  # a wall with a window, a rod
     mass0 = sim.total_mass()
-    sim.step(60)
+    sim.step(100)
     d = sim.diagnostics()
     assert d["injected"] > 0 and d["removed"] > 0
     assert abs(d["mass"] - (mass0 + d["injected"] - d["removed"])) <= 1e-5 * d["mass"]

@@ -99,7 +99,7 @@ def test_params_object_and_keywords():
     sim = reflow.Simulation(8, 8, base, viscosity=0.05)
     assert sim.params.stiffness == 0.5 and sim.params.viscosity == 0.05
     sim.set_params(stencil_radius=2)
-    assert sim.params.stencil_radius == 2 and sim.params.max_speed == pytest.approx(1.6)
+    assert sim.params.stencil_radius == 2 and sim.params.max_speed == pytest.approx(2 - sim.params.diffusion_radius)
     with pytest.raises(ValueError, match="dt"):
         sim.set_params(dt=-1)
     assert sim.params.stencil_radius == 2  # a rejected change keeps the old parameters

@@ -137,7 +137,9 @@ def decoded_state(sim, solid):
 
 
 # The packed storage's resolution: offsets 0.5/32767, velocities (R/dt)/32767, colour 1/1023; the separate
-# pipeline also stores the forces stage's velocities packed, which moves the boxes by as much.
+# pipeline also stores the forces stage's velocities packed, which moves the boxes by as much. Offsets and
+# velocities are compared weighted by mass, as the gather sums them: a cell that receives only a sliver of
+# a box holds a position and velocity that so small a shift of the box moves by much more.
 PACKED_TOLERANCE = {"mass": 3e-4, "offset": 3e-4, "velocity": 3e-4, "colour": 1.5e-3}
 
 
@@ -160,6 +162,8 @@ def test_packed_storage_matches_reference(rng, pipeline, estimator, radius):
     got = sim.read()
     tol = PACKED_TOLERANCE
     np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=tol["mass"])
-    np.testing.assert_allclose(got["position"] - sim_centres(sim), expected.offset, rtol=0, atol=tol["offset"])
-    np.testing.assert_allclose(got["velocity"], expected.velocity, rtol=0, atol=tol["velocity"])
+    weight = got["mass"][..., None]
+    offset = got["position"] - sim_centres(sim)
+    np.testing.assert_allclose(weight * offset, weight * expected.offset, rtol=0, atol=tol["offset"])
+    np.testing.assert_allclose(weight * got["velocity"], weight * expected.velocity, rtol=0, atol=tol["velocity"])
     np.testing.assert_allclose(got["colour"], expected.colour, rtol=0, atol=tol["colour"])

@@ -213,8 +213,9 @@ def test_panel_handlers_without_a_window():
     panel = Panel(types.SimpleNamespace(sim=sim))
     assert panel.apply(dt=0.5, stiffness=0.3)
     assert sim.params.dt == 0.5 and sim.params.stiffness == 0.3 and panel.error is None
+    before = sim.params.diffusion_radius
     assert not panel.apply(diffusion_radius=0.7)
-    assert "diffusion_radius" in panel.error and sim.params.diffusion_radius == 0.4
+    assert "diffusion_radius" in panel.error and sim.params.diffusion_radius == before
     assert not panel.apply(viscosty=0.1)  # a typo is refused, not raised
     assert "viscosty" in panel.error
 

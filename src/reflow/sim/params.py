@@ -46,7 +46,9 @@ class Params:
     diffusion_radius:
         Half-width ``r`` of the box over which reintegration spreads a
         particle's mass, in cells. At most 0.49 so that a box beside a wall
-        fits inside its own cell.
+        fits inside its own cell, and 0.49 by default: a narrower box keeps a
+        particle's mass in its cell until it has moved 0.5 - r, and the fluid
+        then gathers in clumps and checkerboards (docs/validation.md).
     stencil_radius:
         ``R``: each cell gathers from the (2R+1)^2 cells around it (1 or 2).
     kernel_radius:
@@ -92,7 +94,7 @@ class Params:
     """
 
     dt: float = 1.0
-    diffusion_radius: float = 0.4
+    diffusion_radius: float = MAX_DIFFUSION_RADIUS
     stencil_radius: int = 1
     kernel_radius: float | None = None
     rest_density: float = 1.0

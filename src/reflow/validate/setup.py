@@ -21,8 +21,8 @@ The other choices, and what they were chosen on (``docs/validation.md`` has the 
   0.54, the lattice's stability limit that ``Params`` now enforces with a margin (0.486);
   0.3 keeps well below that edge;
 - ``dt = 1``: reflow's default;
-- the box's half-width ``r``: 0.4 (reflow's default) for the column at rest, 0.49 (the widest
-  that walls allow) for the collapsing column. With ``r = 0.4`` a particle moves up to 0.1 of
+- the box's half-width ``r``: 0.49 (reflow's default, the widest that walls allow) for the
+  collapsing column, 0.4 for the column at rest. With ``r = 0.4`` a particle moves up to 0.1 of
   a cell before any of its mass leaves its cell, so a column at rest stays quiet, but in a
   collapse the mass gathers in clumps with empty cells between them (the kernel density of
   such a clump is below ``ρ0``, so its clipped pressure is zero and nothing spreads it), and
@@ -54,7 +54,7 @@ class Physics:
     exponent: float = 1.0
     viscosity: float = 0.3
     stencil_radius: int = 2
-    diffusion_radius: float = 0.4
+    diffusion_radius: float = 0.49
     dt: float = 1.0
     negative_pressure: str = "clip"
 
@@ -79,6 +79,6 @@ def gravity(params: Params, mach: float, column: float) -> float:
 
 
 #: The choices for the column at rest (the hydrostatic case; see the module's docstring).
-AT_REST = Physics()
+AT_REST = Physics(diffusion_radius=0.4)
 #: The choices for the collapsing column (the dam-break and resolution cases).
-COLLAPSE = Physics(diffusion_radius=0.49)
+COLLAPSE = Physics()
