@@ -128,3 +128,22 @@ def test_extreme_parameters_stay_finite(rng, params):
         assert np.isfinite(field).all(), name
     assert abs(sim.total_mass() - mass0) / mass0 < DRIFT
     assert np.abs(s["position"] - sim_centres(sim)).max() <= 0.5
+
+
+@pytest.mark.parametrize("params", [{}, {"stencil_radius": 2}], ids=("3x3", "5x5"))
+def test_a_full_box_at_rest_stays_at_rest(params):
+    """Every cell at the rest mass, no gravity: with negative pressure clipped (the default) the
+    walls' density deficit pulls nothing, so nothing moves; with it kept, the fluid leaves the walls."""
+    from reflow.validate.common import rest_mass
+
+    sim = reflow.Simulation(32, 24, gravity=(0.0, 0.0), **params)
+    rest = rest_mass(sim.params)
+    sim.write(mass=np.full((24, 32), rest))
+    sim.step(500)
+    s = sim.read()
+    assert np.abs(s["velocity"]).max() < 1e-6
+    assert np.abs(s["mass"] - rest).max() < 1e-5 * rest
+    kept = reflow.Simulation(32, 24, gravity=(0.0, 0.0), negative_pressure="keep", **params)
+    kept.write(mass=np.full((24, 32), rest))
+    kept.step(500)
+    assert np.abs(kept.read()["velocity"]).max() > 1e-3

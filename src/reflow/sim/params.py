@@ -74,8 +74,11 @@ class Params:
         ``"tait"``: ``k((rho/rho0)^lambda - 1)``;
         ``"moroz"``: ``k rho (rho/rho0 - 1)``.
     negative_pressure:
-        ``"keep"``: the equation of state's value; ``"clip"``: ``max(p, 0)``, so the density
-        deficit of a free surface gives no tension (the common weakly compressible treatment).
+        ``"clip"`` (the default): ``max(p, 0)``, so the density deficit of a free surface or
+        a wall gives no tension (the common weakly compressible treatment): a box full of
+        fluid at rest stays at rest, exactly; ``"keep"``: the equation of state's value, whose
+        tension at walls and surfaces sets fluid at rest moving and acts as a spurious
+        surface tension (docs/validation.md).
     pipeline:
         ``"fused"``: one dispatch a step over shared-memory tiles (the state is read and written
         once); ``"separate"``: one dispatch a stage (density, forces, reintegration); ``"blocked"``:
@@ -104,7 +107,7 @@ class Params:
     gravity: tuple[float, float] = (0.0, -0.004)
     density_estimator: str = "kernel"
     equation_of_state: str = "tait"
-    negative_pressure: str = "keep"
+    negative_pressure: str = "clip"
     max_speed: float | None = None
     pipeline: str = "separate"
     storage: str = "fp32"
