@@ -107,6 +107,7 @@ def masks(tmp_path):
     np.save(tmp_path / "flat.npy", np.zeros((16, 20), bool))
     np.save(tmp_path / "objects.npy", np.array([None] * 3, dtype=object), allow_pickle=True)
     np.savez(tmp_path / "archive.npz", mask=grid)
+    (tmp_path / "text.npy").write_text("0 1 0\n1 0 1\n")
     return grid
 
 
@@ -149,6 +150,7 @@ def test_voxel_masks(tmp_path, masks):
         ("file = 'flat.npy'", "expected a 3D boolean array indexed [z, y, x]"),
         ("file = 'objects.npy'", "objects.npy' is not allowed: cannot be read as a numpy .npy array"),
         ("file = 'archive.npz'", "not an .npz archive"),
+        ("file = 'text.npy'", "text.npy' is not allowed: not a numpy .npy file (np.save writes one)"),
         ("file = 'missing.npy'", "no such .npy mask file"),
         ("file = 'grid.npy'\nposition = [1, 2]", "obstacles[0].position = [1, 2] is not allowed: expected 3 numbers"),
     ],

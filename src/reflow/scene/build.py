@@ -64,9 +64,14 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
     """The grid's cells that the mask file marks; errors name ``where`` (the obstacle's key path)."""
     file = str(mask.file)
     try:
-        data = np.load(mask.file, allow_pickle=False)
+        with open(mask.file, "rb") as handle:
+            magic = handle.read(6)
+        numpy_file = magic == b"\x93NUMPY" or magic[:4] == b"PK\x03\x04"  # numpy takes anything else for a pickle
+        data = np.load(mask.file, allow_pickle=False) if numpy_file else None
     except (OSError, ValueError, EOFError) as error:
         raise fail(f"{where}.file", file, f"cannot be read as a numpy .npy array ({error})") from None
+    if data is None:
+        raise fail(f"{where}.file", file, "not a numpy .npy file (np.save writes one)")
     index = "[y, x]" if len(grid_shape) == 2 else "[z, y, x]"
     if not isinstance(data, np.ndarray):  # an .npz archive
         data.close()
