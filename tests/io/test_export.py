@@ -233,3 +233,12 @@ def test_2d_only_fields_are_refused_in_3d(sim3d, tmp_path, writer):
     with writer(tmp_path, fields=("mass", "vorticity")) as frames, pytest.raises(ValueError, match=message):
         frames.write(sim3d)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("fps,allowed", [("30", "real number"), (0, "(0, 1000]"), (float("nan"), "finite")])
+def test_video_frame_rates_are_checked(tmp_path, fps, allowed):
+    from reflow.io import FrameWriter
+
+    with pytest.raises(ValueError, match=r"fps = .* is not allowed") as error:
+        FrameWriter(tmp_path / "v.mp4", fps=fps)
+    assert allowed in str(error.value) and not (tmp_path / "v.mp4").exists()

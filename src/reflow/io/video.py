@@ -15,6 +15,7 @@ from typing import Self
 import imageio.v2 as imageio
 import numpy as np
 
+from ..sim.validate import in_range
 from .atomic import atomic_path
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
@@ -41,7 +42,7 @@ class FrameWriter:
 
     def __init__(self, path: str | os.PathLike, fps: float = 30.0):
         self.path = Path(path)
-        self.fps = fps
+        self.fps = in_range("fps", fps, 0.0, 1000.0, low_open=True)
         self.frames = 0
         suffix = self.path.suffix.lower()
         if str(path).endswith(("/", os.sep)) or suffix == "":
@@ -52,8 +53,6 @@ class FrameWriter:
             raise ValueError(
                 f"out = {str(path)!r} is not allowed: expected a .mp4 or .gif file, or a folder for PNG frames"
             )
-        if not fps > 0:
-            raise ValueError(f"fps = {fps!r} is not allowed: must be > 0")
         self._writer = None
         self._atomic: contextlib.AbstractContextManager | None = None
 
