@@ -256,23 +256,22 @@ def box_overlap(centre, k, r):
     along one axis, both relative to the source cell's centre.
 
     Returns ``(fraction, middle)``: the fraction of the box's mass in the cell and the middle of the
-    overlap relative to cell ``k``'s centre. Since ``2r < 1`` the box spans at most two cells, split at
-    ``edge``. The smaller piece's share is divided out and the larger takes exactly the rest, so the
-    fractions of all receivers sum to 1 to one rounding, whatever ``r`` (that keeps mass conservation
-    exact), and a mirrored box (``centre -> -centre``, ``k -> -k``) gets exactly the mirrored shares.
+    overlap relative to cell ``k``'s centre. Since ``2r < 1`` the box has at most two pieces: the one
+    in cell ``k`` and the one beyond a face of it. The smaller piece's share is divided out and the
+    larger takes exactly the rest, so the fractions of all receivers sum to 1 to one rounding, whatever
+    ``r`` (that keeps mass conservation exact), and a mirrored box (``centre -> -centre``, ``k -> -k``)
+    gets exactly the mirrored shares.
     """
     a = centre - r
     b = centre + r
-    lower = np.floor(a + 0.5)
-    edge = lower + 0.5
-    below, above = edge - a, b - edge
-    smaller = np.maximum(np.minimum(below, above), 0.0) / (b - a)  # the smaller piece's share
-    lower_share = np.where(below < above, smaller, np.where(above < below, 1.0 - smaller, 0.5))
-    upper_share = np.where(above < below, smaller, np.where(below < above, 1.0 - smaller, 0.5))
-    in_lower, in_upper = k == lower, k == lower + 1.0
-    fraction = np.where(in_lower, lower_share, np.where(in_upper, upper_share, 0.0))
-    middle = np.where(in_lower, 0.5 * (a + np.minimum(b, edge)), 0.5 * (edge + b)) - k
-    return fraction, np.where(in_lower | in_upper, middle, 0.0)
+    lo = np.maximum(a, k - 0.5)
+    hi = np.minimum(b, k + 0.5)
+    inside = hi - lo  # the piece in cell k (<= 0: none)
+    outside = np.maximum(np.maximum((k - 0.5) - a, b - (k + 0.5)), 0.0)  # the piece beyond its faces
+    smaller = np.minimum(inside, outside) / (b - a)
+    share = np.where(inside < outside, smaller, np.where(outside < inside, 1.0 - smaller, 0.5))
+    touches = inside > 0.0
+    return np.where(touches, share, 0.0), np.where(touches, 0.5 * (lo + hi) - k, 0.0)
 
 
 def reintegrate(state: State, velocity: np.ndarray, p: Params) -> State:
