@@ -2,6 +2,11 @@
 // vecD and ivecD are the vectors of the grid's dimension, so that the physics is written
 // once for both. STENCIL_RADIUS (R) is a compile-time constant so that stencil loops unroll.
 
+// NVIDIA's compiler keeps the stencil loops as loops, with an integer division for every offset,
+// unless asked to unroll them (1.03x the default step's speed at 8192^2 on an H100, 1.09x packed;
+// BENCHMARKS.md); other compilers ignore the pragma.
+#pragma optionNV(unroll all)
+
 #define STENCIL_WIDTH (2 * STENCIL_RADIUS + 1)
 #if DIMENSIONS == 3
 #define vecD vec3
