@@ -63,6 +63,25 @@ def test_density_pass_matches_reference(rng):
     np.testing.assert_allclose(got, reference.density(state, sim.params), rtol=0, atol=TOLERANCE)
 
 
+@pytest.mark.parametrize("r", [0.25, 0.4, 0.49])
+def test_box_overlap_splits_each_box_exactly_and_mirrors_it(rng, r):
+    """In float32, as the shaders compute: every box's fractions over the cells it can reach
+    sum to 1 within the rounding of one subtraction, a mirrored box gets exactly the mirrored shares, and each
+    piece's middle lies in its cell. Centres include exact cell faces and ties."""
+    r = np.float32(r)
+    reach = 1.5 - r
+    centre = np.concatenate([rng.uniform(-reach, reach, 20000), [0.0, 0.5, -0.5, 0.5 - r, r - 0.5, 1.0]])
+    centre = centre.astype(np.float32)
+    cells = [np.float32(k) for k in range(-2, 3)]
+    fractions = [reference.box_overlap(centre, k, r) for k in cells]
+    total = sum(f.astype(np.float64) for f, _ in fractions)
+    assert np.all(np.abs(total - 1) <= np.finfo(np.float32).eps / 4)  # s + round(1 - s)
+    for k, (f, middle) in zip(cells, fractions):
+        assert f.dtype == np.float32 and np.all(f >= 0) and np.all(np.abs(middle) <= 0.5)
+        f_mirror, middle_mirror = reference.box_overlap(-centre, -k, r)
+        assert np.array_equal(f_mirror, f) and np.array_equal(middle_mirror, -middle)
+
+
 def test_reference_is_mirror_symmetric(rng):
     w, h = 40, 30
     mass, velocity = symmetric_set_up(rng, w, h)

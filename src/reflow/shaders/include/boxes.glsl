@@ -8,7 +8,7 @@
 // so the fractions of all receivers sum to 1 to one rounding, whatever r (two shares divided
 // out separately would not, and their roundings drift the total mass); and a mirrored box
 // (centre -> -centre, k -> -k) gets exactly the mirrored shares, since its pieces are the same
-// two lengths swapped. Branch-free: the gather is bound by this arithmetic.
+// two lengths swapped. Selects, not branches: the gather is bound by this arithmetic.
 vec2 box_overlap(float centre, float k, float r) {
     float a = centre - r;
     float b = centre + r;

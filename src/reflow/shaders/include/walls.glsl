@@ -38,7 +38,7 @@ vecD confine_to_fluid(vecD offset, vecD s, StencilMask solid_cells) {
     for (int k = 0; k < STENCIL_CELLS; k++) {
         ivecD n = stencil_offset(k);
         if (!mask_has(solid_cells, k) || nonzero_axes(n) != 1) continue;
-        int axis = n.x != 0 ? 0 : (n.y != 0 ? 1 : DIMENSIONS - 1);
+        int axis = n.x != 0 ? 0 : (n.y != 0 ? 1 : DIMENSIONS - 1);  // (in range even where unreachable, for unrolling)
         float bound = wall_limit(n, axis, offset);
         s[axis] = n[axis] > 0 ? min(s[axis], bound) : max(s[axis], bound);
     }
