@@ -3,10 +3,9 @@
 #include "include/layout.glsl"
 #include "include/global_access.glsl"
 #include "include/step.glsl"
+#include "include/column.glsl"
 
 void main() {
-    ivecD cell = this_cell();
-    if (cell.x < 0) return;
-    Cell me = load_cell(cell);
-    store_density(cell, me.mass > 0.0 ? sph_density(cell, me) : 0.0);
+    ivecD first = this_column();
+    if (first.x >= 0) store_density_column(first);
 }

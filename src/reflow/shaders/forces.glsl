@@ -3,11 +3,9 @@
 #include "include/layout.glsl"
 #include "include/global_access.glsl"
 #include "include/step.glsl"
+#include "include/column.glsl"
 
 void main() {
-    ivecD cell = this_cell();
-    if (cell.x < 0) return;
-    Cell me = load_cell(cell);
-    me.velocity = me.mass > 0.0 ? forces_velocity(cell, me) : vecD(0.0);
-    store_moved(cell, me);
+    ivecD first = this_column();
+    if (first.x >= 0) store_forces_column(first);
 }

@@ -3,9 +3,9 @@
 #include "include/layout.glsl"
 #include "include/global_access.glsl"
 #include "include/step.glsl"
+#include "include/column.glsl"
 
 void main() {
-    ivecD cell = this_cell();
-    if (cell.x < 0) return;
-    store_cell(cell, gather(cell));
+    ivecD first = this_column();
+    if (first.x >= 0) store_gather_column(first);
 }

@@ -26,6 +26,8 @@ from .validate import GRID_SIDES, array, choice, describe, fail, grid_sides, in_
 
 #: Steps a dispatch of the pipelines that run whole steps in shaders/fused.glsl (its BLOCK_STEPS).
 STEPS_PER_DISPATCH = {"fused": 1, "blocked": 2}
+#: Cells an invocation of the separate passes takes along the last axis (shaders/include/column.glsl).
+COLUMN_CELLS = {2: 8, 3: 8}
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
 MOMENTS = 7  # the diagnostics reduction's row: mass, kinetic energy, momentum x, y, z, max speed, filled cells
 RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
@@ -135,6 +137,8 @@ class Simulation:
         self._pixels: moderngl.Buffer | None = None
         groups = [-(-n // t) for n, t in zip(self.grid_size, workgroup)]
         self._groups = tuple(groups + [1] * (3 - len(groups)))
+        columns = groups[:-1] + [-(-self.grid_size[-1] // (workgroup[-1] * COLUMN_CELLS[self.dimensions]))]
+        self._column_groups = tuple(columns + [1] * (3 - len(columns)))
         self._build_programs()
 
     # --- storage ------------------------------------------------------------------
@@ -256,9 +260,11 @@ class Simulation:
         if pipeline in STEPS_PER_DISPATCH:
             names.append("fused")
             defines["BLOCK_STEPS"] = STEPS_PER_DISPATCH[pipeline]
-        else:
-            names += ["forces", "reintegrate"] + (["density"] if _has_density_pass(self._params) else [])
         self._programs = {name: compute_program(self.ctx, f"{name}.glsl", defines) for name in names}
+        if pipeline not in STEPS_PER_DISPATCH:
+            separate = ["forces", "reintegrate"] + (["density"] if _has_density_pass(self._params) else [])
+            columns = {**defines, "COLUMN": COLUMN_CELLS[self.dimensions]}
+            self._programs.update({name: compute_program(self.ctx, f"{name}.glsl", columns) for name in separate})
         self._upload_uniforms()
 
     def uniform_values(self) -> dict[str, object]:
@@ -322,12 +328,12 @@ class Simulation:
 
     def _density_pass(self):
         self._bind_state()
-        self._programs["density"].run(*self._groups)
+        self._programs["density"].run(*self._column_groups)
         self._barrier()
 
     def _forces(self):
         self._bind_state(motion_out=self._motion[1 - self._motion_now])
-        self._programs["forces"].run(*self._groups)
+        self._programs["forces"].run(*self._column_groups)
         self._barrier()
 
     def _reintegrate(self):
@@ -336,7 +342,7 @@ class Simulation:
         self._matter[self._matter_now].bind_to_storage_buffer(1)
         self._motion[self._motion_now].bind_to_storage_buffer(2)
         self._matter[1 - self._matter_now].bind_to_storage_buffer(3)
-        self._programs["reintegrate"].run(*self._groups)
+        self._programs["reintegrate"].run(*self._column_groups)
         self._barrier()
         self._matter_now = 1 - self._matter_now
 

@@ -8,6 +8,11 @@
 #pragma optionNV(unroll all)
 
 #define STENCIL_WIDTH (2 * STENCIL_RADIUS + 1)
+#define LAST_AXIS (DIMENSIONS - 1)
+// The cells an invocation of the separate passes takes, along the last axis (column.glsl).
+#ifndef COLUMN
+#define COLUMN 1
+#endif
 #if DIMENSIONS == 3
 #define vecD vec3
 #define ivecD ivec3
@@ -91,23 +96,26 @@ uvec4 mask_with(uvec4 mask, int k) {
 
 #if FRAGMENT_PASS
 // A pass of the thesis's pipeline (bench/fragment.py): a full-screen draw, one fragment a cell.
-ivec2 this_cell() { return ivec2(gl_FragCoord.xy); }
+ivec2 this_column() { return ivec2(gl_FragCoord.xy); }
 #elif !defined(FRAGMENT_STAGE) && !defined(PICTURE_PASS)
-// The compute passes of one invocation a cell. The viewer's fragment shader finds its cell itself,
-// and the picture passes (render.glsl, raymarch.glsl) run one invocation a pixel.
+// The compute passes of the grid: one invocation a column of cells (fused.glsl: a column of one).
+// The viewer's fragment shader finds its cell itself, and the picture passes (render.glsl,
+// raymarch.glsl) run one invocation a pixel.
 #if DIMENSIONS == 3
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 4) in;
 #else
 layout(local_size_x = 16, local_size_y = 16) in;
 #endif
 
-// The invocation's cell, or ivecD(-1) for the invocations past the grid's edge.
-ivecD this_cell() {
+// The first cell of the invocation's column of COLUMN cells along the last axis, or ivecD(-1)
+// for the invocations past the grid's edge.
+ivecD this_column() {
 #if DIMENSIONS == 3
     ivec3 cell = ivec3(gl_GlobalInvocationID);
 #else
     ivec2 cell = ivec2(gl_GlobalInvocationID.xy);
 #endif
+    cell[LAST_AXIS] *= COLUMN;
     return in_domain(cell) ? cell : ivecD(-1);
 }
 #endif
