@@ -102,15 +102,22 @@ def equation_of_state(rho, p: Params):
     return np.maximum(pressure, 0.0) if p.negative_pressure == "clip" else pressure
 
 
-def pressure_term(p_i, rho_i, p_j, rho_j, m_j, grad):
+def pair_factors(rho, p: Params):
+    """A cell's own factors in the pair terms: ``p/rho^2`` and ``1/rho``, ``rho`` floored at
+    ``DENSITY_FLOOR`` rest densities."""
+    rho_floored = np.maximum(rho, DENSITY_FLOOR * p.rest_density)
+    return equation_of_state(rho, p) / (rho_floored * rho_floored), 1.0 / rho_floored
+
+
+def pressure_term(p_over_rho2_i, p_over_rho2_j, m_j, grad):
     """Symmetric pressure acceleration of one pair: ``-m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W``."""
-    return -(m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)))[..., None] * grad
+    return -(m_j * (p_over_rho2_i + p_over_rho2_j))[..., None] * grad
 
 
-def viscosity_term(nu, rho_i, rho_j, m_j, x_ij, grad, v_ij, h):
+def viscosity_term(nu, inv_rho_i, inv_rho_j, m_j, x_ij, grad, v_ij, h):
     """Morris's viscosity of one pair: ``nu m_j (1/rho_i + 1/rho_j) (x.gradW)/(r^2+eta^2) v_ij``."""
     r2 = np.sum(x_ij * x_ij, axis=-1)
-    weight = nu * m_j * (1.0 / rho_i + 1.0 / rho_j) * np.sum(x_ij * grad, axis=-1) / (r2 + VISCOSITY_SOFTENING * h * h)
+    weight = nu * m_j * (inv_rho_i + inv_rho_j) * np.sum(x_ij * grad, axis=-1) / (r2 + VISCOSITY_SOFTENING * h * h)
     return weight[..., None] * v_ij
 
 
@@ -154,9 +161,7 @@ def forces(state: State, p: Params, force_field: np.ndarray | None = None, brush
     v_i = state.velocity.astype(np.float64)
     m_i = state.mass.astype(np.float64)
     rho = density(state, p)
-    floor = DENSITY_FLOOR * p.rest_density
-    rho_i = np.maximum(rho, floor)
-    p_i = equation_of_state(rho, p)
+    p_over_rho2_i, inv_rho_i = pair_factors(rho, p)
 
     o_pad, v_pad = pad(o_i, radius, 0.0, dims), pad(v_i, radius, 0.0, dims)
     m_pad, rho_pad = pad(m_i, radius, 0.0, dims), pad(rho, radius, 0.0, dims)
@@ -169,16 +174,15 @@ def forces(state: State, p: Params, force_field: np.ndarray | None = None, brush
         if not any(d):
             continue
         m_j = neighbour(m_pad, d, radius, shape)
-        rho_j_raw = neighbour(rho_pad, d, radius, shape)
-        rho_j = np.maximum(rho_j_raw, floor)
+        p_over_rho2_j, inv_rho_j = pair_factors(neighbour(rho_pad, d, radius, shape), p)
         x_ij = o_i - (np.array(d, float) + neighbour(o_pad, d, radius, shape))
         dist = np.sqrt(np.sum(x_ij * x_ij, axis=-1))
         interacts = (m_j > 0) & (dist > MIN_DISTANCE) & (dist < h)
         safe = np.where(interacts, dist, 1.0)
         grad = (np.where(interacts, kernel_dw(safe, h, dims), 0.0) / safe)[..., None] * x_ij
-        accel += pressure_term(p_i, rho_i, equation_of_state(rho_j_raw, p), rho_j, m_j, grad)
+        accel += pressure_term(p_over_rho2_i, p_over_rho2_j, m_j, grad)
         v_ij = v_i - neighbour(v_pad, d, radius, shape)
-        accel += viscosity_term(p.viscosity, rho_i, rho_j, m_j, x_ij, grad, v_ij, h)
+        accel += viscosity_term(p.viscosity, inv_rho_i, inv_rho_j, m_j, x_ij, grad, v_ij, h)
 
     displacement = clamp_displacement(p.dt * (v_i + p.dt * accel), p)
     displacement = confine_to_fluid(o_i, displacement, pad(state.solid, radius, True, dims), p)

@@ -89,12 +89,12 @@ void store_forces_column(ivecD first) {
     store_moved(first, moved);
 #else
     precise Forcing f[RING];
-    for (int j = 0; j < RING; j++) f[j] = Forcing(EMPTY_CELL, 0.0, 0.0, vecD(0.0), EMPTY_MASK);
+    for (int j = 0; j < RING; j++) f[j] = Forcing(EMPTY_CELL, vec2(0.0), vecD(0.0), EMPTY_MASK);
     for (int p = -STENCIL_RADIUS; p < COLUMN + STENCIL_RADIUS; p++) {
         ivecD entering = along_last(first, p + STENCIL_RADIUS);
         f[RING - 1] = p + STENCIL_RADIUS < COLUMN && in_domain(entering)
                         ? start_forcing(entering, state_at(entering))
-                        : Forcing(EMPTY_CELL, 0.0, 0.0, vecD(0.0), EMPTY_MASK);
+                        : Forcing(EMPTY_CELL, vec2(0.0), vecD(0.0), EMPTY_MASK);
         ivecD plane = along_last(first, p);
         for (int row = 0; row < PLANE_ROWS; row++) {
             ivecD d = plane_offset(row, 0);

@@ -45,14 +45,21 @@ float equation_of_state(float rho) {
     return pressure;
 }
 
+// A cell's own factors in the pair terms, once a cell: p/rho^2 and 1/rho, rho floored at
+// DENSITY_FLOOR rest densities.
+vec2 pair_factors(float rho) {
+    float rho_floored = max(rho, DENSITY_FLOOR * rest_density);
+    return vec2(equation_of_state(rho) / (rho_floored * rho_floored), 1.0 / rho_floored);
+}
+
 // Symmetric pressure acceleration of one pair: -m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W.
-vecD pressure_term(float p_i, float rho_i, float p_j, float rho_j, float m_j, vecD grad) {
-    return -(m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j))) * grad;
+vecD pressure_term(float p_over_rho2_i, float p_over_rho2_j, float m_j, vecD grad) {
+    return -(m_j * (p_over_rho2_i + p_over_rho2_j)) * grad;
 }
 
 // Morris's viscosity of one pair: nu m_j (1/rho_i + 1/rho_j) (x.gradW)/(r^2+eta^2) v_ij.
-vecD viscosity_term(float nu, float rho_i, float rho_j, float m_j, vecD x_ij, vecD grad, vecD v_ij, float h) {
-    float weight = nu * m_j * (1.0 / rho_i + 1.0 / rho_j) * dot(x_ij, grad)
+vecD viscosity_term(float nu, float inv_rho_i, float inv_rho_j, float m_j, vecD x_ij, vecD grad, vecD v_ij, float h) {
+    float weight = nu * m_j * (inv_rho_i + inv_rho_j) * dot(x_ij, grad)
                  / (dot(x_ij, x_ij) + VISCOSITY_SOFTENING * h * h);
     return weight * v_ij;
 }

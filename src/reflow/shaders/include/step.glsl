@@ -53,32 +53,28 @@ float sph_density(ivecD cell, Cell me) {
 // A neighbour as the forces stage sees it.
 struct Neighbour {
     Cell cell;
-    float rho;       // its density
-    float pressure;  // of that density
+    vec2 factors;  // pair_factors of its density (sph.glsl)
     bool solid;
 };
 
 Neighbour neighbour_at(ivecD cell) {
-    float rho = density_at(cell);
-    return Neighbour(state_at(cell), rho, equation_of_state(rho), solid_at(cell));
+    return Neighbour(state_at(cell), pair_factors(density_at(cell)), solid_at(cell));
 }
 
-// A cell with mass in the forces stage: its state, density and pressure, and the acceleration
-// and solid neighbours summed so far.
+// A cell with mass in the forces stage: its state and pair factors, and the acceleration and
+// solid neighbours summed so far.
 struct Forcing {
     Cell me;
-    float rho_i;
-    float p_i;
+    vec2 factors;
     vecD accel;
     StencilMask solid_cells;
 };
 
 Forcing start_forcing(ivecD cell, Cell me) {
-    float rho = density_at(cell);
     vecD accel = gravity + load_force(cell)
                + brush_force(vecD(cell) + 0.5 + me.offset, me.velocity, brush_centre, brush_shape.x, brush_shape.y,
                              brush_velocity);
-    return Forcing(me, max(rho, DENSITY_FLOOR * rest_density), equation_of_state(rho), accel, EMPTY_MASK);
+    return Forcing(me, pair_factors(density_at(cell)), accel, EMPTY_MASK);
 }
 
 // The pressure and viscous acceleration of neighbour `them`, stencil offset k, on the cell `f`
@@ -95,9 +91,9 @@ vecD neighbour_acceleration(Forcing f, int k, Neighbour them, inout StencilMask 
     float dist = length(x_ij);
     if (them.cell.mass <= 0.0 || dist <= MIN_DISTANCE || dist >= h) return vecD(0.0);
     vecD grad = kernel_dw(dist, h) / dist * x_ij;
-    float rho_j = max(them.rho, DENSITY_FLOOR * rest_density);
-    return pressure_term(f.p_i, f.rho_i, them.pressure, rho_j, them.cell.mass, grad)
-         + viscosity_term(viscosity, f.rho_i, rho_j, them.cell.mass, x_ij, grad, f.me.velocity - them.cell.velocity, h);
+    return pressure_term(f.factors[0], them.factors[0], them.cell.mass, grad)
+         + viscosity_term(viscosity, f.factors[1], them.factors[1], them.cell.mass, x_ij, grad,
+                          f.me.velocity - them.cell.velocity, h);
 }
 
 vecD acceleration_at(ivecD cell, Forcing f, int k, inout StencilMask solid_cells) {
