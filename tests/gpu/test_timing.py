@@ -3,7 +3,7 @@
 import numpy as np
 
 import reflow
-from reflow.gpu.timing import TIMER_QUERY, WALL_CLOCK, gpu_seconds, pass_seconds
+from reflow.gpu.timing import TIMER_QUERY, WALL_CLOCK, _reports, gpu_seconds, pass_seconds
 
 
 def test_pass_seconds_times_every_pass_of_consecutive_steps():
@@ -30,3 +30,10 @@ def test_pass_seconds_runs_the_passes_it_times():
 def test_gpu_seconds_of_nothing_is_small():
     seconds, method = gpu_seconds(reflow.Simulation(8, 8).ctx, lambda: None)
     assert method in (TIMER_QUERY, WALL_CLOCK) and 0 <= seconds < 0.1
+
+
+def test_a_query_far_below_the_wall_clock_is_not_gpu_time():
+    # llvmpipe's answers for a compute copy of 35 ms: 1 ns mostly, now and then 3 us
+    assert not _reports(1e-9, 0.035) and not _reports(3e-6, 0.035)
+    # a GPU's: a copy of 70 us within 150 us of wall clock; a pass of 5 us within 80 us
+    assert _reports(70e-6, 150e-6) and _reports(5e-6, 80e-6)
