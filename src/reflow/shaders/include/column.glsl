@@ -88,13 +88,18 @@ void store_forces_column(ivecD first) {
     moved.velocity = moved.mass > 0.0 ? forces_velocity(first, moved) : vecD(0.0);
     store_moved(first, moved);
 #else
+    const Forcing NO_FORCING = Forcing(EMPTY_CELL, vec2(0.0), vecD(0.0));
     precise Forcing f[RING];
-    for (int j = 0; j < RING; j++) f[j] = Forcing(EMPTY_CELL, vec2(0.0), vecD(0.0), EMPTY_MASK);
+    StencilMask solid_cells[RING];
+    for (int j = 0; j < RING; j++) {
+        f[j] = NO_FORCING;
+        solid_cells[j] = EMPTY_MASK;
+    }
     for (int p = -STENCIL_RADIUS; p < COLUMN + STENCIL_RADIUS; p++) {
         ivecD entering = along_last(first, p + STENCIL_RADIUS);
-        f[RING - 1] = p + STENCIL_RADIUS < COLUMN && in_domain(entering)
-                        ? start_forcing(entering, state_at(entering))
-                        : Forcing(EMPTY_CELL, vec2(0.0), vecD(0.0), EMPTY_MASK);
+        f[RING - 1] = p + STENCIL_RADIUS < COLUMN && in_domain(entering) ? start_forcing(entering, state_at(entering))
+                                                                        : NO_FORCING;
+        solid_cells[RING - 1] = EMPTY_MASK;
         ivecD plane = along_last(first, p);
         for (int row = 0; row < PLANE_ROWS; row++) {
             ivecD d = plane_offset(row, 0);
@@ -106,22 +111,25 @@ void store_forces_column(ivecD first) {
 #endif
             for (int j = 0; j < RING; j++) {
                 int k = stencil_index(from_slot(d, j));
-                f[j].accel += neighbour_acceleration(f[j], k, mid, f[j].solid_cells);
-                f[j].accel += neighbour_acceleration(f[j], k + 1, right, f[j].solid_cells)
-                            + neighbour_acceleration(f[j], k - 1, left, f[j].solid_cells);
+                f[j].accel += neighbour_acceleration(f[j], k, mid, solid_cells[j]);
+                f[j].accel += neighbour_acceleration(f[j], k + 1, right, solid_cells[j])
+                            + neighbour_acceleration(f[j], k - 1, left, solid_cells[j]);
 #if STENCIL_RADIUS == 2
-                f[j].accel += neighbour_acceleration(f[j], k + 2, right2, f[j].solid_cells)
-                            + neighbour_acceleration(f[j], k - 2, left2, f[j].solid_cells);
+                f[j].accel += neighbour_acceleration(f[j], k + 2, right2, solid_cells[j])
+                            + neighbour_acceleration(f[j], k - 2, left2, solid_cells[j]);
 #endif
             }
         }
         ivecD done = along_last(first, p - STENCIL_RADIUS);
         if (p >= STENCIL_RADIUS && in_domain(done)) {
             Cell moved = f[0].me;
-            moved.velocity = moved.mass > 0.0 ? forced_velocity(f[0]) : vecD(0.0);
+            moved.velocity = moved.mass > 0.0 ? forced_velocity(f[0], solid_cells[0]) : vecD(0.0);
             store_moved(done, moved);
         }
-        for (int j = 0; j < RING - 1; j++) f[j] = f[j + 1];
+        for (int j = 0; j < RING - 1; j++) {
+            f[j] = f[j + 1];
+            solid_cells[j] = solid_cells[j + 1];
+        }
     }
 #endif
 }

@@ -61,20 +61,19 @@ Neighbour neighbour_at(ivecD cell) {
     return Neighbour(state_at(cell), pair_factors(density_at(cell)), solid_at(cell));
 }
 
-// A cell with mass in the forces stage: its state and pair factors, and the acceleration and
-// solid neighbours summed so far.
+// A cell with mass in the forces stage: its state and pair factors, and the acceleration summed
+// so far (floats only, so that it can be `precise`; its solid neighbours are kept beside it).
 struct Forcing {
     Cell me;
     vec2 factors;
     vecD accel;
-    StencilMask solid_cells;
 };
 
 Forcing start_forcing(ivecD cell, Cell me) {
     vecD accel = gravity + load_force(cell)
                + brush_force(vecD(cell) + 0.5 + me.offset, me.velocity, brush_centre, brush_shape.x, brush_shape.y,
                              brush_velocity);
-    return Forcing(me, pair_factors(density_at(cell)), accel, EMPTY_MASK);
+    return Forcing(me, pair_factors(density_at(cell)), accel);
 }
 
 // The pressure and viscous acceleration of neighbour `them`, stencil offset k, on the cell `f`
@@ -101,23 +100,24 @@ vecD acceleration_at(ivecD cell, Forcing f, int k, inout StencilMask solid_cells
 }
 
 // The new velocity of a cell once every neighbour is summed.
-vecD forced_velocity(Forcing f) {
+vecD forced_velocity(Forcing f, StencilMask solid_cells) {
     vecD displacement = clamp_displacement(dt * (f.me.velocity + dt * f.accel));
-    return confine_to_fluid(f.me.offset, displacement, f.solid_cells) / dt;
+    return confine_to_fluid(f.me.offset, displacement, solid_cells) / dt;
 }
 
 // The new velocity of a cell with mass, its neighbours in mirror pairs (grid.glsl).
 vecD forces_velocity(ivecD cell, Cell me) {
     precise Forcing f = start_forcing(cell, me);
+    StencilMask solid_cells = EMPTY_MASK;
     for (int row = 0; row < STENCIL_ROWS; row++) {
         int k = row_middle(row);
-        f.accel += acceleration_at(cell, f, k, f.solid_cells);
-        f.accel += acceleration_at(cell, f, k + 1, f.solid_cells) + acceleration_at(cell, f, k - 1, f.solid_cells);
+        f.accel += acceleration_at(cell, f, k, solid_cells);
+        f.accel += acceleration_at(cell, f, k + 1, solid_cells) + acceleration_at(cell, f, k - 1, solid_cells);
 #if STENCIL_RADIUS == 2
-        f.accel += acceleration_at(cell, f, k + 2, f.solid_cells) + acceleration_at(cell, f, k - 2, f.solid_cells);
+        f.accel += acceleration_at(cell, f, k + 2, solid_cells) + acceleration_at(cell, f, k - 2, solid_cells);
 #endif
     }
-    return forced_velocity(f);
+    return forced_velocity(f, solid_cells);
 }
 
 // --- Reintegration: the parts of the neighbours' moved boxes that overlap a cell ---
