@@ -23,6 +23,8 @@ CONFIGURATIONS = [
     ((16, 16), {"pipeline": "fused"}),
     ((16, 16), {"pipeline": "fused", "storage": "packed", "stencil_radius": 2}),
     ((16, 16), {"pipeline": "blocked", "storage": "packed"}),
+    ((16, 16), {"pipeline": "streamed", "stencil_radius": 2}),
+    ((16, 16), {"pipeline": "streamed", "density_estimator": "cell", "storage": "packed"}),
     ((8, 8, 8), {}),
     ((8, 8, 8), {"stencil_radius": 2, "storage": "packed"}),
     ((8, 8, 8), {"density_estimator": "cell", "storage": "packed"}),

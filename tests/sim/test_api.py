@@ -181,7 +181,14 @@ def symmetric_set_up(rng, w, h):
 
 @pytest.mark.parametrize(
     "params",
-    [{}, {"stencil_radius": 2}, {"pipeline": "fused"}, {"pipeline": "blocked"}, {"storage": "packed"}],
+    [
+        {},
+        {"stencil_radius": 2},
+        {"pipeline": "fused"},
+        {"pipeline": "blocked"},
+        {"pipeline": "streamed"},
+        {"storage": "packed"},
+    ],
     ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()) or "default",
 )
 def test_mirror_symmetry_is_exact(rng, params):

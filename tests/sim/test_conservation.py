@@ -17,6 +17,7 @@ VARIANTS = [
     {"pipeline": "fused", "stencil_radius": 2},
     {"pipeline": "fused", "storage": "packed"},
     {"pipeline": "blocked"},
+    {"pipeline": "streamed", "storage": "packed"},
     {"pipeline": "blocked", "storage": "packed", "density_estimator": "cell", "equation_of_state": "moroz"},
     {"stencil_radius": 2, "negative_pressure": "clip"},
 ]

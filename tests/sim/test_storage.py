@@ -46,6 +46,7 @@ def test_switching_storage_and_pipeline_keeps_the_state(rng):
         ({"pipeline": "fused"}, 68),
         ({"storage": "packed"}, 36),
         ({"storage": "packed", "pipeline": "fused"}, 32),
+        ({"storage": "packed", "pipeline": "streamed"}, 32),
     ],
 )
 def test_memory_per_cell(params, expected):

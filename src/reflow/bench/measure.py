@@ -49,6 +49,9 @@ VARIANTS = {
     "fused-cell-density": {"pipeline": "fused", "density_estimator": "cell", "equation_of_state": "moroz"},
     "packed": {"storage": "packed"},
     "fused-packed": {"pipeline": "fused", "storage": "packed"},
+    # one dispatch a step, strips of columns marching up the grid (shaders/streamed.glsl)
+    "streamed": {"pipeline": "streamed"},
+    "streamed-packed": {"pipeline": "streamed", "storage": "packed"},
     # two steps a dispatch over shared-memory tiles with a two-step halo (temporal blocking)
     "blocked": {"pipeline": "blocked"},
     "blocked-packed": {"pipeline": "blocked", "storage": "packed"},

@@ -21,7 +21,7 @@ DENSITY_ESTIMATORS = ("kernel", "cell")
 EQUATIONS_OF_STATE = ("tait", "moroz")
 NEGATIVE_PRESSURES = ("keep", "clip")
 STENCIL_RADII = (1, 2)
-PIPELINES = ("fused", "separate", "blocked")
+PIPELINES = ("fused", "separate", "blocked", "streamed")
 STORAGES = ("fp32", "packed")
 DIMENSIONS = (2, 3)
 
@@ -83,7 +83,9 @@ class Params:
         ``"fused"``: one dispatch a step over shared-memory tiles (the state is read and written
         once); ``"separate"``: one dispatch a stage (density, forces, reintegration); ``"blocked"``:
         two steps a dispatch over shared-memory tiles with a halo of two steps' stencils (the
-        state is read and written once every two steps; ``stencil_radius`` 1 only). The same
+        state is read and written once every two steps; ``stencil_radius`` 1 only);
+        ``"streamed"``: one dispatch a step, each work-group a strip of columns marching up the
+        grid row by row (the state is read and written once; the halo is along x only). The same
         physics every way.
     storage:
         ``"fp32"``: 32 bytes a cell (48 in 3D); ``"packed"``: 16 (20 in 3D): 16-bit offsets and

@@ -24,8 +24,15 @@ from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
 from .params import SAFETY_MARGIN, Params, field_names
 from .validate import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 
-#: Steps a dispatch of the pipelines that run whole steps in shaders/fused.glsl (its BLOCK_STEPS).
-STEPS_PER_DISPATCH = {"fused": 1, "blocked": 2}
+#: Steps a dispatch of the pipelines that run whole steps in one (shaders/fused.glsl, its BLOCK_STEPS;
+#: shaders/streamed.glsl).
+STEPS_PER_DISPATCH = {"fused": 1, "blocked": 2, "streamed": 1}
+#: The streamed pipeline's strips: columns a work-group (by stencil radius, so that its rows of
+#: shared memory stay within the 32 KiB that GL promises), and at most STRIP_ROWS rows, fewer
+#: down to MIN_STRIP_ROWS while the grid gives fewer than STREAM_GROUPS work-groups (2,048 of 128
+#: columns fill the 270,000 invocations an H100 runs at once).
+STREAM_LANES = {1: 128, 2: 64}
+STRIP_ROWS, MIN_STRIP_ROWS, STREAM_GROUPS = 64, 8, 2048
 #: Cells an invocation of the separate passes takes along the last axis (shaders/include/column.glsl).
 COLUMN_CELLS = {2: 8, 3: 8}
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
@@ -257,10 +264,14 @@ class Simulation:
         defines = self.shader_defines()
         names = ["emit", "reduce", "render"] + (["raymarch"] if self.dimensions == 3 else [])
         pipeline = self._params.pipeline
-        if pipeline in STEPS_PER_DISPATCH:
+        if pipeline == "streamed":
+            names.append("streamed")
+            defines["STREAM_LANES"] = STREAM_LANES[self._params.stencil_radius]
+        elif pipeline in STEPS_PER_DISPATCH:
             names.append("fused")
             defines["BLOCK_STEPS"] = STEPS_PER_DISPATCH[pipeline]
         self._programs = {name: compute_program(self.ctx, f"{name}.glsl", defines) for name in names}
+        self._strip_rows, self._strip_dispatch = self._strip_groups()
         if pipeline not in STEPS_PER_DISPATCH:
             separate = ["forces", "reintegrate"] + (["density"] if _has_density_pass(self._params) else [])
             columns = {**defines, "COLUMN": COLUMN_CELLS[self.dimensions]}
@@ -286,7 +297,18 @@ class Simulation:
             "brush_shape": self._brush[1],
             "brush_velocity": self._brush[2],
             "filled_threshold": 0.0,
+            "strip_rows": self._strip_rows,
         }
+
+    def _strip_groups(self) -> tuple[int, tuple[int, int, int]]:
+        """The streamed pipeline's rows a strip and its dispatch's work-groups (shaders/streamed.glsl)."""
+        p = self._params
+        halo = p.stencil_radius * (3 if p.density_estimator == "kernel" else 2)
+        across = -(-self.width // (STREAM_LANES[p.stencil_radius] - 2 * halo))
+        rows = STRIP_ROWS
+        while rows > MIN_STRIP_ROWS and across * -(-self.height // rows) < STREAM_GROUPS:
+            rows //= 2
+        return rows, (across, -(-self.height // rows), 1)
 
     def _upload_uniforms(self):
         set_uniforms(self._programs.values(), self.uniform_values())
@@ -348,10 +370,13 @@ class Simulation:
 
     def _fused(self, steps: int = 1):
         """``steps`` (1 ... STEPS_PER_DISPATCH) whole steps in one dispatch."""
-        program = self._programs["fused"]
-        program["block_steps"].value = steps
         self._bind_state(motion_out=self._motion[1 - self._motion_now], matter_out=self._matter[1 - self._matter_now])
-        program.run(*self._groups)
+        if self._params.pipeline == "streamed":
+            self._programs["streamed"].run(*self._strip_dispatch)
+        else:
+            program = self._programs["fused"]
+            program["block_steps"].value = steps
+            program.run(*self._groups)
         self._barrier()
         self._motion_now, self._matter_now = 1 - self._motion_now, 1 - self._matter_now
 
