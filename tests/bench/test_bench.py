@@ -13,12 +13,13 @@ from reflow.bench.measure import (
     FILL_TARGET,
     FRAGMENT_VARIANTS,
     TIMED_SECONDS,
+    WALL_MARGIN,
     copy_bandwidth,
     fill,
     measure,
     queued_gpu_seconds,
 )
-from reflow.bench.report import compare, markdown
+from reflow.bench.report import ABOVE_WALL, ABOVE_WALL_NOTE, compare, markdown, table
 from reflow.cli import main
 from reflow.sim import reference
 from tests.conftest import random_state
@@ -37,6 +38,7 @@ RESULT_FIELDS = {
     "gpu_ms",
     "gpu_ms_per_step",
     "host_efficiency",
+    "gpu_time_above_wall",
     "bytes_per_cell_step",
     "achieved_gbps",
     "copy_gbps",
@@ -74,6 +76,7 @@ def test_bench_json_has_every_field(capsys):
         assert r["steps"] % 20 == 0 and r["cells"] == 64 * 64 and r["steps_per_second"] > 0
         assert r["seconds"] >= TIMED_SECONDS and r["gpu_ms_per_step"] > 0 and r["host_efficiency"] > 0
         assert set(r["gpu_ms"]) >= {"forces", "reintegrate"} and r["bytes_per_cell_step"] > 0
+        assert r["gpu_time_above_wall"] == (r["gpu_ms_per_step"] > (1 + WALL_MARGIN) * 1e3 / r["steps_per_second"])
     assert report["fill_target"] == FILL_TARGET and report["fill_seconds_cap"] == 1.0
     thesis, full = (next(r for r in report["results"] if r["case"] == case) for case in ("thesis", "full"))
     # 64x64 does not fill in a second on every renderer: then the cap is what stopped it
@@ -138,6 +141,20 @@ def test_queued_gpu_seconds_runs_the_work_it_times():
         return
     plain.step(3)
     assert seconds > 0 and (timed.read()["mass"] == plain.read()["mass"]).all()
+
+
+def test_gpu_time_above_the_wall_clock_is_marked():
+    run = {"case": "full", "variant": "default", "width": 8, "height": 8, "depth": 8, "steps_per_second": 100.0}
+    run |= {"cells_per_second": 5e4, "bytes_per_cell_step": 236, "achieved_gbps": 1.0, "bandwidth_fraction": 0.1}
+    report = {"device": {"renderer": "A", "vendor": "V", "version": "4.3", "software": False}, "gpu_timer": "t"}
+    report |= {"copy_gbps": 10.0, "copy_bytes": 1 << 20, "steps": 20, "skipped_runs": []}
+    honest = run | {"gpu_ms_per_step": 9.0, "host_efficiency": 0.9, "gpu_time_above_wall": False}
+    inflated = run | {"gpu_ms_per_step": 300.0, "host_efficiency": 30.0, "gpu_time_above_wall": True}
+    for render in (table, markdown):
+        assert ABOVE_WALL not in render(report | {"results": [honest]})
+        assert ABOVE_WALL_NOTE not in render(report | {"results": [honest]})
+        marked = render(report | {"results": [honest, inflated]})
+        assert f"300.000{ABOVE_WALL}" in marked and "9.000 " in marked and ABOVE_WALL_NOTE in marked
 
 
 def test_comparisons_refuse_other_renderers():

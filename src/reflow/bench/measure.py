@@ -70,6 +70,7 @@ def runs_in(variant: str, dims: int) -> bool:
 
 TIMED_STEPS = 5  # steps timed pass by pass; the median is reported
 TIMED_SECONDS = 0.5  # the wall-clock steps are repeated until they take at least this long
+WALL_MARGIN = 0.05  # GPU time a step may exceed the wall clock's by this fraction (Result.gpu_time_above_wall)
 LEAD_COPY_BYTES = 1 << 26  # the copies the GPU-timed steps are queued behind (queued_gpu_seconds)
 WARM_UP_STEPS = 20  # at least: compile, allocate, page in
 #: ... and for at least this long, so that a GPU has left its idle clocks before the timed steps
@@ -108,6 +109,10 @@ class Result:
     gpu_ms: dict[str, float]
     gpu_ms_per_step: float
     host_efficiency: float  # wall-clock steps/s over what GPU time alone allows
+    # GPU time a step above the wall clock's (by more than WALL_MARGIN): then the GPU figures are
+    # not the GPU's own time. NVIDIA's timer queries read up to 30 times the wall clock on 3D
+    # grids; timed pass by pass with a glFinish each (llvmpipe), small grids add its cost.
+    gpu_time_above_wall: bool
     bytes_per_cell_step: int
     achieved_gbps: float
     copy_gbps: float
@@ -293,6 +298,7 @@ def measure(
         traffic = sim.bytes_per_cell_step()
         achieved = traffic * sim.cells * steps_per_second / 1e9
         gpu_bound = 1000.0 / gpu_ms_per_step if gpu_ms_per_step > 0 else float("nan")
+        wall_ms_per_step = 1e3 / steps_per_second
         return Result(
             case=case,
             variant=variant,
@@ -306,6 +312,7 @@ def measure(
             gpu_ms=gpu_ms,
             gpu_ms_per_step=gpu_ms_per_step,
             host_efficiency=steps_per_second / gpu_bound if math.isfinite(gpu_bound) else float("nan"),
+            gpu_time_above_wall=gpu_ms_per_step > (1 + WALL_MARGIN) * wall_ms_per_step,
             bytes_per_cell_step=traffic,
             achieved_gbps=achieved,
             copy_gbps=copy_gbps,

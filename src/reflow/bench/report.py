@@ -17,6 +17,12 @@ COLUMNS = (
     ("of copy", "{:.0%}"),
     ("host eff.", "{:.0%}"),
 )
+#: Marks a GPU time that exceeds the wall clock's time a step (Result.gpu_time_above_wall).
+ABOVE_WALL = " (!)"
+ABOVE_WALL_NOTE = (
+    f"{ABOVE_WALL.strip()} GPU time above the wall clock's time a step: not the GPU's own time "
+    "(the driver's timer queries or the per-pass synchronisation overstate it); steps/s and GB/s are by the wall clock"
+)
 
 
 def _row(r: dict) -> list[str]:
@@ -32,7 +38,10 @@ def _row(r: dict) -> list[str]:
         r["bandwidth_fraction"],
         r["host_efficiency"],
     )
-    return [fmt.format(v) for (_, fmt), v in zip(COLUMNS, values)]
+    cells = [fmt.format(v) for (_, fmt), v in zip(COLUMNS, values)]
+    if r["gpu_time_above_wall"]:
+        cells[4] += ABOVE_WALL
+    return cells
 
 
 def header(report: dict) -> str:
@@ -53,7 +62,11 @@ def table(report: dict) -> str:
     skipped = (
         f"\nskipped (too large for this device): {', '.join(report['skipped_runs'])}" if report["skipped_runs"] else ""
     )
-    return header(report) + "\n\n" + "\n".join(lines) + skipped
+    return header(report) + "\n\n" + "\n".join(lines + _notes(report)) + skipped
+
+
+def _notes(report: dict) -> list[str]:
+    return [ABOVE_WALL_NOTE] if any(r["gpu_time_above_wall"] for r in report["results"]) else []
 
 
 def markdown(report: dict) -> str:
@@ -72,7 +85,7 @@ def markdown(report: dict) -> str:
         thesis = THESIS_TABLE1.get((r["width"], r["height"])) if r["case"] == "thesis" and not r["depth"] else None
         ref = f"{thesis[1]:.3f} + {thesis[2]:.3f} ({thesis[0]} fps)" if thesis else ""
         lines.append("| " + " | ".join(_row(r)) + f" | {ref} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + ["", *_notes(report)] if _notes(report) else lines) + "\n"
 
 
 def plot(report: dict, path) -> None:
