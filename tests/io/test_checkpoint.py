@@ -9,6 +9,7 @@ import pytest
 import reflow
 from reflow.io import checkpoint
 from reflow.io.checkpoint import CheckpointSeries
+from reflow.sim.simulation import SNAPSHOT_KEYS
 from tests.conftest import random_state
 
 
@@ -194,3 +195,22 @@ def test_inconsistent_3d_checkpoints_name_the_grid(rng, tmp_path):
     np.savez(path, **{**arrays, "meta": np.array(json.dumps(meta))})
     with pytest.raises(ValueError, match=r"its metadata is corrupted \(grid \(14, 12, 'ten'\)\)"):
         checkpoint.load(path)
+
+
+def test_snapshots_hold_what_a_restart_needs_and_others_are_refused(rng):
+    sim = busy_simulation(rng)
+    snapshot = sim.snapshot()
+    assert set(snapshot) == SNAPSHOT_KEYS
+    for bad, message in (
+        ({"a": 1}, "snapshot = 'missing emitters, force_field, "),
+        ([1, 2], "expected a table made by Simulation.snapshot"),
+        (snapshot | {"solid": np.zeros(5, bool)}, "solid = 'shape \\(5,\\)'"),
+        (snapshot | {"emitters": [{"kind": "source"}]}, "each with colour, density, kind, position"),
+        (snapshot | {"force_field": np.zeros((3, 3, 2))}, "force_field = .* expected shape \\(32, 40, 2\\)"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            reflow.Simulation.from_snapshot(bad)
+    restored = reflow.Simulation.from_snapshot(snapshot)
+    sim.step(5)
+    restored.step(5)
+    assert all((restored.read()[key] == sim.read()[key]).all() for key in ("mass", "velocity", "position", "colour"))

@@ -58,6 +58,13 @@ def _has_density_pass(p: Params) -> bool:
     return p.pipeline == "separate" and p.density_estimator == "kernel"
 
 
+#: What :meth:`Simulation.snapshot` records and :meth:`Simulation.from_snapshot` needs.
+SNAPSHOT_KEYS = frozenset(
+    {"motion", "matter", "solid", "force_field", "ledger", "emitters", "params", "step_count", "time"}
+    | {"removed_by_obstacles", "retired"}
+)
+
+
 def _check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int) -> None:
     """A snapshot's state arrays: what the shaders wrote, or refused with the field that is not."""
     shape = solid.shape
@@ -935,14 +942,22 @@ class Simulation:
     @classmethod
     def from_snapshot(cls, snapshot: dict, *, ctx: moderngl.Context | None = None) -> Simulation:
         """The simulation of a :meth:`snapshot`: stepping it gives bit for bit what the original would."""
-        sides = snapshot["solid"].shape[::-1]  # (width, height[, depth])
+        if not isinstance(snapshot, dict) or not SNAPSHOT_KEYS <= set(snapshot):
+            missing = sorted(SNAPSHOT_KEYS - set(snapshot)) if isinstance(snapshot, dict) else sorted(SNAPSHOT_KEYS)
+            raise fail("snapshot", f"missing {', '.join(missing)}", "expected a table made by Simulation.snapshot()")
+        solid = np.asarray(snapshot["solid"])
+        if solid.ndim not in (2, 3):
+            raise fail(
+                "solid", f"shape {solid.shape}", "expected a mask of shape (height, width) or (depth, height, width)"
+            )
+        sides = solid.shape[::-1]  # (width, height[, depth])
         if not isinstance(snapshot["params"], dict):
             raise fail("params", snapshot["params"], "expected a table of parameters")
         unknown = sorted(set(snapshot["params"]) - {f.name for f in dataclasses.fields(Params)})
         if unknown:
             raise fail("params", unknown, "not parameters of reflow.Params")
         params = Params(**snapshot["params"])
-        solid, motion, matter = (np.asarray(snapshot[key]) for key in ("solid", "motion", "matter"))
+        motion, matter = (np.asarray(snapshot[key]) for key in ("motion", "matter"))
         _check_state(solid, motion, matter, len(sides))
         step_count = integer("step_count", snapshot["step_count"], 0, 2**62)
         time = in_range("time", snapshot["time"], 0.0, math.inf)
@@ -952,9 +967,12 @@ class Simulation:
             raise fail("retired", retired, f"expected a table of the mass that retired {' and '.join(KINDS)}s moved")
         retired = {kind: in_range(f"retired.{kind}", value, 0.0, math.inf) for kind, value in retired.items()}
         emitters = snapshot["emitters"]
-        if not isinstance(emitters, list) or not all(isinstance(e, dict) for e in emitters):
-            raise fail("emitters", emitters, "expected a list of sources and sinks")
-        emitters = [Emitter.make(**e) for e in emitters]
+        fields = {f.name for f in dataclasses.fields(Emitter)}
+        if not isinstance(emitters, list) or not all(isinstance(e, dict) and set(e) == fields for e in emitters):
+            raise fail(
+                "emitters", emitters, f"expected a list of sources and sinks, each with {', '.join(sorted(fields))}"
+            )
+        emitters = [Emitter.make(**e, dims=len(sides)) for e in emitters]
         slots = ledger_slots(emitters, motion.shape[:-1])
         ledger = np.asarray(snapshot["ledger"])
         needed = slots[-1][0] + slots[-1][1] if slots else 0
@@ -967,7 +985,11 @@ class Simulation:
             sim._solid_buffer.write(sim._solid.astype(np.uint32).tobytes())
         sim._write_raw(motion, matter)
         if snapshot["force_field"] is not None:
-            sim.set_force_field(snapshot["force_field"])
+            try:
+                sim.set_force_field(snapshot["force_field"])
+            except ValueError:
+                sim.release()
+                raise
         if emitters:
             sim._emitters = emitters
             sim._emitter_slots = slots
