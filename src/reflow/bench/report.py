@@ -85,7 +85,8 @@ def markdown(report: dict) -> str:
         thesis = THESIS_TABLE1.get((r["width"], r["height"])) if r["case"] == "thesis" and not r["depth"] else None
         ref = f"{thesis[1]:.3f} + {thesis[2]:.3f} ({thesis[0]} fps)" if thesis else ""
         lines.append("| " + " | ".join(_row(r)) + f" | {ref} |")
-    return "\n".join(lines + ["", *_notes(report)] if _notes(report) else lines) + "\n"
+    notes = _notes(report)
+    return "\n".join(lines + ([""] + notes if notes else [])) + "\n"
 
 
 def plot(report: dict, path) -> None:
