@@ -60,7 +60,19 @@ def _has_density_pass(p: Params) -> bool:
 
 #: What :meth:`Simulation.snapshot` records and :meth:`Simulation.from_snapshot` needs.
 SNAPSHOT_KEYS = frozenset(
-    "motion matter solid force_field ledger emitters params step_count time removed_by_obstacles retired".split()
+    [
+        "motion",
+        "matter",
+        "solid",
+        "force_field",
+        "ledger",
+        "emitters",
+        "params",
+        "step_count",
+        "time",
+        "removed_by_obstacles",
+        "retired",
+    ]
 )
 
 
