@@ -91,9 +91,9 @@ def test_run_errors(tmp_path, monkeypatch, capsys):
     (tmp_path / "bad.toml").write_text("[grid]\nwidth = -1\nheight = 4\n")
     assert main(["run", "bad.toml"]) == 2
     assert "bad.toml: grid.width = -1 is not allowed" in capsys.readouterr().err
-    (tmp_path / "wide.toml").write_text("[grid]\nwidth = 1048576\nheight = 4\n")  # within the schema, not the device
-    assert main(["run", "wide.toml"]) == 2
-    assert "wide.toml: grid: width = 1048576 is not allowed" in capsys.readouterr().err
+    (tmp_path / "tall.toml").write_text("[grid]\nwidth = 4\nheight = 1048576\n")  # within the schema, not the device
+    assert main(["run", "tall.toml"]) == 2
+    assert "tall.toml: grid: height = 1048576 is not allowed" in capsys.readouterr().err
     assert main(["run"]) == 2
     assert main(["run", "--resume", "missing.npz"]) == 2
     assert "no such file" in capsys.readouterr().err

@@ -107,7 +107,10 @@ def _set(container, key, value):
 @pytest.mark.parametrize(
     "doctor,message",
     [
-        (lambda meta, arrays: _set(arrays, "ledger", np.zeros(7)), "ledger = .* expected 1 finite float64 sums"),
+        (
+            lambda meta, arrays: _set(arrays, "ledger", np.zeros(arrays["ledger"].size + 1)),
+            "ledger = .* expected \\d+ finite float64 sums",
+        ),
         (lambda meta, arrays: arrays["matter"].__setitem__((0, 0, 0), np.nan), "matter = 'not finite'"),
         (lambda meta, arrays: arrays["matter"].__setitem__((0, 0, 0), -1.0), "negative mass"),
         (lambda meta, arrays: arrays["motion"].__setitem__((0, 0, 0), 0.9), "offset outside its cell"),

@@ -8,6 +8,7 @@ import dataclasses
 
 import numpy as np
 
+from ..gpu import read_buffer
 from ..sim import Simulation, storage
 from ..sim.emitters import Emitter, table
 from .decomposition import SlabBounds
@@ -139,11 +140,12 @@ class Slab(Simulation):
             # downwards: the bottom owned rows to the halo over the rank below, and ours from above
             self._swap(comm, buffer, b.below * row, b.below * row, below, owned_end * row, b.above * row, above)
 
-    @staticmethod
-    def _swap(comm, buffer, send_at: int, send_bytes: int, dest: int, receive_at: int, receive_bytes: int, source):
+    def _swap(
+        self, comm, buffer, send_at: int, send_bytes: int, dest: int, receive_at: int, receive_bytes: int, source
+    ):
         """Send ``send_bytes`` of ``buffer`` from ``send_at`` to rank ``dest`` while receiving
         ``receive_bytes`` from rank ``source`` into it at ``receive_at`` (no bytes: no neighbour)."""
-        sent = buffer.read(send_bytes, send_at) if send_bytes else b""
+        sent = read_buffer(self.ctx, buffer, send_bytes, send_at)
         received = bytearray(receive_bytes)
         comm.Sendrecv(sent, dest=dest, recvbuf=received, source=source)
         if receive_bytes:

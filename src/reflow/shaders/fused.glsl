@@ -7,10 +7,12 @@
 // that holds them. BLOCK_STEPS comes from the host (sim/simulation.py), block_steps (the
 // steps of this dispatch, fewer for an odd remainder or when sources must run between
 // steps) is a uniform; a dispatch of fewer steps starts from a smaller region of the tile.
+#define FUSED_PASS
 #include "include/grid.glsl"
 #include "include/layout.glsl"
 
-#define TILE 16  // the work-group's side (include/grid.glsl)
+#define TILE 16  // the work-group's side (sim/simulation.py FUSED_TILE)
+layout(local_size_x = TILE, local_size_y = TILE) in;
 #if DENSITY_ESTIMATOR_KERNEL
 #define STEP_HALO (3 * STENCIL_RADIUS)  // density, forces and the gather each reach R further
 #else

@@ -17,8 +17,8 @@ from .validate import fail, in_range, vector
 
 KINDS = ("source", "sink")
 
-#: The local size of every pass (include/grid.glsl), x first, by dimension.
-WORKGROUP = {2: (16, 16), 3: (8, 8, 4)}
+#: The local size of every pass of the grid (include/grid.glsl's WORKGROUP_*), x first, by dimension.
+WORKGROUP = {2: (128, 2), 3: (32, 4, 4)}
 CIRCLE, RECTANGLE = 0, 1
 TABLE_DTYPE = np.dtype(
     [

@@ -14,7 +14,7 @@ import warnings
 import moderngl
 import numpy as np
 
-from ..gpu import compute_program, get_context
+from ..gpu import compute_program, get_context, read_buffer
 from ..gpu.context import is_software
 from ..gpu.shaders import set_uniforms
 from ..gpu.timing import pass_seconds
@@ -28,6 +28,7 @@ from .validate import GRID_SIDES, array, choice, describe, fail, grid_sides, in_
 #: Steps a dispatch of the pipelines that run whole steps in one (shaders/fused.glsl, its BLOCK_STEPS;
 #: shaders/streamed.glsl).
 STEPS_PER_DISPATCH = {"fused": 1, "blocked": 2, "streamed": 1}
+FUSED_TILE = 16  # the side of the fused pipeline's square work-groups (shaders/fused.glsl TILE)
 #: The streamed pipeline's strips: columns a work-group (by stencil radius, so that its rows of
 #: shared memory stay within the 32 KiB that GL promises), and at most STRIP_ROWS rows, fewer
 #: down to MIN_STRIP_ROWS while the grid gives fewer than STREAM_GROUPS work-groups (2,048 of 128
@@ -165,10 +166,10 @@ class Simulation:
         self._reduce_groups = min(REDUCE_GROUPS, -(-self.cells // math.prod(workgroup)))
         self._partials = self.ctx.buffer(reserve=self._reduce_groups * MOMENTS * 8)
         self._pixels: moderngl.Buffer | None = None
-        groups = [-(-n // t) for n, t in zip(self.grid_size, workgroup)]
-        self._groups = tuple(groups + [1] * (3 - len(groups)))
+        self._tiles = (-(-self.width // FUSED_TILE), -(-self.height // FUSED_TILE), 1)
         self._column = COLUMN_CELLS["software" if is_software(self.ctx.info["GL_RENDERER"]) else "gpu"]
-        columns = groups[:-1] + [-(-self.grid_size[-1] // (workgroup[-1] * self._column))]
+        columns = [-(-n // t) for n, t in zip(self.grid_size[:-1], workgroup)]
+        columns.append(-(-self.grid_size[-1] // (workgroup[-1] * self._column)))
         self._column_groups = tuple(columns + [1] * (3 - len(columns)))
         self._build_programs()
 
@@ -266,8 +267,12 @@ class Simulation:
         """The ``#define`` values every pass is compiled with now (discrete parameters and shared
         constants), for programs of one's own such as the viewer's, which read the state likewise."""
         p = self._params
+        group = WORKGROUP[self.dimensions] + (1,)
         return {
             "DIMENSIONS": self.dimensions,
+            "WORKGROUP_X": group[0],
+            "WORKGROUP_Y": group[1],
+            "WORKGROUP_Z": group[2],
             "STENCIL_RADIUS": p.stencil_radius,
             "DENSITY_ESTIMATOR_KERNEL": int(p.density_estimator == "kernel"),
             "EQUATION_OF_STATE_TAIT": int(p.equation_of_state == "tait"),
@@ -400,7 +405,7 @@ class Simulation:
         else:
             program = self._programs["fused"]
             program["block_steps"].value = steps
-            program.run(*self._groups)
+            program.run(*self._tiles)
         self._barrier()
         self._motion_now, self._matter_now = 1 - self._motion_now, 1 - self._matter_now
 
@@ -452,14 +457,18 @@ class Simulation:
         """The state as (motion, matter) float32 arrays: (..., 2 * dimensions) and (..., 4),
         see sim/storage.py."""
         dims, packed = self.dimensions, self._params.storage == "packed"
-        motion = self._motion[self._motion_now].read()
+        motion = read_buffer(self.ctx, self._motion[self._motion_now])
         if packed:
             words = np.frombuffer(motion, np.uint32).reshape(self.shape + (4 if dims == 2 else 3,))
             if dims == 3:
-                matter = np.frombuffer(self._matter[self._matter_now].read(), np.uint32).reshape(self.shape + (2,))
+                matter = np.frombuffer(read_buffer(self.ctx, self._matter[self._matter_now]), np.uint32).reshape(
+                    self.shape + (2,)
+                )
                 words = np.concatenate([words, matter], axis=-1)
             return storage.unpack(words, self._velocity_scale(self._params))
-        matter = np.frombuffer(self._matter[self._matter_now].read(), np.float32).reshape(self.shape + (4,))
+        matter = np.frombuffer(read_buffer(self.ctx, self._matter[self._matter_now]), np.float32).reshape(
+            self.shape + (4,)
+        )
         motion = np.frombuffer(motion, np.float32).reshape(self.shape + (4 * (dims - 1),))
         if dims == 3:  # (offset, 0, velocity, 0)
             motion = np.concatenate([motion[..., 0:3], motion[..., 4:7]], axis=-1)

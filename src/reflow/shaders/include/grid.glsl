@@ -97,15 +97,12 @@ uvec4 mask_with(uvec4 mask, int k) {
 #if FRAGMENT_PASS
 // A pass of the thesis's pipeline (bench/fragment.py): a full-screen draw, one fragment a cell.
 ivec2 this_column() { return ivec2(gl_FragCoord.xy); }
-#elif !defined(FRAGMENT_STAGE) && !defined(PICTURE_PASS) && !defined(STREAMED_PASS)
-// The compute passes of the grid: one invocation a column of cells (fused.glsl: a column of one).
-// The viewer's fragment shader finds its cell itself, the picture passes (render.glsl,
-// raymarch.glsl) run one invocation a pixel, and streamed.glsl one a column of a strip.
-#if DIMENSIONS == 3
-layout(local_size_x = 8, local_size_y = 8, local_size_z = 4) in;
-#else
-layout(local_size_x = 16, local_size_y = 16) in;
-#endif
+#elif !defined(FRAGMENT_STAGE) && !defined(PICTURE_PASS) && !defined(STREAMED_PASS) && !defined(FUSED_PASS)
+// The compute passes of the grid: one invocation a column of cells, in work-groups of the host's
+// shape (sim/emitters.py WORKGROUP). The viewer's fragment shader finds its cell itself, the
+// picture passes (render.glsl, raymarch.glsl) run one invocation a pixel, streamed.glsl one a
+// column of a strip and fused.glsl one a cell of a square tile.
+layout(local_size_x = WORKGROUP_X, local_size_y = WORKGROUP_Y, local_size_z = WORKGROUP_Z) in;
 
 // The first cell of the invocation's column of COLUMN cells along the last axis, or ivecD(-1)
 // for the invocations past the grid's edge.
