@@ -11,14 +11,26 @@ from __future__ import annotations
 import moderngl
 
 
-def read_buffer(ctx: moderngl.Context, buffer: moderngl.Buffer, size: int = -1, offset: int = 0) -> bytes:
-    """``size`` bytes of ``buffer`` from ``offset`` (all after it for -1), through a staging copy."""
+def read_buffer(
+    ctx: moderngl.Context,
+    buffer: moderngl.Buffer,
+    size: int = -1,
+    offset: int = 0,
+    staging: moderngl.Buffer | None = None,
+) -> bytes:
+    """``size`` bytes of ``buffer`` from ``offset`` (all after it for -1), through a staging copy:
+    ``staging`` if given (kept, for reads that repeat), else a buffer made for this read."""
     size = buffer.size - offset if size < 0 else size
     if size == 0:
         return b""
-    staging = ctx.buffer(reserve=size)
+    own = staging is None
+    if own:
+        staging = ctx.buffer(reserve=size)
+    elif staging.size < size:
+        raise ValueError(f"staging buffer of {staging.size} bytes is not allowed: the read needs {size}")
     try:
         ctx.copy_buffer(staging, buffer, size, read_offset=offset)
-        return staging.read()
+        return staging.read(size)
     finally:
-        staging.release()
+        if own:
+            staging.release()

@@ -25,6 +25,7 @@ class Slab(Simulation):
         self.bounds = bounds  # before the base class uploads the uniforms
         self._whole_emitters: list[Emitter] = []
         self._whole_fluid_cells: list[int] = []
+        self._halo_staging = None  # the read-back buffer of the halo exchange, grown once
         local = (*sides[:-1], bounds.local_rows)
         super().__init__(local[0], local[1], local[2] if len(local) == 3 else None, params, ctx=ctx)
 
@@ -118,6 +119,11 @@ class Slab(Simulation):
         moments[5] = rows[:, 5].max()
         return moments
 
+    def release(self) -> None:
+        super().release()
+        if self._halo_staging is not None:
+            self._halo_staging.release()
+
     # --- halo exchange ------------------------------------------------------------
 
     def exchange_halos(self, comm, below: int, above: int) -> None:
@@ -128,6 +134,11 @@ class Slab(Simulation):
         motion_bytes = storage.motion_bytes(p.storage, self.dimensions)
         matter_bytes = storage.state_bytes(p.storage, self.dimensions) - motion_bytes
         owned_end = b.below + (b.end - b.first)
+        largest_send = max(b.below, b.above, 1) * row_cells * max(motion_bytes, matter_bytes)
+        if self._halo_staging is None or self._halo_staging.size < largest_send:
+            if self._halo_staging is not None:
+                self._halo_staging.release()
+            self._halo_staging = self.ctx.buffer(reserve=largest_send)
         for buffer, cell_bytes in (
             (self._motion[self._motion_now], motion_bytes),
             (self._matter[self._matter_now], matter_bytes),
@@ -145,7 +156,7 @@ class Slab(Simulation):
     ):
         """Send ``send_bytes`` of ``buffer`` from ``send_at`` to rank ``dest`` while receiving
         ``receive_bytes`` from rank ``source`` into it at ``receive_at`` (no bytes: no neighbour)."""
-        sent = read_buffer(self.ctx, buffer, send_bytes, send_at)
+        sent = read_buffer(self.ctx, buffer, send_bytes, send_at, self._halo_staging)
         received = bytearray(receive_bytes)
         comm.Sendrecv(sent, dest=dest, recvbuf=received, source=source)
         if receive_bytes:
