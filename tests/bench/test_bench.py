@@ -106,6 +106,18 @@ def test_bench_3d_refuses_2d_sizes(capsys):
     assert "sizes = 64x64 is not allowed with --3d: give WxHxD" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--sizes", "8x8x8", "--variants", "fused"],
+        ["--sizes", "8x8", "--case", "thesis", "--variants", "thesis-fragment"],
+    ],
+)
+def test_bench_refuses_a_request_with_nothing_to_run(capsys, argv):
+    assert main(["bench", "--quiet", *argv]) == 2
+    assert "nothing would run" in capsys.readouterr().err
+
+
 def test_thesis_case_is_timed_on_the_filled_domain():
     ctx = reflow.Simulation(1, 1).ctx
     filled = fill((32, 24), ctx, max_seconds=120.0)

@@ -19,6 +19,7 @@ def busy_simulation(rng, **params):
     sim.add_source((8.0, 20.0), 3.0, velocity=(0.5, 0.0), colour=(0, 1, 0), rate=2.0)
     sim.add_sink((35.0, 5.0), size=(6.0, 4.0))
     sim.set_force_field(rng.uniform(-0.01, 0.01, (32, 40, 2)))
+    sim.set_brush((20.0, 16.0), 6.0, velocity=(0.0, 0.4), strength=0.1)
     return sim
 
 
@@ -74,6 +75,32 @@ def test_damaged_checkpoints_are_refused(rng, tmp_path, damage, message):
         checkpoint.load(path)
 
 
+def test_randomly_damaged_checkpoints_load_or_are_refused(rng, tmp_path):
+    """Bytes overwritten, zeroed or cut anywhere in the file: the load succeeds (the damage fell in
+    values that are still valid) or raises the checkpoint's ValueError, never anything else."""
+    path = tmp_path / "c.npz"
+    busy_simulation(rng).save(path)
+    raw = path.read_bytes()
+    damaged = tmp_path / "damaged.npz"
+    refused = 0
+    for case in range(300):
+        data = bytearray(raw)
+        start, length = int(rng.integers(len(data))), int(rng.integers(1, 64))
+        if case % 3 == 0:
+            data[start : start + length] = rng.integers(0, 256, length, dtype=np.uint8).tobytes()
+        elif case % 3 == 1:
+            data[start : start + length] = bytes(length)
+        else:
+            del data[start:]
+        damaged.write_bytes(bytes(data))
+        try:
+            checkpoint.load(damaged).release()
+        except ValueError as error:
+            assert str(error).startswith("checkpoint = "), error
+            refused += 1
+    assert refused > 100  # the damage does break files
+
+
 def test_pickled_files_are_refused(tmp_path):
     path = tmp_path / "evil.npz"
     np.savez(path, meta=np.array([{"format": "reflow-checkpoint"}], dtype=object), motion=np.zeros(1))
@@ -122,6 +149,13 @@ def _set(container, key, value):
         (lambda meta, arrays: _set(meta, "retired", [1]), "retired = \\[1\\]"),
         (lambda meta, arrays: _set(meta, "scene", 3), "metadata is corrupted \\(scene\\)"),
         (lambda meta, arrays: meta["params"].__setitem__("bogus", 3), "params = \\['bogus'\\]"),
+        (lambda meta, arrays: _set(meta, "brush", {"position": [1, 2]}), "brush = .* expected None or a table"),
+        (
+            lambda meta, arrays: _set(
+                meta, "brush", {"position": [1, 2], "radius": -1, "velocity": [0, 0], "strength": 0.1}
+            ),
+            "radius = -1 is not allowed",
+        ),
     ],
 )
 def test_checkpoints_with_inconsistent_contents_are_refused(rng, tmp_path, doctor, message):
@@ -205,7 +239,7 @@ def test_snapshots_hold_what_a_restart_needs_and_others_are_refused(rng):
     snapshot = sim.snapshot()
     assert set(snapshot) == SNAPSHOT_KEYS
     for bad, message in (
-        ({"a": 1}, "snapshot = 'missing emitters, force_field, "),
+        ({"a": 1}, "snapshot = 'missing brush, emitters, force_field, "),
         ([1, 2], "expected a table made by Simulation.snapshot"),
         (snapshot | {"solid": np.zeros(5, bool)}, "solid = 'shape \\(5,\\)'"),
         (snapshot | {"emitters": [{"kind": "source"}]}, "each with colour, density, kind, position"),

@@ -6,6 +6,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from reflow.scene import SceneError, build, builtin_scenes, parse_scene, resolve
 
@@ -78,6 +79,7 @@ BAD_SCENES = [
         MINIMAL + "[output.video]\nfile = 'a.mp4'\nmode = 'xray'\n",
         "output.video.mode = 'xray' is not allowed: choose one of",
     ),
+    (MINIMAL + "[output.video]\nfile = 'a.avi'\n", "output.video.file = 'a.avi' is not allowed: expected a .mp4"),
     (MINIMAL + "[output.checkpoints]\nfolder = 'c'\nevery = 0\n", "output.checkpoints.every = 0 is not allowed"),
     (
         MINIMAL + "[[output.frames]]\nformat = 'npz'\nfolder = 'f'\nfields = ['mass', 'heat']\n",
@@ -105,6 +107,19 @@ def test_unknown_scene_name():
 def test_build_errors_name_the_emitter(tmp_path):
     text = MINIMAL + "[[sinks]]\nposition = [500, 500]\nradius = 2\n"
     with pytest.raises(SceneError, match=r"my.toml: sinks\[0\]\.position .*covers no fluid cell"):
+        build(parse_scene(text, "my.toml", tmp_path))
+
+
+def test_a_picture_that_gives_no_fluid_is_refused(tmp_path):
+    Image.fromarray(np.zeros((6, 8, 4), np.uint8)).save(tmp_path / "clear.png")
+    text = MINIMAL + "[[fluid]]\nshape = 'image'\nfile = 'clear.png'\nmass = 'uniform'\n"
+    with pytest.raises(SceneError, match=r"fluid\[0\]\.file = .*clear.png.* transparent everywhere"):
+        build(parse_scene(text, "my.toml", tmp_path))
+
+
+def test_fluid_outside_the_grid_is_refused(tmp_path):
+    text = MINIMAL + "[[fluid]]\nshape = 'circle'\nposition = [500, 500]\nradius = 3\n"
+    with pytest.raises(SceneError, match=r"my.toml: fluid\[0\]\.shape = 'circle' .*covers no cell of the 32 x 24 grid"):
         build(parse_scene(text, "my.toml", tmp_path))
 
 

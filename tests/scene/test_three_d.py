@@ -108,6 +108,9 @@ def masks(tmp_path):
     np.save(tmp_path / "objects.npy", np.array([None] * 3, dtype=object), allow_pickle=True)
     np.savez(tmp_path / "archive.npz", mask=grid)
     (tmp_path / "text.npy").write_text("0 1 0\n1 0 1\n")
+    np.save(tmp_path / "damaged.npy", grid)  # its header's shape left unclosed: numpy's parser fails
+    raw = (tmp_path / "damaged.npy").read_bytes()
+    (tmp_path / "damaged.npy").write_bytes(raw.replace(b"20), }", b"20  }", 1))
     return grid
 
 
@@ -149,6 +152,7 @@ def test_voxel_masks(tmp_path, masks):
         ("file = 'twos.npy'", "twos.npy' is not allowed: it holds an array of shape (12, 16, 20) and dtype int64; "),
         ("file = 'flat.npy'", "expected a 3D boolean array indexed [z, y, x]"),
         ("file = 'objects.npy'", "objects.npy' is not allowed: cannot be read as a numpy .npy array"),
+        ("file = 'damaged.npy'", "damaged.npy' is not allowed: cannot be read as a numpy .npy array"),
         ("file = 'archive.npz'", "not an .npz archive"),
         ("file = 'text.npy'", "text.npy' is not allowed: not a numpy .npy file (np.save writes one)"),
         ("file = 'missing.npy'", "no such .npy mask file"),

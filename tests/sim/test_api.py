@@ -258,3 +258,22 @@ def test_timed_step_names_every_pass():
     times = sim.timed_step()
     assert list(times) == ["emit", "density", "forces", "reintegrate"]
     assert all(t >= 0 for t in times.values()) and sim.step_count == 1
+
+
+def test_a_released_simulation_refuses_use(tmp_path):
+    sim = reflow.Simulation(8, 6)
+    sim.release()
+    sim.release()  # a second release is harmless
+    uses = [
+        lambda: sim.step(1),
+        sim.read,
+        lambda: sim.write(mass=np.ones((6, 8))),
+        sim.render,
+        sim.diagnostics,
+        lambda: sim.save(tmp_path / "released.npz"),
+        lambda: sim.add_source((4, 3), 2.0),
+    ]
+    for use in uses:
+        with pytest.raises(RuntimeError, match=r"Simulation\(8, 6\) was released"):
+            use()
+    assert not (tmp_path / "released.npz").exists()

@@ -66,9 +66,11 @@ def run(args) -> int:
 def _force_field(path: str):
     import numpy as np
 
+    from ..io.numpy_files import DAMAGED_FILE_ERRORS
+
     try:
         return np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as error:
+    except DAMAGED_FILE_ERRORS as error:
         raise ValueError(
             f"force = {path!r} is not allowed: expected a .npy array of shape (H, W, 2) ({error})"
         ) from None

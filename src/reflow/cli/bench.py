@@ -75,6 +75,12 @@ def run(args) -> int:
     cases = CASES if args.case == "both" else (args.case,)
     variants = ("default",) if args.variants is None else tuple(dict.fromkeys(args.variants or VARIANTS))
     total = len(jobs(sizes, cases, variants))
+    if not total:
+        raise ValueError(
+            f"variants = {' '.join(variants)} is not allowed with --case {args.case} at "
+            f"{' '.join('x'.join(map(str, size)) for size in sizes)}: nothing would run (the fused, streamed, "
+            "blocked and thesis-fragment pipelines are 2D only, and thesis-fragment runs only the full case)"
+        )
     with tqdm(total=total, desc="reflow bench", unit="run", disable=True if args.quiet else None) as bar:
         report = bench(sizes, args.steps, cases, variants, progress=bar.update, fill_seconds=args.fill_seconds)
     if args.json:

@@ -2,7 +2,7 @@
 
 The file holds the raw state buffers (so a resumed run is bit-identical to an
 uninterrupted one on the same device), the obstacles, the force field, the
-sources and sinks with their ledgers, the step, time, parameters, scene, the
+sources and sinks with their ledgers, the brush, the step, time, parameters, scene, the
 reflow version and a format version. It is read with ``allow_pickle=False``, and
 written atomically: an interrupted write leaves the previous checkpoint intact.
 """
@@ -10,7 +10,6 @@ written atomically: an interrupted write leaves the previous checkpoint intact.
 from __future__ import annotations
 
 import json
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,7 @@ import numpy as np
 from .. import __version__
 from ..sim import Simulation
 from .atomic import atomic_write
+from .numpy_files import DAMAGED_FILE_ERRORS
 
 FORMAT = "reflow-checkpoint"
 FORMAT_VERSION = 1
@@ -36,6 +36,7 @@ def save(sim: Simulation, path) -> None:
         "height": sim.height,
         "depth": sim.depth,  # None in 2D
         **{key: snapshot[key] for key in RECORDS},
+        "brush": snapshot["brush"],
         "scene": None if scene is None else {"text": scene.text, "name": scene.name, "base": str(scene.base)},
     }
     arrays = {key: snapshot[key] for key in ARRAYS}
@@ -71,8 +72,10 @@ def read(path) -> tuple[dict, dict]:
         if "pickle" in str(error):
             raise _corrupt(path, "it holds pickled objects, which reflow never loads") from None
         raise _corrupt(path, f"truncated or corrupted ({error})") from None
-    except (OSError, EOFError, zipfile.BadZipFile, KeyError) as error:
+    except DAMAGED_FILE_ERRORS as error:
         raise _corrupt(path, f"truncated or corrupted ({type(error).__name__}: {error})") from None
+    if not all(isinstance(value, np.ndarray) for value in arrays.values()):  # a member whose name lost its .npy
+        raise _corrupt(path, "truncated or corrupted (a member is not a numpy array)")
     if "meta" not in arrays or any(key not in arrays for key in ARRAYS):
         raise _corrupt(path, "not a reflow checkpoint (fields missing)")
     try:
@@ -128,6 +131,7 @@ def load(path, *, ctx=None) -> Simulation:
     snapshot = {key: meta[key] for key in RECORDS}
     snapshot.update(arrays)
     snapshot.setdefault("force_field", None)
+    snapshot["brush"] = meta.get("brush")  # files written before the brush was kept have none
     try:
         sim = Simulation.from_snapshot(snapshot, ctx=ctx)
     except (TypeError, KeyError, ValueError) as error:

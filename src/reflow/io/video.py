@@ -15,10 +15,21 @@ from typing import Self
 import imageio.v2 as imageio
 import numpy as np
 
-from ..sim.validate import in_range
+from ..sim.validate import fail, in_range
 from .atomic import atomic_path
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
+
+
+def video_kind(name: str, path: str | os.PathLike) -> str:
+    """What ``path`` asks for: "mp4", "gif", or "png" (a folder of frames: no suffix, or a trailing
+    ``/``); any other suffix is refused, naming the field ``name``."""
+    suffix = Path(path).suffix.lower()
+    if str(path).endswith(("/", os.sep)) or suffix == "":
+        return "png"
+    if suffix in VIDEO_SUFFIXES:
+        return suffix[1:]
+    raise fail(name, str(path), "expected a .mp4 or .gif file, or a folder for PNG frames")
 
 
 def upscale(frame: np.ndarray, scale: int) -> np.ndarray:
@@ -44,15 +55,7 @@ class FrameWriter:
         self.path = Path(path)
         self.fps = in_range("fps", fps, 0.0, 1000.0, low_open=True)
         self.frames = 0
-        suffix = self.path.suffix.lower()
-        if str(path).endswith(("/", os.sep)) or suffix == "":
-            self.kind = "png"
-        elif suffix in VIDEO_SUFFIXES:
-            self.kind = suffix[1:]
-        else:
-            raise ValueError(
-                f"out = {str(path)!r} is not allowed: expected a .mp4 or .gif file, or a folder for PNG frames"
-            )
+        self.kind = video_kind("out", path)
         self._writer = None
         self._atomic: contextlib.AbstractContextManager | None = None
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import __version__
 from ..io.atomic import atomic_write
+from ..io.numpy_files import DAMAGED_FILE_ERRORS
 from ..sim import Params
 from ..sim.emitters import Emitter
 from .simulation import ROOT, DistributedSimulation, agree
@@ -109,8 +110,10 @@ def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str,
         try:
             with np.load(Path(path) / slab["file"], allow_pickle=False) as data:
                 saved = {key: data[key] for key in data.files}
-        except (OSError, ValueError, EOFError) as error:
+        except DAMAGED_FILE_ERRORS as error:
             raise _corrupt(path, f"its slab {slab['file']} cannot be read ({type(error).__name__}: {error})") from None
+        if not all(isinstance(value, np.ndarray) for value in saved.values()):
+            raise _corrupt(path, f"its slab {slab['file']} is damaged (a member is not a numpy array)")
         if int(saved.pop("step_count", -1)) != manifest["step_count"]:
             raise _corrupt(path, f"its slab {slab['file']} is not of the manifest's step {manifest['step_count']}")
         for key, rows in saved.items():

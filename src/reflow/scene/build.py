@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..io.images import fluid_from_image, load_image, obstacle_mask
+from ..io.numpy_files import DAMAGED_FILE_ERRORS
 from ..sim import Simulation
 from ..sim.validate import describe, fail
 from . import sdf
@@ -68,7 +69,7 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
             magic = handle.read(6)
         numpy_file = magic == b"\x93NUMPY" or magic[:4] == b"PK\x03\x04"  # numpy takes anything else for a pickle
         data = np.load(mask.file, allow_pickle=False) if numpy_file else None
-    except (OSError, ValueError, EOFError) as error:
+    except DAMAGED_FILE_ERRORS as error:
         raise fail(f"{where}.file", file, f"cannot be read as a numpy .npy array ({error})") from None
     if data is None:
         raise fail(f"{where}.file", file, "not a numpy .npy file (np.save writes one)")
@@ -196,8 +197,20 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
                 except ValueError as error:
                     raise SceneError(f"{scene.name}: {error}") from None
                 m, colour = fluid_from_image(rgba, f.mass, density)
+                if not (m > 0).any():
+                    empty = "transparent or black" if f.mass == "brightness" else "transparent"
+                    raise SceneError(
+                        f"{scene.name}: fluid[{i}].file = {str(f.picture.file)!r} is not allowed: the picture is "
+                        f"{empty} everywhere, so mass = {f.mass!r} gives no fluid"
+                    )
             else:
                 inside = np.ones(shape, bool) if f.area is None else shape_mask(f.area, units, centres)
+                if not inside.any():
+                    grid = " x ".join(map(str, sides))
+                    raise SceneError(
+                        f"{scene.name}: fluid[{i}].shape = {f.area.kind!r} is not allowed: it covers no cell "
+                        f"of the {grid} grid (see its position and size)"
+                    )
                 m, colour = np.where(inside, density, 0.0), np.broadcast_to(np.array(f.colour), shape + (3,))
             mass += m
             momentum += m[..., None] * np.array(f.velocity)

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
+from ..io.video import video_kind
 from ..render.fields import FIELDS
 from ..sim.params import Params, field_names
 from ..sim.simulation import RENDER_MODES, VOLUME_MODES
@@ -96,6 +97,11 @@ class _Table:
 def _string(name, value) -> str:
     if not isinstance(value, str) or not value.strip():
         raise fail(name, value, "expected a non-empty string")
+    return value
+
+
+def _video_file(name, value) -> str:
+    video_kind(name, _string(name, value))
     return value
 
 
@@ -434,7 +440,7 @@ class Outputs:
         video = diagnostics = checkpoints = None
         if (v := t.table("video")) is not None:
             video = VideoOutput(
-                v.take("file", _string),
+                v.take("file", _video_file),
                 v.take("mode", _choice(RENDER_MODES if dims == 2 else VOLUME_MODES), "colour"),
                 v.take("every", every, 10),
                 v.take("scale", _int(1, 64), 1),

@@ -59,6 +59,9 @@ def _has_density_pass(p: Params) -> bool:
     return p.pipeline == "separate" and p.density_estimator == "kernel"
 
 
+#: The brush's settings, as :meth:`Simulation.set_brush` takes them.
+BRUSH_KEYS = ("position", "radius", "velocity", "strength")
+
 #: What :meth:`Simulation.snapshot` records and :meth:`Simulation.from_snapshot` needs.
 SNAPSHOT_KEYS = frozenset(
     [
@@ -73,6 +76,7 @@ SNAPSHOT_KEYS = frozenset(
         "time",
         "removed_by_obstacles",
         "retired",
+        "brush",
     ]
 )
 
@@ -158,6 +162,7 @@ class Simulation:
         self._motion: list[moderngl.Buffer] = []
         self._matter: list[moderngl.Buffer] = []
         self._solid_buffer = self._density = None
+        self._released = False
         self._allocate(
             np.zeros(self.shape + (2 * self.dimensions,), np.float32), np.zeros(self.shape + (4,), np.float32)
         )
@@ -290,6 +295,7 @@ class Simulation:
         }
 
     def _build_programs(self):
+        self._require_live()
         defines = self.shader_defines()
         names = ["emit", "reduce", "render"] + (["raymarch"] if self.dimensions == 3 else [])
         pipeline = self._params.pipeline
@@ -340,11 +346,13 @@ class Simulation:
         return rows, (across, -(-self.height // rows), 1)
 
     def _upload_uniforms(self):
+        self._require_live()
         set_uniforms(self._programs.values(), self.uniform_values())
 
     # --- the step -----------------------------------------------------------------
 
     def _bind_state(self, motion_out: moderngl.Buffer | None = None, matter_out: moderngl.Buffer | None = None):
+        self._require_live()
         self._motion[self._motion_now].bind_to_storage_buffer(0)
         self._matter[self._matter_now].bind_to_storage_buffer(1)
         if motion_out is not None:
@@ -456,6 +464,7 @@ class Simulation:
     def _read_raw(self) -> tuple[np.ndarray, np.ndarray]:
         """The state as (motion, matter) float32 arrays: (..., 2 * dimensions) and (..., 4),
         see sim/storage.py."""
+        self._require_live()
         dims, packed = self.dimensions, self._params.storage == "packed"
         motion = read_buffer(self.ctx, self._motion[self._motion_now])
         if packed:
@@ -611,7 +620,7 @@ class Simulation:
     def set_brush(self, position=None, radius: float = 8.0, velocity=None, strength: float = 0.2) -> None:
         """The mouse brush: within ``radius`` of ``position`` the velocity relaxes towards
         ``velocity`` (default: at rest) at ``strength`` per unit time (smooth falloff);
-        ``position=None`` lifts it."""
+        ``position=None`` lifts it. Checkpoints keep it, as they keep the force field."""
         if position is None:
             self._brush = self._no_brush()
         else:
@@ -622,6 +631,14 @@ class Simulation:
             velocity = vector("velocity", (0.0,) * dims if velocity is None else velocity, dims, -1e6, 1e6)
             self._brush = (centre, (radius, strength), velocity)
         self._upload_uniforms()
+
+    @property
+    def brush(self) -> dict | None:
+        """The brush's position, radius, velocity and strength (:meth:`set_brush`), or None when lifted."""
+        centre, (radius, strength), velocity = self._brush
+        if strength <= 0.0:
+            return None
+        return {"position": list(centre), "radius": radius, "velocity": list(velocity), "strength": strength}
 
     @property
     def force_field(self) -> np.ndarray | None:
@@ -662,7 +679,7 @@ class Simulation:
         if not (emitter.covers(self.shape) & ~self._solid).any():
             raise fail(
                 "position",
-                emitter.position,
+                tuple(round(c, 6) for c in emitter.position),
                 f"the {emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} grid",
             )
         self._append_emitter(emitter)
@@ -670,6 +687,7 @@ class Simulation:
 
     def _append_emitter(self, emitter: Emitter) -> None:
         """Put ``emitter`` in the emit pass's table with ledger slots of its own, keeping the others' sums."""
+        self._require_live()
         old = self._read_ledger()
         self._emitters.append(emitter)
         self._emitter_slots = ledger_slots(self._emitters, self.shape)
@@ -957,6 +975,7 @@ class Simulation:
             "time": self.time,
             "removed_by_obstacles": self._removed_by_obstacles,
             "retired": dict(self._retired),
+            "brush": self.brush,
         }
 
     @classmethod
@@ -1015,6 +1034,16 @@ class Simulation:
             sim._emitter_slots = slots
             sim._ledger = sim.ctx.buffer(np.ascontiguousarray(ledger).tobytes())
             sim._upload_emitters()
+        brush = snapshot["brush"]
+        if brush is not None:
+            if not isinstance(brush, dict) or set(brush) != set(BRUSH_KEYS):
+                sim.release()
+                raise fail("brush", brush, f"expected None or a table of {', '.join(BRUSH_KEYS)}")
+            try:
+                sim.set_brush(**brush)
+            except ValueError:
+                sim.release()
+                raise
         sim.step_count = step_count
         sim.time = time
         sim._removed_by_obstacles = removed
@@ -1035,7 +1064,11 @@ class Simulation:
         return load(path, ctx=ctx)
 
     def release(self) -> None:
-        """Free the GPU buffers now rather than when the object is collected."""
+        """Free the GPU buffers now rather than when the object is collected; the simulation
+        refuses any further use."""
+        if self._released:
+            return
+        self._released = True
         for buffer in (
             self._force_buffer,
             *self._motion,
@@ -1049,6 +1082,11 @@ class Simulation:
         ):
             if buffer is not None:
                 buffer.release()
+
+    def _require_live(self):
+        if self._released:
+            sides = ", ".join(map(str, self.grid_size))
+            raise RuntimeError(f"Simulation({sides}) was released: its GPU buffers are gone; make a new one")
 
     def __repr__(self) -> str:
         sides = ", ".join(map(str, self.grid_size))
