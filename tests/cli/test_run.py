@@ -101,6 +101,29 @@ def test_run_errors(tmp_path, monkeypatch, capsys):
     assert "size = 64x48 is not allowed with --resume" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    "output,message",
+    [
+        ("[output.video]\nfile = 'taken'\n", "output.video.file = 'taken' is not allowed: it is a file; give a folder"),
+        ("[output.video]\nfile = 'folder.mp4'\n", "output.video.file = 'folder.mp4' is not allowed: it is a folder"),
+        ("[[output.frames]]\nformat = 'npz'\nfolder = 'taken'\n", "output.frames[0].folder = 'taken' is not allowed"),
+        (
+            "[output.checkpoints]\nfolder = 'taken'\n",
+            "output.checkpoints.folder = 'taken' is not allowed: it is a file",
+        ),
+        ("[output.diagnostics]\nfile = 'folder.mp4'\n", "output.diagnostics.file = 'folder.mp4' is not allowed"),
+    ],
+)
+def test_outputs_on_the_wrong_kind_of_path_are_refused(tmp_path, monkeypatch, capsys, output, message):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "taken").write_text("kept")
+    (tmp_path / "folder.mp4").mkdir()
+    (tmp_path / "s.toml").write_text("[grid]\nwidth = 8\nheight = 8\n[run]\nsteps = 2\n" + output)
+    assert main(["run", "s.toml", "--quiet"]) == 2
+    assert f"s.toml: {message}" in capsys.readouterr().err
+    assert (tmp_path / "taken").read_text() == "kept" and not any((tmp_path / "folder.mp4").iterdir())
+
+
 def test_scenes_lists_the_builtins(capsys):
     assert main(["scenes"]) == 0
     out = capsys.readouterr().out

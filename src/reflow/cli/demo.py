@@ -54,6 +54,7 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from ..io import FrameWriter, upscale
+    from ..io.diagnostics import accounting_text
     from ..render import Camera
     from ..scene import build, resolve
 
@@ -85,8 +86,8 @@ def run(args) -> int:
             drift = d["mass"] - (mass0 + d["injected"] - d["removed"])
             print(
                 f"{name}: {' x '.join(map(str, sim.grid_size))} grid, {sim.step_count} steps on "
-                f"{sim.ctx.info['GL_RENDERER']}; mass {d['mass']:.6g} (injected {d['injected']:.6g}, "
-                f"accounting error {drift:.2e})"
+                f"{sim.ctx.info['GL_RENDERER']}; mass {d['mass']:.6g}, injected {d['injected']:.6g}, "
+                f"{accounting_text(drift, d['mass'])}"
             )
             sim.release()
     height, width = picture.shape[:2]

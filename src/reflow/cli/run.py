@@ -22,6 +22,7 @@ def register(commands) -> None:
 
 def run(args) -> int:
     from ..io.checkpoint import describe_grid, load
+    from ..io.diagnostics import accounting_text
     from ..parallel.devices import launched_ranks
     from ..scene import build, resolve
     from ..scene.run import run as run_scene
@@ -57,6 +58,6 @@ def run(args) -> int:
     error = d["mass"] - (mass0 + d["injected"] - d["removed"])
     print(
         f"{scene.name}: {sim.step_count} steps on {'x'.join(map(str, sim.grid_size))} ({sim.ctx.info['GL_RENDERER']}); "
-        f"mass {d['mass']:.6g}, injected {d['injected']:.6g}, removed {d['removed']:.6g}, accounting error {error:.2e}"
+        f"mass {d['mass']:.6g}, injected {d['injected']:.6g}, removed {d['removed']:.6g}, {accounting_text(error, d['mass'])}"
     )
     return 0

@@ -37,6 +37,13 @@ COLUMNS_3D = (*COLUMNS[: COLUMNS.index("momentum_y") + 1], "momentum_z", *COLUMN
 TINY_MASS = sys.float_info.min
 
 
+def accounting_text(error: float, mass: float) -> str:
+    """A run summary's account of mass: ``mass - (mass0 + injected - removed)``, absolute and as a
+    fraction of the mass."""
+    relative = abs(error) / mass if mass > 0 else 0.0
+    return f"accounting error {error:.2e} ({relative:.1e} of the mass)"
+
+
 class MassDriftWarning(UserWarning):
     """The mass no longer equals ``mass0 + injected - removed`` within the log's tolerance."""
 

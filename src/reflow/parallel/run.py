@@ -16,7 +16,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from ..gpu import GLUnavailableError
-from ..io.diagnostics import DiagnosticsLog
+from ..io.diagnostics import DiagnosticsLog, accounting_text
 from ..io.export import NpzFrames, VtkFrames
 from ..scene import build, resolve
 from ..scene.schema import Scene
@@ -62,6 +62,7 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
             f"{scene.name}: [output.video] is not allowed under MPI: a video draws the whole grid on one GPU; "
             "write frames instead, or run on one rank"
         )
+    outputs.check_paths(scene.name)
     with contextlib.ExitStack() as stack:
         every: list[tuple[int, callable]] = []
         for frames in outputs.frames:
@@ -140,6 +141,6 @@ def run(args) -> int:
         print(
             f"{scene.name}: {sim.step_count} steps on {sim.width}x{sim.height} split between {sim.ranks} ranks "
             f"({sim.ctx.info['GL_RENDERER']} on the root); mass {d['mass']:.6g}, injected {d['injected']:.6g}, "
-            f"removed {d['removed']:.6g}, accounting error {error:.2e}"
+            f"removed {d['removed']:.6g}, {accounting_text(error, d['mass'])}"
         )
     return 0

@@ -19,6 +19,7 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
     scene's outputs on their schedules. Returns the final diagnostics."""
     target = scene.steps if steps is None else steps
     outputs = scene.outputs
+    outputs.check_paths(scene.name)
     with contextlib.ExitStack() as stack:
         every: list[tuple[int, callable]] = []
         if outputs.video is not None:

@@ -432,6 +432,22 @@ class Outputs:
     diagnostics: DiagnosticsOutput | None = None
     checkpoints: CheckpointOutput | None = None
 
+    def check_paths(self, where: str) -> None:
+        """Refuse, before a run starts, an output that names a folder where it writes a file or a
+        file where it writes a folder (output paths are relative to the working folder)."""
+        paths = [(f"output.frames[{i}].folder", f.folder, True) for i, f in enumerate(self.frames)]
+        if self.video is not None:
+            paths.append(("output.video.file", self.video.file, video_kind("file", self.video.file) == "png"))
+        if self.diagnostics is not None:
+            paths.append(("output.diagnostics.file", self.diagnostics.file, False))
+        if self.checkpoints is not None:
+            paths.append(("output.checkpoints.folder", self.checkpoints.folder, True))
+        for key, path, folder in paths:
+            if folder and Path(path).exists() and not Path(path).is_dir():
+                raise SceneError(f"{where}: {key} = {path!r} is not allowed: it is a file; give a folder")
+            if not folder and Path(path).is_dir():
+                raise SceneError(f"{where}: {key} = {path!r} is not allowed: it is a folder; give the file's name")
+
     @staticmethod
     def read(t: _Table | None, dims: int) -> Outputs:
         if t is None:
