@@ -37,6 +37,14 @@ def test_an_unknown_case_is_refused(tmp_path, capsys):
     assert not tmp_path.exists() or not any(tmp_path.iterdir())  # nothing ran
 
 
+def test_a_file_as_the_plots_folder_is_refused_before_anything_runs(tmp_path, capsys):
+    taken = tmp_path / "plots"
+    taken.write_text("kept")
+    assert main(["validate", "budget", "--out", str(taken)]) == 2
+    assert "is not allowed: it is a file; give a folder for the plots" in capsys.readouterr().err
+    assert taken.read_text() == "kept"
+
+
 def test_validate_has_help():
     result = subprocess.run(
         [sys.executable, "-m", "reflow", "validate", "--help"], check=False, capture_output=True, text=True

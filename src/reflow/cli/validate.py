@@ -38,6 +38,8 @@ def run(args) -> int:
 
     names = args.cases or list(CASES)
     modules = [case(name) for name in names]  # an unknown name stops here, before anything runs
+    if args.out.exists() and not args.out.is_dir():
+        raise ValueError(f"out = '{args.out}' is not allowed: it is a file; give a folder for the plots")
     missed = []
     for name, module in zip(names, modules):
         result = module.run(args.size)

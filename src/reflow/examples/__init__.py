@@ -1,0 +1,71 @@
+"""Examples: short programs written against the public API, each a ``make(ctx)`` that builds a
+:class:`~reflow.Simulation` and a line that runs it.
+
+    python -m reflow.examples.two_sources               # in a window (the viewer extra)
+    python -m reflow.examples.two_sources --headless    # to two_sources.mp4
+
+- ``two_sources``: the thesis's experiment (two jets into a closed box) around an obstacle.
+- ``whirlpool``: coloured sectors wound into a spiral by a force field of one's own and a drain.
+- ``droplet_3d``: a drop falls into a pool, in 3D, ray-marched.
+- ``against_reference``: one GPU step beside the numpy reference, cell by cell.
+
+Every example runs as a test (``tests/examples``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+import moderngl
+
+from ..sim import Simulation
+
+Make = Callable[[moderngl.Context | None], Simulation]
+
+
+def main(
+    make: Make, name: str, *, steps_per_frame: int = 4, frames: int = 300, argv: Sequence[str] | None = None
+) -> int:
+    """Run the example ``make`` builds: in the viewer's window, or with ``--headless`` stepping
+    ``steps_per_frame`` steps a frame and writing the frames to a video (``--out``)."""
+    from ..cli.arguments import positive_int
+
+    parser = argparse.ArgumentParser(
+        prog=f"python -m reflow.examples.{name}", description=sys.modules[make.__module__].__doc__
+    )
+    parser.add_argument("--headless", action="store_true", help="write a video instead of opening a window")
+    parser.add_argument(
+        "--frames", type=positive_int, default=frames, help=f"frames to write headless (default {frames})"
+    )
+    parser.add_argument(
+        "--out", default=f"{name}.mp4", help=f"headless output: .mp4, .gif or folder/ (default {name}.mp4)"
+    )
+    args = parser.parse_args(argv)
+    if args.headless:
+        from ..io import FrameWriter
+        from ..io.diagnostics import accounting_text
+
+        sim = make(None)
+        mass0 = sim.total_mass()
+        with FrameWriter(args.out) as writer:
+            for _ in range(args.frames):
+                sim.step(steps_per_frame)
+                writer.append(sim.render(origin="upper"))
+        d = sim.diagnostics()
+        error = d["mass"] - (mass0 + d["injected"] - d["removed"])
+        print(
+            f"{name}: {sim.step_count} steps on {sim.ctx.info['GL_RENDERER']}; mass {d['mass']:.6g}, "
+            f"{accounting_text(error, d['mass'])}; wrote {args.out}: {args.frames} frames"
+        )
+        return 0
+    from ..viewer import Viewer, ViewerUnavailableError
+
+    try:
+        with Viewer(simulation=make, steps_per_frame=steps_per_frame) as viewer:
+            viewer.run()
+    except ViewerUnavailableError as error:
+        print(f"{name}: {error} Or run it with --headless.", file=sys.stderr)
+        return 2
+    return 0

@@ -1,0 +1,34 @@
+"""Every example runs: headless to a video, in the viewer's absence with a clear message, and the
+reference check within its tolerance."""
+
+import re
+
+import imageio.v3 as iio
+import pytest
+
+from reflow.examples import against_reference, droplet_3d, main, two_sources, whirlpool
+
+VIDEO_EXAMPLES = [two_sources, whirlpool, droplet_3d]
+
+
+@pytest.mark.parametrize("example", VIDEO_EXAMPLES, ids=lambda m: m.__name__.rsplit(".", 1)[-1])
+def test_example_runs_headless_and_keeps_its_mass_ledger(example, tmp_path, capsys):
+    out = tmp_path / "example.gif"
+    assert main(example.make, "example", argv=["--headless", "--frames", "3", "--out", str(out)]) == 0
+    assert iio.imread(out, index=None).shape[0] == 3
+    printed = capsys.readouterr().out
+    relative = float(re.search(r"accounting error \S+ \((\S+) of the mass\)", printed).group(1))
+    assert relative < 1e-5, printed
+
+
+def test_example_without_a_display_says_how_to_run_it(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(two_sources.make, "two_sources", argv=[]) == 2
+    assert "Or run it with --headless" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [["--steps", "2"], ["--stencil-radius", "2"]])
+def test_the_gpu_agrees_with_the_reference(argv, capsys):
+    assert against_reference.main(argv) == 0
+    assert "within 1e-05: yes" in capsys.readouterr().out
