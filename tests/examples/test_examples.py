@@ -1,11 +1,15 @@
 """Every example runs: headless to a video, in the viewer's absence with a clear message, and the
 reference check within its tolerance."""
 
+import pkgutil
 import re
+import subprocess
+import sys
 
 import imageio.v3 as iio
 import pytest
 
+import reflow.examples
 from reflow.examples import against_reference, droplet_3d, main, two_sources, whirlpool
 
 VIDEO_EXAMPLES = [two_sources, whirlpool, droplet_3d]
@@ -32,3 +36,12 @@ def test_example_without_a_display_says_how_to_run_it(monkeypatch, capsys):
 def test_the_gpu_agrees_with_the_reference(argv, capsys):
     assert against_reference.main(argv) == 0
     assert "within 1e-05: yes" in capsys.readouterr().out
+
+
+def test_every_example_is_listed_and_tested():
+    listing = subprocess.run(
+        [sys.executable, "-m", "reflow.examples"], capture_output=True, text=True, check=True
+    ).stdout
+    names = [m.name for m in pkgutil.iter_modules(reflow.examples.__path__) if not m.name.startswith("_")]
+    assert set(names) == {m.__name__.rsplit(".", 1)[-1] for m in [*VIDEO_EXAMPLES, against_reference]}  # all tested
+    assert all(f"``{name}``" in listing for name in names)

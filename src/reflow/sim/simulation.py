@@ -1017,6 +1017,9 @@ class Simulation:
         needed = slots[-1][0] + slots[-1][1] if slots else 0
         if ledger.dtype != np.float64 or ledger.shape != (needed,) or not np.isfinite(ledger).all():
             raise fail("ledger", f"{ledger.dtype} {ledger.shape}", f"expected {needed} finite float64 sums")
+        brush = snapshot["brush"]
+        if brush is not None and (not isinstance(brush, dict) or set(brush) != set(BRUSH_KEYS)):
+            raise fail("brush", brush, f"expected None or a table of {', '.join(BRUSH_KEYS)}")
 
         sim = cls(*sides[:2], sides[2] if len(sides) == 3 else None, params, ctx=ctx)
         sim._solid = solid.astype(bool)
@@ -1034,11 +1037,7 @@ class Simulation:
             sim._emitter_slots = slots
             sim._ledger = sim.ctx.buffer(np.ascontiguousarray(ledger).tobytes())
             sim._upload_emitters()
-        brush = snapshot["brush"]
         if brush is not None:
-            if not isinstance(brush, dict) or set(brush) != set(BRUSH_KEYS):
-                sim.release()
-                raise fail("brush", brush, f"expected None or a table of {', '.join(BRUSH_KEYS)}")
             try:
                 sim.set_brush(**brush)
             except ValueError:

@@ -1,0 +1,5 @@
+"""``python -m reflow.examples``: the list of examples."""
+
+from . import __doc__ as listing
+
+print(listing)
