@@ -67,7 +67,7 @@ def test_defaults_satisfy_the_invariant():
 def test_simulation_rejects_unknown_parameter():
     with pytest.raises(TypeError, match="unknown parameter.*viscosty"):
         reflow.Simulation(8, 8, viscosty=0.1)
-    with pytest.raises(ValueError, match="viscosty"):
+    with pytest.raises(ValueError, match="viscosty: did you mean 'viscosity'\\?"):
         reflow.Simulation(8, 8, viscosty=0.1)
     with pytest.raises(ValueError, match="unknown parameter.*bogus"):
         reflow.Simulation(8, 8, params={"bogus": 1})

@@ -8,6 +8,7 @@ allocated when the simulation is built or its discrete options change.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import warnings
 
@@ -229,8 +230,10 @@ class Simulation:
         known = set(field_names())
         unknown = sorted(set(changes) - known, key=str)
         if unknown:
+            close = [m for name in unknown for m in difflib.get_close_matches(str(name), sorted(known), 1)]
+            hint = f"did you mean {', '.join(map(repr, close))}? " if close else ""
             raise UnknownParameterError(
-                f"unknown parameter(s) {', '.join(map(str, unknown))}: the parameters are {', '.join(sorted(known))}"
+                f"unknown parameter(s) {', '.join(map(str, unknown))}: {hint}the parameters are {', '.join(sorted(known))}"
             )
         if params is not None and not isinstance(params, Params):
             raise fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
