@@ -78,10 +78,12 @@ def test_a_resumed_run_continues_its_diagnostics_log(tmp_path, monkeypatch):
         assert np.array_equal(resumed[column], whole[column]), column
 
 
-def test_resume_without_a_scene_file_uses_the_saved_scene(tmp_path, monkeypatch):
+def test_resume_without_a_scene_file_uses_the_saved_scene(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "s.toml").write_text(SCENE)
     assert main(["run", "s.toml", "--steps", "60", "--quiet"]) == 0
+    assert main(["run", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--steps", "40", "--quiet"]) == 0
+    assert "the run is at step 60, at or past the 40 to reach: nothing to step" in capsys.readouterr().err
     assert main(["run", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--quiet"]) == 0
     assert (tmp_path / "out/ckpt/checkpoint_0000000120.npz").exists()
 

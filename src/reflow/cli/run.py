@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from .arguments import positive_int, scene_size
 
 
@@ -54,6 +56,12 @@ def run(args) -> int:
         scene = resolve(args.scene)
         sim = build(scene, size=args.size)
     mass0 = sim.total_mass() - sim.injected_mass() + sim.removed_mass()
+    target = scene.steps if args.steps is None else args.steps
+    if sim.step_count >= target:
+        print(
+            f"{scene.name}: the run is at step {sim.step_count}, at or past the {target} to reach: nothing to step",
+            file=sys.stderr,
+        )
     d = run_scene(sim, scene, args.steps, progress=not args.quiet)
     error = d["mass"] - (mass0 + d["injected"] - d["removed"])
     print(

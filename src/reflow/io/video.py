@@ -51,11 +51,11 @@ class FrameWriter:
 
     Use as a context manager; the file appears when the block exits without error."""
 
-    def __init__(self, path: str | os.PathLike, fps: float = 30.0):
+    def __init__(self, path: str | os.PathLike, fps: float = 30.0, *, name: str = "out"):
         self.path = Path(path)
         self.fps = in_range("fps", fps, 0.0, 1000.0, low_open=True)
         self.frames = 0
-        self.kind = video_kind("out", path)
+        self.kind = video_kind(name, path)  # ``name``: the option or key that gave the path, for errors
         self._writer = None
         self._atomic: contextlib.AbstractContextManager | None = None
 

@@ -149,7 +149,7 @@ class Viewer:
         if record is not None:
             from ..io.video import FrameWriter
 
-            recorder = FrameWriter(record, fps=record_fps)  # checks the path before a window opens
+            recorder = FrameWriter(record, fps=record_fps, name="record")  # checks the path before a window opens
 
         # what the panel and the keys change
         self.running = True
