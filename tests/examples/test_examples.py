@@ -25,6 +25,11 @@ def test_example_runs_headless_and_keeps_its_mass_ledger(example, tmp_path, caps
     assert relative < 1e-5, printed
 
 
+def test_example_refuses_a_bad_output_before_it_runs(tmp_path, capsys):
+    assert main(two_sources.make, "two_sources", argv=["--headless", "--out", str(tmp_path / "x.avi")]) == 2
+    assert "out = " in capsys.readouterr().err and not any(tmp_path.iterdir())
+
+
 def test_example_without_a_display_says_how_to_run_it(monkeypatch, capsys):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)

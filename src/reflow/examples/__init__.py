@@ -47,9 +47,14 @@ def main(
         from ..io import FrameWriter
         from ..io.diagnostics import accounting_text
 
+        try:
+            writer = FrameWriter(args.out)
+        except ValueError as error:
+            print(f"{name}: error: {error}", file=sys.stderr)
+            return 2
         sim = make(None)
         mass0 = sim.total_mass()
-        with FrameWriter(args.out) as writer:
+        with writer:
             for _ in range(args.frames):
                 sim.step(steps_per_frame)
                 writer.append(sim.render(origin="upper"))
