@@ -91,12 +91,17 @@ def kernel_dw(dist, h, dims: int = 2):
     return kernel_norm(h, dims) * (-20.0 * q * (1.0 - q) ** 3) / h
 
 
+def tait_power(ratio, p: Params):
+    """``ratio ** exponent`` (the shader multiplies for a whole exponent; float64 needs no care)."""
+    return ratio**p.exponent
+
+
 def equation_of_state(rho, p: Params):
     """Pressure from density: Tait ``k((rho/rho0)^lambda - 1)`` or Moroz ``k rho (rho/rho0 - 1)``;
     with ``negative_pressure="clip"`` never below 0."""
     ratio = np.minimum(rho / p.rest_density, MAX_DENSITY_RATIO)
     if p.equation_of_state == "tait":
-        pressure = p.stiffness * (ratio**p.exponent - 1.0)
+        pressure = p.stiffness * (tait_power(ratio, p) - 1.0)
     else:
         pressure = p.stiffness * rho * (ratio - 1.0)
     return np.maximum(pressure, 0.0) if p.negative_pressure == "clip" else pressure

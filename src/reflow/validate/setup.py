@@ -19,8 +19,8 @@ The other choices, and what they were chosen on (``docs/validation.md`` has the 
   the column at rest's residual speed falls from 7.7 % of ``sqrt(gD)`` at ``ν = 0.05`` to
   1.6 % at 0.3 and 1.4 % at 0.4 (with tension kept, below), and the column blows up past
   0.54, the lattice's stability limit that ``Params`` now enforces with a margin (0.486);
-  0.3 keeps well below that edge, and with the pressure clipped 0.2 is the least viscosity at
-  which the column at rest still passes its tolerances;
+  0.3 keeps well below that edge; with the pressure clipped the column at rest passes its
+  tolerances from 0.2 on, and 0.3 keeps a margin from there;
 - ``dt = 1``: reflow's default;
 - the box's half-width ``r``: 0.49 (reflow's default, the widest that walls allow) for the
   collapsing column, 0.4 for the column at rest. With ``r = 0.4`` a particle moves up to 0.1 of
@@ -34,7 +34,7 @@ The other choices, and what they were chosen on (``docs/validation.md`` has the 
 - negative pressure clipped (``p = max(p, 0)``): the kernel density is deficient at a free
   surface, and Tait's equation turns the deficit into a tension proportional to ``k``, which
   kept the column at rest boiling (1.6 % of ``sqrt(gD)``, a pressure slope 26 % too steep);
-  clipped, it comes to rest (0.53 %, slope 1.3 % shallow).
+  clipped, it comes to rest (0.34 %, slope 0.9 % shallow).
 """
 
 from __future__ import annotations

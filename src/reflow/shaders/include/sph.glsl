@@ -30,12 +30,22 @@ uniform float rest_density;
 uniform float stiffness;
 uniform float exponent;
 
+// ratio^exponent. A whole exponent (Tait's usual 1 and 7) by multiplication: exact for 1, where
+// pow's exp2(exponent * log2(ratio)) is not (llvmpipe's: up to 2.6e-7 of the ratio), a noise in the
+// pressure that kept a column at rest measurably less quiet (docs/validation.md).
+float tait_power(float ratio) {
+    if (exponent != floor(exponent)) return pow(ratio, exponent);
+    float power = ratio;
+    for (int i = 1; i < int(exponent); i++) power *= ratio;
+    return power;
+}
+
 // Tait k((rho/rho0)^lambda - 1) or Moroz k rho (rho/rho0 - 1); never below 0 when
 // CLIP_NEGATIVE_PRESSURE, so that a free surface's density deficit gives no tension.
 float equation_of_state(float rho) {
     float ratio = min(rho / rest_density, MAX_DENSITY_RATIO);
 #if EQUATION_OF_STATE_TAIT
-    float pressure = stiffness * (pow(ratio, exponent) - 1.0);
+    float pressure = stiffness * (tait_power(ratio) - 1.0);
 #else
     float pressure = stiffness * rho * (ratio - 1.0);
 #endif
