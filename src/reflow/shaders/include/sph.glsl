@@ -30,9 +30,9 @@ uniform float rest_density;
 uniform float stiffness;
 uniform float exponent;
 
-// ratio^exponent. A whole exponent (Tait's usual 1 and 7) by multiplication: exact for 1, where
-// pow's exp2(exponent * log2(ratio)) is not (llvmpipe's: up to 2.6e-7 of the ratio), a noise in the
-// pressure that kept a column at rest measurably less quiet (docs/validation.md).
+// ratio^exponent. A whole exponent (Tait's usual 1 and 7) by multiplication: exact for 1 and within
+// a few roundings for 7, where pow's exp2(exponent * log2(ratio)) is not (llvmpipe's: up to 2.6e-7
+// of the ratio for 1, beyond 2e-6 for 7; tests/sim/test_sph.py).
 float tait_power(float ratio) {
     if (exponent != floor(exponent)) return pow(ratio, exponent);
     float power = ratio;
