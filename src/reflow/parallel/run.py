@@ -19,6 +19,7 @@ from ..gpu import GLUnavailableError
 from ..io.diagnostics import DiagnosticsLog, accounting_text
 from ..io.export import NpzFrames, VtkFrames
 from ..scene import build, resolve
+from ..scene.run import advance
 from ..scene.schema import Scene
 
 
@@ -95,13 +96,7 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
         bar = stack.enter_context(
             tqdm(total=target, initial=min(sim.step_count, target), desc=scene.name, unit="step", disable=not progress)
         )
-        while sim.step_count < target:
-            chunk = min([target - sim.step_count] + [n - sim.step_count % n for n, _ in every])
-            sim.step(chunk)
-            bar.update(chunk)
-            for n, write in every:
-                if sim.step_count % n == 0:
-                    write()
+        advance(sim, target, every, bar)
     return sim.diagnostics()
 
 

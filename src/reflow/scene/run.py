@@ -54,11 +54,17 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
                 disable=not progress or None,
             )
         )
-        while sim.step_count < target:
-            chunk = min([target - sim.step_count] + [n - sim.step_count % n for n, _ in every])
-            sim.step(chunk)
-            bar.update(chunk)
-            for n, write in every:
-                if sim.step_count % n == 0:
-                    write()
+        advance(sim, target, every, bar)
     return sim.diagnostics()
+
+
+def advance(sim, target: int, every: list[tuple[int, callable]], bar) -> None:
+    """Step ``sim`` to step ``target`` in chunks that end where an output of ``every`` (its period,
+    its writer) is due, calling the writers due; ``bar`` counts the steps."""
+    while sim.step_count < target:
+        chunk = min([target - sim.step_count] + [n - sim.step_count % n for n, _ in every])
+        sim.step(chunk)
+        bar.update(chunk)
+        for n, write in every:
+            if sim.step_count % n == 0:
+                write()
