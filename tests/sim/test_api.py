@@ -194,11 +194,12 @@ def symmetric_set_up(rng, w, h):
     ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()) or "default",
 )
 def test_mirror_symmetry_is_exact(rng, params):
-    """A set-up symmetric under x -> W - x, walls and an obstacle included, stays symmetric bit
-    for bit: every stencil sum adds a neighbour to its mirror image first (shaders/include/grid.glsl),
-    a box's two pieces are split symmetrically (boxes.glsl), and packed words are signed. The flow
-    is chaotic, so a rounding that differed on the two sides would grow to the flow's scale within
-    a few hundred steps."""
+    """A set-up symmetric under x -> W - x, walls, an obstacle and a brush on the axis included,
+    stays symmetric bit for bit: every stencil sum adds a neighbour to its mirror image first
+    (shaders/include/grid.glsl), a box's two pieces are split symmetrically (boxes.glsl), the brush
+    measures from its centre before adding the offset, and packed words are signed. The flow is
+    chaotic, so a rounding that differed on the two sides would grow to the flow's scale within a
+    few hundred steps."""
     sim = reflow.Simulation(40, 30, **params)
     mass, velocity = symmetric_set_up(rng, 40, 30)
     solid = np.zeros((30, 40), bool)
@@ -206,6 +207,7 @@ def test_mirror_symmetry_is_exact(rng, params):
     mass[solid], velocity[solid] = 0.0, 0.0
     sim.set_obstacles(solid)
     sim.write(mass=mass, velocity=velocity)
+    sim.set_brush((20.0, 8.0), radius=6.0, velocity=(0.0, 0.25), strength=0.1)
     sim.step(300)
     s = sim.read()
     assert s["mass"].max() > 0 and np.abs(s["velocity"]).max() > 1e-3  # the flow did not just stop
@@ -226,6 +228,7 @@ def test_mirror_symmetry_is_exact_in_3d(rng):
     mass[solid] = 0.0
     sim.set_obstacles(solid)
     sim.write(mass=mass)
+    sim.set_brush((12.0, 6.0, 3.0), radius=5.0, velocity=(0.0, 0.25, 0.0), strength=0.1)
     sim.step(150)
     s = sim.read()
     assert np.array_equal(s["mass"], s["mass"][..., ::-1])

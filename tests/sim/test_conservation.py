@@ -104,7 +104,7 @@ def test_momentum_is_conserved_without_external_forces(rng):
     p0 = np.array(sim.momentum())
     sim.step(100)
     d = sim.diagnostics()
-    assert d["max_speed"] < sim.params.max_speed  # the clamp never acted
+    assert d["max_speed"] < sim.params.max_speed  # a slow flow (the clamp acts before the gather, on each particle)
     assert np.abs(np.array(d["momentum"]) - p0).max() < 1e-5 * scale
 
 
@@ -131,20 +131,25 @@ def test_extreme_parameters_stay_finite(rng, params):
     assert np.abs(s["position"] - sim_centres(sim)).max() <= 0.5
 
 
-@pytest.mark.parametrize("params", [{}, {"stencil_radius": 2}], ids=("3x3", "5x5"))
-def test_a_full_box_at_rest_stays_at_rest(params):
+@pytest.mark.parametrize(
+    "shape, params",
+    [((32, 24), {}), ((32, 24), {"stencil_radius": 2}), ((16, 12, 10), {})],
+    ids=("3x3", "5x5", "3x3x3"),
+)
+def test_a_full_box_at_rest_stays_at_rest(shape, params):
     """Every cell at the rest mass, no gravity: with negative pressure clipped (the default) the
     walls' density deficit pulls nothing, so nothing moves; with it kept, the fluid leaves the walls."""
     from reflow.validate.common import rest_mass
 
-    sim = reflow.Simulation(32, 24, gravity=(0.0, 0.0), **params)
+    gravity = (0.0,) * len(shape)
+    sim = reflow.Simulation(*shape, gravity=gravity, **params)
     rest = rest_mass(sim.params)
-    sim.write(mass=np.full((24, 32), rest))
+    sim.write(mass=np.full(sim.shape, rest))
     sim.step(500)
     s = sim.read()
     assert np.abs(s["velocity"]).max() < 1e-6
     assert np.abs(s["mass"] - rest).max() < 1e-5 * rest
-    kept = reflow.Simulation(32, 24, gravity=(0.0, 0.0), negative_pressure="keep", **params)
-    kept.write(mass=np.full((24, 32), rest))
+    kept = reflow.Simulation(*shape, gravity=gravity, negative_pressure="keep", **params)
+    kept.write(mass=np.full(sim.shape, rest))
     kept.step(500)
     assert np.abs(kept.read()["velocity"]).max() > 1e-3

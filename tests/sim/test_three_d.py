@@ -94,8 +94,9 @@ def test_closed_box_conserves_mass(rng, storage):
 
 
 def test_extruded_flow_agrees_with_2d(rng):
-    """A 2D flow with no z motion, extruded to a depth of one voxel (walls in front and behind), steps like the 2D flow
-    (the kernel's normalisation differs, so the cell density estimator makes the two comparable). Two steps: this
+    """A 2D flow with no z motion, extruded to a depth of one voxel (walls in front and behind), steps like the 2D flow.
+    The 3D kernel's normalisation is 3 / (2h) times the 2D one, so the two agree at h = 1.5 (the 3x3 stencil's
+    default), with either density estimator; this test uses the cell estimator and Moroz's equation. Two steps: this
     random state is chaotic, a difference of 1e-6 grows about 2.5 times a step, so after ten steps the two agree
     only where the renderer rounds the 2D and 3D arithmetic alike (llvmpipe does, NVIDIA's compiler does not)."""
     params = {"density_estimator": "cell", "equation_of_state": "moroz", "stiffness": 0.3, "viscosity": 0.05}

@@ -77,7 +77,8 @@ class Params:
     negative_pressure:
         ``"clip"`` (the default): ``max(p, 0)``, so the density deficit of a free surface or
         a wall gives no tension (the common weakly compressible treatment): a box full of
-        fluid at rest stays at rest, exactly; ``"keep"``: the equation of state's value, whose
+        fluid at rest at (or below) the rest density stays at rest, exactly (compressed, it
+        piles up against the walls, whose density sums lack neighbours); ``"keep"``: the equation of state's value, whose
         tension at walls and surfaces sets fluid at rest moving and acts as a spurious
         surface tension (docs/validation.md).
     pipeline:
@@ -91,7 +92,7 @@ class Params:
     storage:
         ``"fp32"``: 32 bytes a cell (48 in 3D); ``"packed"``: 16 (20 in 3D): 16-bit offsets and
         velocities, fp32 mass so conservation stays exact, 10-bit colour (mirror symmetry stays
-        exact; the velocities' rounding lets momentum drift by about 3e-5 of its scale in 100
+        exact; the velocities' rounding lets momentum drift by 1e-3 to 2e-3 of its scale in 100
         steps); see ``shaders/include/layout.glsl``.
     max_speed:
         Per-component speed clamp. ``None`` means the largest speed the

@@ -129,12 +129,13 @@ def viscosity_term(nu, inv_rho_i, inv_rho_j, m_j, x_ij, grad, v_ij, h):
 # --- passes ---------------------------------------------------------------------------
 
 
-def brush_force(position, velocity, centre, radius, strength, brush_velocity):
+def brush_force(from_centre, velocity, radius, strength, brush_velocity):
     """The mouse brush: relaxes the velocity towards the drag's at ``strength`` per unit time,
-    with a smooth ``(1 - q^2)^2`` falloff over ``radius`` around ``centre``."""
+    with a smooth ``(1 - q^2)^2`` falloff over ``radius``; ``from_centre`` is each particle's
+    displacement from the brush's centre."""
     if strength <= 0:
         return np.zeros_like(velocity)
-    q2 = np.sum((position - np.asarray(centre, float)) ** 2, axis=-1) / (radius * radius)
+    q2 = np.sum(from_centre**2, axis=-1) / (radius * radius)
     w = np.where(q2 < 1.0, (1.0 - q2) ** 2, 0.0)
     return (strength * w)[..., None] * (np.asarray(brush_velocity, float) - velocity)
 
@@ -174,7 +175,8 @@ def forces(state: State, p: Params, force_field: np.ndarray | None = None, brush
     if force_field is not None:
         accel += force_field
     if brush is not None:
-        accel += brush_force(cell_centres(shape) + o_i, v_i, *brush)
+        centre, *shape_and_velocity = brush
+        accel += brush_force((cell_centres(shape) - np.asarray(centre, float)) + o_i, v_i, *shape_and_velocity)
     for d in stencil(radius, dims):
         if not any(d):
             continue

@@ -151,9 +151,8 @@ def lattice_density(params: Params) -> float:
     ``rest_density / lattice_density`` (the ``"cell"`` estimator: ``rest_density``)."""
     if params.density_estimator == "cell":
         return 1.0
-    radius = params.stencil_radius
-    offsets = [(dx, dy) for dx in range(-radius, radius + 1) for dy in range(-radius, radius + 1)]
-    return float(sum(reference.kernel_w(math.hypot(dx, dy), params.kernel_radius) for dx, dy in offsets))
+    offsets = reference.stencil(params.stencil_radius, params.dim)
+    return float(sum(reference.kernel_w(math.hypot(*d), params.kernel_radius, params.dim) for d in offsets))
 
 
 def rest_mass(params: Params) -> float:

@@ -75,11 +75,11 @@ vecD viscosity_term(float nu, float inv_rho_i, float inv_rho_j, float m_j, vecD 
 }
 
 // The mouse brush: relaxes the velocity towards the drag's at `strength` per unit time,
-// with a smooth (1 - q^2)^2 falloff over `radius`.
-vecD brush_force(vecD position, vecD velocity, vecD centre, float radius, float strength, vecD brush_velocity) {
+// with a smooth (1 - q^2)^2 falloff over `radius`. `from_centre` is the particle's
+// displacement from the brush's centre.
+vecD brush_force(vecD from_centre, vecD velocity, float radius, float strength, vecD brush_velocity) {
     if (strength <= 0.0) return vecD(0.0);
-    vecD d = position - centre;
-    float q2 = dot(d, d) / (radius * radius);
+    float q2 = dot(from_centre, from_centre) / (radius * radius);
     if (q2 >= 1.0) return vecD(0.0);
     float w = (1.0 - q2) * (1.0 - q2);
     return strength * w * (brush_velocity - velocity);

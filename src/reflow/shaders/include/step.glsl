@@ -70,9 +70,10 @@ struct Forcing {
 };
 
 Forcing start_forcing(ivecD cell, Cell me) {
+    // The cell centre's displacement first, then the offset: mirrored cells round alike.
+    vecD from_brush = (vecD(cell) + 0.5 - brush_centre) + me.offset;
     vecD accel = gravity + load_force(cell)
-               + brush_force(vecD(cell) + 0.5 + me.offset, me.velocity, brush_centre, brush_shape.x, brush_shape.y,
-                             brush_velocity);
+               + brush_force(from_brush, me.velocity, brush_shape.x, brush_shape.y, brush_velocity);
     return Forcing(me, pair_factors(density_at(cell)), accel);
 }
 
