@@ -198,6 +198,31 @@ def test_periodic_checkpoints_keep_the_newest(rng, tmp_path):
     ]
 
 
+def test_a_second_run_keeps_its_own_checkpoints_and_leaves_another_runs_later_ones(tmp_path):
+    """Rotation goes by the series, not by the step numbers in the folder: a shorter run after a
+    longer one had deleted each checkpoint it wrote as older than the first run's."""
+    folder = tmp_path / "ckpt"
+
+    def run(steps, sim=None):
+        sim = sim or reflow.Simulation(16, 16)
+        series = CheckpointSeries(folder, every=2, keep=3, since=sim.step_count)
+        while sim.step_count < steps:
+            sim.step(2)
+            series.save(sim)
+        return sim
+
+    def steps_in_folder():
+        return sorted(int(p.stem.split("_")[1]) for p in folder.iterdir())
+
+    run(12)
+    assert steps_in_folder() == [8, 10, 12]
+    run(6)
+    assert steps_in_folder() == [2, 4, 6, 8, 10, 12]  # its own three, and the first run's
+    resumed = reflow.Simulation.load(folder / "checkpoint_0000000004.npz")
+    run(8, resumed)  # continues the series of steps <= 4, rewrites 6 and 8, and 2 goes
+    assert steps_in_folder() == [4, 6, 8, 10, 12]
+
+
 def busy_simulation_3d(rng, **params):
     sim = reflow.Simulation(14, 12, 10, **params)
     random_state(sim, rng, fill=0.4)

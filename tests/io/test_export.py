@@ -252,12 +252,3 @@ def test_upscale_takes_a_whole_factor(scale):
     with pytest.raises(ValueError, match=f"scale = {scale!r} is not allowed: expected an integer >= 1"):
         export_upscale(np.zeros((2, 3, 3), np.uint8), scale)
     assert export_upscale(np.zeros((2, 3, 3), np.uint8), 2).shape == (4, 6, 3)
-
-
-@pytest.mark.parametrize("fps,allowed", [("30", "real number"), (0, "(0, 1000]"), (float("nan"), "finite")])
-def test_video_frame_rates_are_checked(tmp_path, fps, allowed):
-    from reflow.io import FrameWriter
-
-    with pytest.raises(ValueError, match=r"fps = .* is not allowed") as error:
-        FrameWriter(tmp_path / "v.mp4", fps=fps)
-    assert allowed in str(error.value) and not (tmp_path / "v.mp4").exists()

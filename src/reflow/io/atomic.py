@@ -40,12 +40,23 @@ def commit(file: IO, temporary: Path, path: Path) -> None:
 
 
 @contextmanager
+def named_as(path: Path, temporary: Path) -> Iterator[None]:
+    """An OSError in the block names ``path``, the file being written, not its temporary or nothing."""
+    try:
+        yield
+    except OSError as error:
+        if error.filename not in (None, str(temporary), temporary) or error.errno is None:
+            raise
+        raise OSError(error.errno, error.strerror, str(path)) from None
+
+
+@contextmanager
 def atomic_write(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
     """A file that replaces ``path`` only when the block exits without error."""
     path = Path(path)
     handle, temporary = temporary_beside(path)
     try:
-        with os.fdopen(handle, mode) as file:
+        with named_as(path, temporary), os.fdopen(handle, mode) as file:
             yield file
             commit(file, temporary, path)
     finally:
@@ -60,8 +71,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     handle, temporary = temporary_beside(path, suffix=path.suffix)
     os.close(handle)
     try:
-        yield temporary
-        with open(temporary, "rb+") as file:
-            commit(file, temporary, path)
+        with named_as(path, temporary):
+            yield temporary
+            with open(temporary, "rb+") as file:
+                commit(file, temporary, path)
     finally:
         temporary.unlink(missing_ok=True)

@@ -157,11 +157,26 @@ def load(path, *, ctx=None) -> Simulation:
     return sim
 
 
-class CheckpointSeries:
-    """Periodic checkpoints ``checkpoint_<step>.npz`` in ``folder``, keeping the newest ``keep``."""
+def continued_checkpoints(folder: Path, pattern: str, since: int) -> list[Path]:
+    """The checkpoints ``checkpoint_<step>...`` matching ``pattern`` in ``folder`` that a series
+    starting at step ``since`` continues (those of steps at or before it), oldest first."""
+    found = []
+    for path in folder.glob(pattern):
+        step = path.name.removeprefix("checkpoint_").split(".")[0]
+        if step.isdigit() and int(step) <= since:
+            found.append((int(step), path))
+    return [path for _, path in sorted(found)]
 
-    def __init__(self, folder, every: int, keep: int = 3):
+
+class CheckpointSeries:
+    """Periodic checkpoints ``checkpoint_<step>.npz`` in ``folder``, keeping the newest ``keep`` of
+    the series: the ones it writes, after those already there of steps at or before ``since``
+    (the step it starts from: a resumed run continues its series). Checkpoints of later steps,
+    another run's, are left as they are."""
+
+    def __init__(self, folder, every: int, keep: int = 3, *, since: int = 0):
         self.folder, self.every, self.keep = Path(folder), every, keep
+        self.kept = continued_checkpoints(self.folder, "checkpoint_*.npz", since)
 
     def due(self, sim: Simulation) -> bool:
         return sim.step_count % self.every == 0
@@ -169,6 +184,7 @@ class CheckpointSeries:
     def save(self, sim: Simulation) -> Path:
         path = self.folder / f"checkpoint_{sim.step_count:010d}.npz"
         save(sim, path)
-        for old in sorted(self.folder.glob("checkpoint_*.npz"))[: -self.keep]:
-            old.unlink()
+        self.kept = [kept for kept in self.kept if kept != path] + [path]
+        while len(self.kept) > self.keep:
+            self.kept.pop(0).unlink(missing_ok=True)
         return path

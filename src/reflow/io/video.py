@@ -8,19 +8,24 @@ previous file.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import shutil
 from pathlib import Path
 from typing import Self
 
 import imageio.v2 as imageio
+import imageio_ffmpeg
 import numpy as np
+from PIL import Image
 
 from ..sim.validate import fail, in_range
-from .atomic import atomic_path
+from .atomic import atomic_path, atomic_write
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 MP4_LARGEST_SIDE = 16384  # libx264's
 MP4_PIXEL_LIMIT = 2**31 // 8  # ffmpeg's bound on (width + 128) * (height + 128)
+FULL_DISK = 1 << 20  # bytes free below which a video that could not be finished is put down to a full disk
 
 
 def video_kind(name: str, path: str | os.PathLike) -> str:
@@ -70,7 +75,8 @@ def resumed_video_path(path: str | os.PathLike, step: int) -> Path:
 
 class FrameWriter:
     """Writes (H, W, 3) uint8 frames in image order to ``path``: ``.mp4``, ``.gif``, or a folder
-    (a path with no suffix, or ending in ``/``) that receives ``frame_00000.png``, ...
+    (a path with no suffix, or ending in ``/``) that receives ``frame_00000.png``, ... (each frame
+    written atomically).
 
     Use as a context manager; the file appears when the block exits without error."""
 
@@ -79,10 +85,13 @@ class FrameWriter:
         self.fps = in_range("fps", fps, 0.0, 1000.0, low_open=True)
         self.frames = 0
         self.size: tuple[int, int] | None = None  # (width, height) of the frames as written (MP4: even sides)
-        self.first = first  # the first PNG's number: a resumed run continues the earlier frames
+        if isinstance(first, bool) or not isinstance(first, (int, np.integer)) or first < 0:
+            raise fail("first", first, "expected a whole number >= 0")
+        self.first = int(first)  # the first PNG's number: a resumed run continues the earlier frames
         self.name = name  # the option or key that gave the path, for errors
         self.kind = video_kind(name, path)
-        self._writer = None
+        self._writer = None  # MP4: imageio's ffmpeg writer
+        self._gif: list[Image.Image] = []  # GIF: Pillow writes the frames at the end, as one file
         self._atomic: contextlib.AbstractContextManager | None = None
 
     def __enter__(self) -> Self:
@@ -93,10 +102,10 @@ class FrameWriter:
                 raise fail(self.name, str(self.path), "a file is in the way of the folder of PNG frames") from None
             return self
         self._atomic = atomic_path(self.path)
-        temporary = self._temporary = self._atomic.__enter__()
+        self._temporary = self._atomic.__enter__()
         if self.kind == "mp4":
             self._writer = imageio.get_writer(
-                temporary,
+                self._temporary,
                 format="FFMPEG",
                 fps=self.fps,
                 codec="libx264",
@@ -104,36 +113,69 @@ class FrameWriter:
                 pixelformat="yuv420p",
                 macro_block_size=1,
             )
-        else:
-            self._writer = imageio.get_writer(temporary, format="GIF", mode="I", duration=1000.0 / self.fps, loop=0)
         return self
 
     def append(self, frame: np.ndarray) -> None:
+        frame = self._checked(frame)
         if self.kind == "png":
-            imageio.imwrite(self.path / f"frame_{self.first + self.frames:05d}.png", frame)
+            with atomic_write(self.path / f"frame_{self.first + self.frames:05d}.png") as file:
+                Image.fromarray(frame).save(file, format="PNG")
         elif self.kind == "mp4":
             frame = _even(frame)
             if self.frames == 0:
                 check_mp4_frame(self.name, self.path, frame.shape[1], frame.shape[0])
             self._writer.append_data(frame)
         else:
-            self._writer.append_data(frame)
+            self._gif.append(Image.fromarray(frame))
         self.size = self.size or (frame.shape[1], frame.shape[0])
         self.frames += 1
 
+    def _checked(self, frame) -> np.ndarray:
+        """``frame`` as an (H, W, 3) uint8 array the size of the first frame, or a ValueError."""
+        frame = np.asarray(frame)
+        if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3 or 0 in frame.shape:
+            raise fail("frame", f"an array of {frame.dtype} and shape {frame.shape}", "expected (H, W, 3) uint8")
+        if self.frames and frame.shape[:2] != self._first_shape:
+            raise fail(
+                "frame",
+                f"{frame.shape[1]} x {frame.shape[0]} pixels",
+                f"every frame is {self._first_shape[1]} x {self._first_shape[0]} pixels, as the first was",
+            )
+        self._first_shape = frame.shape[:2]
+        return frame
+
     def __exit__(self, kind, error, traceback) -> None:
-        if self._writer is None:
+        if self._atomic is None:
             return
         try:
-            self._writer.close()
-        except BaseException as close_error:
-            self._atomic.__exit__(type(close_error), close_error, close_error.__traceback__)
+            if self._writer is not None:
+                self._writer.close()
+            if kind is None and self.kind == "gif" and self._gif:
+                first, *rest = self._gif
+                first.save(
+                    self._temporary, format="GIF", save_all=True, append_images=rest, duration=1000.0 / self.fps, loop=0
+                )
+            if kind is None and self.kind == "mp4" and self.frames:
+                self._check_complete()
+        except BaseException as failure:
+            self._atomic.__exit__(type(failure), failure, failure.__traceback__)
             raise
-        if kind is None and self.frames == 0:
-            kind, error = RuntimeError, RuntimeError("no frames were written")  # keep the previous file
-        empty = kind is None and os.path.getsize(self._temporary) == 0
-        if empty:  # the encoder failed without a word: keep the previous file, and say so
-            kind, error = RuntimeError, RuntimeError(f"the encoder wrote nothing to {self.path}")
+        if kind is None and self.frames == 0:  # nothing to show: the previous file stays
+            kind, error = RuntimeError, RuntimeError("no frames were written")
         self._atomic.__exit__(kind, error, traceback)
-        if empty:
-            raise error
+
+    def _check_complete(self) -> None:
+        """ffmpeg reports a failure to finish the file (a full disk) only on its stderr: read the
+        video's index back, and refuse a file without one or shorter than its frames (ffmpeg
+        gives the duration in hundredths of a second)."""
+        try:
+            frames = imageio_ffmpeg.read_frames(self._temporary)
+            meta = next(frames)
+            frames.close()
+            complete = meta["duration"] >= (self.frames - 1) / self.fps - 0.01
+        except (OSError, RuntimeError, KeyError, TypeError, StopIteration):
+            complete = False
+        if not complete:
+            full = shutil.disk_usage(self._temporary.parent).free < FULL_DISK
+            reason = "no space is left on its device" if full else "ffmpeg's messages above say why"
+            raise OSError(errno.EIO, f"the encoder could not finish the video ({reason})", str(self.path))

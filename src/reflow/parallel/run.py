@@ -17,6 +17,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from ..gpu import GLUnavailableError
+from ..io.checkpoint import continued_checkpoints
 from ..io.diagnostics import DiagnosticsLog, accounting_text
 from ..io.export import NpzFrames, VtkFrames
 from ..scene import build, resolve
@@ -43,15 +44,20 @@ class _Gathered:
 
 
 class CheckpointFolders:
-    """Checkpoints ``checkpoint_<step>`` in ``folder`` every ``every`` steps, keeping the newest ``keep``."""
+    """Checkpoints ``checkpoint_<step>`` in ``folder`` every ``every`` steps, keeping the newest
+    ``keep`` of the series, as :class:`reflow.io.checkpoint.CheckpointSeries` does."""
 
-    def __init__(self, folder, every: int, keep: int = 3):
+    def __init__(self, folder, every: int, keep: int = 3, *, since: int = 0):
         self.folder, self.every, self.keep = Path(folder), every, keep
+        self.kept = [path for path in continued_checkpoints(self.folder, "checkpoint_*", since) if path.is_dir()]
 
     def save(self, sim) -> None:
-        sim.save(self.folder / f"checkpoint_{sim.step_count:010d}")
-        if sim.rank == 0:
-            for old in sorted(self.folder.glob("checkpoint_*"))[: -self.keep]:
+        path = self.folder / f"checkpoint_{sim.step_count:010d}"
+        sim.save(path)
+        self.kept = [kept for kept in self.kept if kept != path] + [path]
+        while len(self.kept) > self.keep:
+            old = self.kept.pop(0)
+            if sim.rank == 0 and old.is_dir():
                 shutil.rmtree(old)
 
 
@@ -88,7 +94,7 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
             every.append((diagnostics.every, record))
         if outputs.checkpoints is not None:
             checkpoints = outputs.checkpoints
-            series = CheckpointFolders(checkpoints.folder, checkpoints.every, checkpoints.keep)
+            series = CheckpointFolders(checkpoints.folder, checkpoints.every, checkpoints.keep, since=sim.step_count)
             every.append((checkpoints.every, lambda: series.save(sim)))
         bar = stack.enter_context(
             tqdm(total=target, initial=min(sim.step_count, target), desc=scene.name, unit="step", disable=not progress)

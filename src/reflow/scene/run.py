@@ -50,7 +50,8 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             log.record(sim)
             every.append((outputs.diagnostics.every, lambda: log.record(sim)))
         if outputs.checkpoints is not None:
-            series = CheckpointSeries(outputs.checkpoints.folder, outputs.checkpoints.every, outputs.checkpoints.keep)
+            checkpoints = outputs.checkpoints
+            series = CheckpointSeries(checkpoints.folder, checkpoints.every, checkpoints.keep, since=sim.step_count)
             every.append((outputs.checkpoints.every, lambda: series.save(sim)))
         bar = stack.enter_context(
             tqdm(

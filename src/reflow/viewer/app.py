@@ -239,6 +239,7 @@ class Viewer:
         self._last_diagnostics = -1e9
         self._last_timing = -1e9
         self._last_checkpoint_step = self.sim.step_count
+        self._checkpoints = None  # the CheckpointSeries of this simulation, from its first checkpoint
         self._vaos: dict[int, moderngl.VertexArray] = {}
 
     # --- set-up ------------------------------------------------------------------------
@@ -512,6 +513,7 @@ class Viewer:
         self._end_tool()
         self.stats = None
         self._last_checkpoint_step = sim.step_count
+        self._checkpoints = None
         self._last_diagnostics = -1e9
 
     def _say(self, text: str) -> None:
@@ -724,7 +726,11 @@ class Viewer:
         from ..io.checkpoint import CheckpointSeries
 
         try:
-            path = CheckpointSeries(self.checkpoint_folder, self.checkpoint_every).save(self.sim)
+            if self._checkpoints is None:  # a series a simulation: a reset starts another
+                self._checkpoints = CheckpointSeries(
+                    self.checkpoint_folder, self.checkpoint_every, since=self._last_checkpoint_step
+                )
+            path = self._checkpoints.save(self.sim)
         except OSError as error:
             self.panel.error = f"cannot write a checkpoint in {self.checkpoint_folder}: {error.strerror or error}"
             self.checkpointing = False

@@ -1,0 +1,93 @@
+"""Videos and folders of PNG frames: checked frames, and failed writes that keep the previous file."""
+
+import errno
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+from PIL import Image
+
+from reflow.io import FrameWriter, video
+
+
+def frames(rng, count=6, size=(24, 16)):
+    return [rng.integers(0, 256, (size[1], size[0], 3), dtype=np.uint8) for _ in range(count)]
+
+
+@pytest.mark.parametrize("fps,allowed", [("30", "real number"), (0, "(0, 1000]"), (float("nan"), "finite")])
+def test_video_frame_rates_are_checked(tmp_path, fps, allowed):
+    with pytest.raises(ValueError, match=r"fps = .* is not allowed") as error:
+        FrameWriter(tmp_path / "v.mp4", fps=fps)
+    assert allowed in str(error.value) and not (tmp_path / "v.mp4").exists()
+
+
+@pytest.mark.parametrize("out", ["v.mp4", "v.gif", "frames/"])
+def test_frames_are_checked(rng, tmp_path, out):
+    with FrameWriter(tmp_path / out) as writer:
+        writer.append(frames(rng, 1)[0])
+        for bad, allowed in [
+            (np.zeros((16, 24)), "expected \\(H, W, 3\\) uint8"),
+            (np.zeros((16, 24, 3)), "expected \\(H, W, 3\\) uint8"),
+            (np.zeros((16, 26, 3), np.uint8), "every frame is 24 x 16 pixels"),
+        ]:
+            with pytest.raises(ValueError, match=f"frame = .* is not allowed: {allowed}"):
+                writer.append(bad)
+        writer.append(frames(rng, 1)[0])
+    assert writer.frames == 2
+
+
+def test_a_video_that_ffmpeg_could_not_finish_keeps_the_previous_file(rng, tmp_path, monkeypatch):
+    """ffmpeg that fills the disk writes a truncated file and says so only on its stderr."""
+    path = tmp_path / "v.mp4"
+    path.write_bytes(b"previous")
+    real = imageio.get_writer
+
+    def truncating_writer(target, **options):
+        writer = real(target, **options)
+        close = writer.close
+
+        def close_and_truncate():
+            close()
+            with open(target, "r+b") as file:
+                file.truncate(file.seek(0, 2) // 2)
+
+        writer.close = close_and_truncate
+        return writer
+
+    monkeypatch.setattr(video.imageio, "get_writer", truncating_writer)
+    with pytest.raises(OSError, match="the encoder could not finish the video") as error, FrameWriter(path) as writer:
+        for frame in frames(rng, 30):
+            writer.append(frame)
+    assert error.value.filename == str(path)
+    assert path.read_bytes() == b"previous" and sorted(p.name for p in tmp_path.iterdir()) == ["v.mp4"]
+
+
+@pytest.mark.parametrize("out, written", [("v.gif", "v.gif"), ("frames/", "frames/frame_00000.png")])
+def test_a_full_disk_keeps_the_previous_gif_or_png_frame(rng, tmp_path, monkeypatch, out, written):
+    target = tmp_path / written
+    target.parent.mkdir(exist_ok=True)
+    target.write_bytes(b"previous")
+
+    def half_written(image, file, *args, **options):
+        if hasattr(file, "write"):  # a PNG frame: the open temporary
+            file.write(b"half")
+        else:  # the GIF: the temporary's path
+            with open(file, "wb") as opened:
+                opened.write(b"half")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Image.Image, "save", half_written)
+    with pytest.raises(OSError, match="No space left on device") as error, FrameWriter(tmp_path / out) as writer:
+        for frame in frames(rng, 3):
+            writer.append(frame)
+    assert error.value.filename == str(target)
+    assert target.read_bytes() == b"previous"
+    assert not [p for p in target.parent.iterdir() if p.name.startswith(".")]
+
+
+def test_a_video_without_frames_keeps_the_previous_file(tmp_path):
+    path = tmp_path / "v.mp4"
+    path.write_bytes(b"previous")
+    with FrameWriter(path) as writer:
+        pass
+    assert writer.frames == 0 and path.read_bytes() == b"previous"
