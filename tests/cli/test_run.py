@@ -153,6 +153,10 @@ def test_run_errors(tmp_path, monkeypatch, capsys):
             "[output.diagnostics]\nfile = 's.toml'\n",
             "output.diagnostics.file = 's.toml' is not allowed: the scene file",
         ),
+        (
+            "[[output.frames]]\nformat = 'vti'\nfolder = 'out'\n[[output.frames]]\nformat = 'vti'\nfolder = 'out/'\n",
+            "output.frames[1].folder = 'out/' is not allowed: output.frames[0].folder writes files of the same names there",
+        ),
     ],
 )
 def test_outputs_on_the_wrong_kind_of_path_are_refused(tmp_path, monkeypatch, capsys, output, message):
@@ -164,6 +168,31 @@ def test_outputs_on_the_wrong_kind_of_path_are_refused(tmp_path, monkeypatch, ca
     assert f"s.toml: {message}" in capsys.readouterr().err
     assert (tmp_path / "taken").read_text() == "kept" and not any((tmp_path / "folder.mp4").iterdir())
     assert sorted(p.name for p in tmp_path.iterdir()) == ["folder.mp4", "s.toml", "taken"]  # nothing ran
+
+
+def test_folder_outputs_share_a_folder_but_never_a_file_name(tmp_path, monkeypatch, capsys):
+    """Frames of two formats and the PNGs of a video go into one folder; a video's PNGs that would
+    replace the scene's own picture are refused before anything runs."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "out").mkdir()
+    Image.fromarray(np.full((8, 8, 3), 200, np.uint8)).save(tmp_path / "out" / "frame_00000.png")
+    scene = (
+        "[grid]\nwidth = 8\nheight = 8\n[run]\nsteps = 2\n"
+        "[[fluid]]\nshape = 'image'\nfile = 'out/frame_00000.png'\n"
+        "[[output.frames]]\nformat = 'npz'\nfolder = 'out'\nevery = 1\n"
+        "[[output.frames]]\nformat = 'vti'\nfolder = 'out'\nevery = 1\n"
+    )
+    (tmp_path / "s.toml").write_text(scene + "[output.video]\nfile = 'out/'\nevery = 1\n")
+    assert main(["run", "s.toml", "--quiet"]) == 2
+    assert (
+        "s.toml: output.video.file = 'out/' is not allowed: it would write over fluid[0].file (frame_00000.png)"
+        in capsys.readouterr().err
+    )
+    (tmp_path / "s.toml").write_text(scene)
+    assert main(["run", "s.toml", "--quiet"]) == 0
+    written = sorted(p.name for p in (tmp_path / "out").iterdir())
+    frames = [f"frame_0000{i}.{suffix}" for i in (0, 1) for suffix in ("npz", "vti")]  # after steps 1 and 2
+    assert written == sorted(["frame_00000.png", *frames, "reflow.pvd"])
 
 
 def test_scenes_lists_the_builtins(capsys):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import os
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -447,23 +448,30 @@ class Outputs:
 
     def check_paths(self, where: str, protected: dict[str, str | os.PathLike] | None = None) -> None:
         """Refuse, before a run starts, an output that names a folder where it writes a file or a
-        file where it writes a folder (on its way too), and a file that another output, or one of
-        ``protected`` (what each is: the scene file, a checkpoint resumed from), names as well.
+        file where it writes a folder (on its way too), a file that another output, or one of
+        ``protected`` (what each is: the scene file, a picture, a checkpoint resumed from), names as
+        well, and a folder where another output, or a protected file, has a name the output writes.
         Output paths are relative to the working folder."""
-        paths = [(f"output.frames[{i}].folder", f.folder, True) for i, f in enumerate(self.frames)]
+        paths = [(f"output.frames[{i}].folder", f.folder, FOLDER_FILES[f.format]) for i, f in enumerate(self.frames)]
         if self.video is not None:
-            paths.append(("output.video.file", self.video.file, video_kind("file", self.video.file) == "png"))
+            png = video_kind("file", self.video.file) == "png"
+            paths.append(("output.video.file", self.video.file, FOLDER_FILES["png"] if png else None))
         if self.diagnostics is not None:
-            paths.append(("output.diagnostics.file", self.diagnostics.file, False))
+            paths.append(("output.diagnostics.file", self.diagnostics.file, None))
         if self.checkpoints is not None:
-            paths.append(("output.checkpoints.folder", self.checkpoints.folder, True))
+            paths.append(("output.checkpoints.folder", self.checkpoints.folder, FOLDER_FILES["checkpoints"]))
         users = {Path(path).resolve(): what for what, path in (protected or {}).items()}
-        files = {Path(path).resolve() for _, path, folder in paths if not folder}
-        for key, path, folder in paths:
-            problem = _path_problem(Path(path), folder, users, files)
+        files = {Path(path).resolve() for _, path, names in paths if names is None}
+        folders: dict[tuple[Path, str], str] = {}  # (folder, the names written there): the output writing them
+        for key, path, names in paths:
+            problem = _path_problem(Path(path), names is not None, users, files)
+            if problem is None and names is not None:
+                problem = _folder_problem(Path(path).resolve(), names, users, folders)
             if problem:
                 raise SceneError(f"{where}: {key} = {path!r} is not allowed: {problem}")
             users[Path(path).resolve()] = key
+            if names is not None:
+                folders[Path(path).resolve(), names.pattern] = key
 
     @staticmethod
     def read(t: _Table | None, dims: int) -> Outputs:
@@ -503,6 +511,26 @@ class Outputs:
             c.done()
         t.done()
         return Outputs(video, tuple(frames), diagnostics, checkpoints)
+
+
+#: The names each kind of folder output writes in its folder.
+FOLDER_FILES = {
+    "npz": re.compile(r"frame_\d{5,}\.npz"),
+    "vti": re.compile(r"frame_\d{5,}\.vti|reflow\.pvd"),
+    "png": re.compile(r"frame_\d{5,}\.png"),
+    "checkpoints": re.compile(r"checkpoint_\d{10,}(\.npz)?"),
+}
+
+
+def _folder_problem(folder: Path, names: re.Pattern, users: dict[Path, str], folders: dict) -> str | None:
+    """Why an output that writes files named ``names`` in ``folder`` would write over another's
+    files, or over one of ``users`` (inputs and outputs by path), or None."""
+    if (folder, names.pattern) in folders:
+        return f"{folders[folder, names.pattern]} writes files of the same names there; give each output its own folder"
+    for path, what in users.items():
+        if path.parent == folder and names.fullmatch(path.name):
+            return f"it would write over {what} ({path.name}); give the output another folder"
+    return None
 
 
 def _path_problem(target: Path, folder: bool, users: dict[Path, str], files: set[Path]) -> str | None:
