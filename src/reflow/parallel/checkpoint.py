@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
+import re
 import warnings
 from pathlib import Path
 
@@ -22,11 +24,28 @@ from ..io.atomic import atomic_write
 from ..io.numpy_files import DAMAGED_FILE_ERRORS
 from ..sim import Params
 from ..sim.emitters import Emitter
+from ..sim.params import MAX_MAGNITUDE
+from ..sim.simulation import check_state
+from ..sim.validate import array
 from .simulation import ROOT, DistributedSimulation, agree
 
 FORMAT = "reflow-distributed-checkpoint"
 FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
+MANIFEST_KEYS = (
+    "grid_size",
+    "slabs",
+    "params",
+    "emitters",
+    "ledger_totals",
+    "retired",
+    "removed_by_obstacles",
+    "step_count",
+    "time",
+    "scene",
+)
+SCENE_KEYS = ("text", "name", "base")
+SLAB_ARRAYS = ("motion", "matter", "solid")
 
 
 def _corrupt(path, why: str) -> ValueError:
@@ -100,7 +119,60 @@ def read_manifest(path) -> dict:
             f"format version {manifest.get('format_version')!r} (written by reflow {manifest.get('reflow_version')}); "
             f"this reflow {__version__} reads version {FORMAT_VERSION}",
         )
+    problem = _manifest_problem(manifest)
+    if problem:
+        raise _corrupt(path, f"its {MANIFEST} is corrupted ({problem})")
     return manifest
+
+
+def _whole(value, low: int, high: float = math.inf) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
+
+
+def _number(value, low: float = -math.inf) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value >= low
+
+
+def _manifest_problem(manifest: dict) -> str | None:
+    """What in a manifest no save wrote, or None; the values themselves are checked as a
+    Simulation checks them when the state is put together."""
+    missing = [key for key in MANIFEST_KEYS if key not in manifest]
+    if missing:
+        return f"fields missing: {', '.join(missing)}"
+    sides = manifest["grid_size"]
+    if not isinstance(sides, list) or len(sides) not in (2, 3) or not all(_whole(n, 1) for n in sides):
+        return f"grid_size = {sides!r}, expected 2 or 3 whole numbers >= 1"
+    rows = sides[-1] if len(sides) == 3 else sides[1]  # slabs are rows of the slowest axis
+    slabs = manifest["slabs"]
+    if not isinstance(slabs, list) or not slabs or not all(_slab_entry(slab, rows) for slab in slabs):
+        return f"slabs = {slabs!r}, expected a list of {{file: 'rows_*.npz', first, end}} rows within 0 and {rows}"
+    if not isinstance(manifest["params"], dict) or not isinstance(manifest["emitters"], list):
+        return "params and emitters must be a table and a list"
+    totals = manifest["ledger_totals"]
+    if not isinstance(totals, list) or len(totals) != len(manifest["emitters"]) or not all(map(_number, totals)):
+        return f"ledger_totals = {totals!r}, expected a number an emitter"
+    retired = manifest["retired"]
+    if not isinstance(retired, dict) or set(retired) != {"source", "sink"} or not all(map(_number, retired.values())):
+        return f"retired = {retired!r}, expected the source and sink totals"
+    if not _number(manifest["removed_by_obstacles"], 0.0) or not _number(manifest["time"], 0.0):
+        return "removed_by_obstacles and time must be numbers >= 0"
+    if not _whole(manifest["step_count"], 0, 2**62):
+        return f"step_count = {manifest['step_count']!r}, expected a whole number >= 0"
+    scene = manifest["scene"]
+    if scene is not None and not (isinstance(scene, dict) and all(isinstance(scene.get(k), str) for k in SCENE_KEYS)):
+        return "scene"
+    return None
+
+
+def _slab_entry(slab, rows: int) -> bool:
+    return (
+        isinstance(slab, dict)
+        and isinstance(slab.get("file"), str)
+        and re.fullmatch(r"rows_\d+_\d+\.npz", slab["file"]) is not None
+        and _whole(slab.get("first"), 0, rows)
+        and _whole(slab.get("end"), 0, rows)
+        and slab["first"] < slab["end"]
+    )
 
 
 def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str, np.ndarray]:
@@ -122,12 +194,34 @@ def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str,
         if int(saved.pop("step_count", -1)) != manifest["step_count"]:
             raise _corrupt(path, f"its slab {slab['file']} is not of the manifest's step {manifest['step_count']}")
         for key, rows in saved.items():
+            if rows.ndim == 0 or len(rows) != slab["end"] - slab["first"]:
+                count = "no" if rows.ndim == 0 else len(rows)
+                raise _corrupt(
+                    path,
+                    f"its slab {slab['file']} holds {count} rows of {key}, not its rows {slab['first']} to {slab['end']}",
+                )
             if key not in found:
                 found[key] = np.zeros((end - first, *rows.shape[1:]), rows.dtype)
+            elif found[key].shape[1:] != rows.shape[1:]:
+                raise _corrupt(path, f"its slabs' rows of {key} differ in shape")
             found[key][low - first : high - first] = rows[low - slab["first"] : high - slab["first"]]
         filled += high - low
     if filled != end - first:
         raise _corrupt(path, f"its slabs do not cover rows {first} to {end}")
+    missing = [key for key in SLAB_ARRAYS if key not in found]
+    if missing:
+        raise _corrupt(path, f"its slabs lack {', '.join(missing)}")
+    slab = sim._slab
+    if found["solid"].shape != slab.shape:
+        raise _corrupt(
+            path, f"its slabs hold rows of shape {found['solid'].shape[1:]}, the grid's are {slab.shape[1:]}"
+        )
+    try:
+        check_state(found["solid"], found["motion"], found["matter"], slab.dimensions, slab.params)
+        if "force_field" in found:
+            array("force_field", found["force_field"], slab.shape + (slab.dimensions,), -MAX_MAGNITUDE, MAX_MAGNITUDE)
+    except ValueError as error:
+        raise _corrupt(path, f"its slabs are inconsistent ({error})") from None
     return found
 
 
@@ -136,9 +230,13 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
     from ..scene import SceneError, parse_scene
 
     manifest = read_manifest(path)  # the same file for every rank: the same outcome
-    sim = DistributedSimulation(
-        *manifest["grid_size"], Params(**manifest["params"]), comm=comm, steps_per_exchange=steps_per_exchange
-    )
+    dims = len(manifest["grid_size"])
+    try:
+        params = Params(**{**manifest["params"], "dim": dims})
+        emitters = [Emitter.make(**e, dims=dims) for e in manifest["emitters"]]
+    except (TypeError, ValueError) as error:
+        raise _corrupt(path, f"its {MANIFEST} is corrupted ({error})") from None
+    sim = DistributedSimulation(*manifest["grid_size"], params, comm=comm, steps_per_exchange=steps_per_exchange)
     arrays = agree(sim.comm, lambda: _local_arrays(path, manifest, sim))
     slab = sim._slab
     slab.restore(arrays["motion"], arrays["matter"], arrays["solid"])
@@ -147,7 +245,6 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
     whole_obstacles = sim.obstacles
     if sim.rank == ROOT:
         sim._root_obstacles = whole_obstacles
-    emitters = [Emitter.make(**e) for e in manifest["emitters"]]
     for emitter, cells in zip(emitters, sim._fluid_cells(emitters)):
         sim._emitters.append(emitter)
         slab.add_emitter(emitter, cells)

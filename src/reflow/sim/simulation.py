@@ -23,7 +23,7 @@ from ..render.camera import Camera
 from ..render.colormap import COLORMAP_NAMES, glsl_samples
 from . import reference, storage
 from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
-from .params import MAX_MASS, SAFETY_MARGIN, Params, field_names
+from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names
 from .validate import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 
 #: Steps a dispatch of the pipelines that run whole steps in one (shaders/fused.glsl, its BLOCK_STEPS;
@@ -83,8 +83,9 @@ SNAPSHOT_KEYS = frozenset(
 )
 
 
-def _check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int) -> None:
-    """A snapshot's state arrays: what the shaders wrote, or refused with the field that is not."""
+def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params) -> None:
+    """A snapshot's state arrays: what the shaders or :meth:`Simulation.write` wrote, or refused
+    with the field that is not."""
     shape = solid.shape
     for name, values, width in (("motion", motion, 2 * dims), ("matter", matter, 4)):
         if values.dtype != np.float32 or values.shape != (*shape, width):
@@ -92,12 +93,20 @@ def _check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims
         if not np.isfinite(values).all():
             raise fail(name, "not finite", "every value must be finite")
     if solid.dtype != np.bool_:
-        raise fail("solid", solid.dtype, "expected a bool mask")
+        raise fail("solid", str(solid.dtype), "expected a bool mask")
     if np.abs(motion[..., :dims]).max(initial=0.0) > 0.5:
         raise fail("motion", "an offset outside its cell", "offsets lie in [-0.5, 0.5]")
+    fastest = max(MAX_MAGNITUDE, params.stencil_radius / params.dt)  # write()'s bound, or the step's reach
+    if np.abs(motion[..., dims:]).max(initial=0.0) > fastest:
+        raise fail("motion", "a velocity beyond any step's reach", f"velocities lie in [-{fastest:g}, {fastest:g}]")
     mass = matter[..., 0]
     if (mass < 0).any():
         raise fail("matter", "a negative mass", "masses are >= 0")
+    if (mass > MAX_MASS).any():
+        raise fail("matter", "a mass beyond the largest", f"masses are <= {MAX_MASS:g}")
+    colour = matter[..., 1:]
+    if (colour < 0).any() or (colour > 1).any():
+        raise fail("matter", "a colour outside [0, 1]", "colours lie in [0, 1]")
     if (mass[solid] != 0).any():
         raise fail("matter", "mass inside an obstacle", "obstacle cells hold no mass")
 
@@ -1038,7 +1047,7 @@ class Simulation:
             raise fail("params", unknown, "not parameters of reflow.Params")
         params = Params(**snapshot["params"])
         motion, matter = (np.asarray(snapshot[key]) for key in ("motion", "matter"))
-        _check_state(solid, motion, matter, len(sides))
+        check_state(solid, motion, matter, len(sides), params)
         step_count = integer("step_count", snapshot["step_count"], 0, 2**62)
         time = in_range("time", snapshot["time"], 0.0, math.inf)
         removed = in_range("removed_by_obstacles", snapshot["removed_by_obstacles"], 0.0, math.inf)
@@ -1058,6 +1067,13 @@ class Simulation:
         needed = slots[-1][0] + slots[-1][1] if slots else 0
         if ledger.dtype != np.float64 or ledger.shape != (needed,) or not np.isfinite(ledger).all():
             raise fail("ledger", f"{ledger.dtype} {ledger.shape}", f"expected {needed} finite float64 sums")
+        for emitter, (first, count) in zip(emitters, slots):
+            sums = ledger[first : first + count]
+            if (sums < 0).any() if emitter.kind == "source" else (sums > 0).any():
+                gives = "injected" if emitter.kind == "source" else "removed"
+                raise fail(
+                    "ledger", f"a {emitter.kind} that {gives} a negative mass", "sources add mass, sinks take it"
+                )
         brush = snapshot["brush"]
         if brush is not None and (not isinstance(brush, dict) or set(brush) != set(BRUSH_KEYS)):
             raise fail("brush", brush, f"expected None or a table of {', '.join(BRUSH_KEYS)}")
