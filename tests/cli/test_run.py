@@ -195,6 +195,24 @@ def test_folder_outputs_share_a_folder_but_never_a_file_name(tmp_path, monkeypat
     assert written == sorted(["frame_00000.png", *frames, "reflow.pvd"])
 
 
+def test_a_video_that_cannot_be_encoded_or_gets_no_frame_is_said_before_the_run(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    scene = "[grid]\nwidth = 260\nheight = 4\n[run]\nsteps = 2000\n[output.diagnostics]\nfile = 'd.csv'\n"
+    (tmp_path / "wide.toml").write_text(scene + "[output.video]\nfile = 'v.mp4'\nevery = 2000\nscale = 64\n")
+    assert main(["run", "wide.toml", "--quiet"]) == 2
+    assert "wide.toml: output.video.file = 'v.mp4' is not allowed: its frames are 16640 x 256 pixels" in (
+        capsys.readouterr().err
+    )
+    assert not (tmp_path / "d.csv").exists()  # refused before the run began
+    (tmp_path / "short.toml").write_text(scene + "[output.video]\nfile = 'v.mp4'\nevery = 10\n")
+    assert main(["run", "short.toml", "--steps", "4", "--quiet"]) == 0
+    assert capsys.readouterr().err.splitlines()[0] == (
+        "reflow run: warning: short.toml: output.video.file = 'v.mp4' gets no frame: its first is drawn at step 10, "
+        "after the run's last, 4"
+    )
+    assert not (tmp_path / "v.mp4").exists()
+
+
 def test_scenes_lists_the_builtins(capsys):
     assert main(["scenes"]) == 0
     out = capsys.readouterr().out
@@ -234,7 +252,9 @@ def test_animate_with_a_chosen_force_field(tmp_path, capsys):
     assert main([*args, "--force", str(tmp_path / "wind.npy"), "--quiet"]) == 0
     np.save(tmp_path / "wrong.npy", np.zeros((5, 5, 2)))
     assert main([*args, "--force", str(tmp_path / "wrong.npy"), "--quiet"]) == 2
-    assert "force_field" in capsys.readouterr().err
+    assert "wrong.npy' is not allowed: it holds an array of shape (5, 5, 2); expected (H, W, 2) = (20, 30, 2)" in (
+        capsys.readouterr().err
+    )
 
 
 SCENE_3D = """

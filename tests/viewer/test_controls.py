@@ -197,8 +197,8 @@ def test_scene_for_images_scene_files_and_names(tmp_path):
     assert (fluid.width, fluid.height) == (64, 32) and fluid.fluid[0].picture.file == path
     walls = scene_for(path, size=(30, 20), obstacles=True)
     assert (walls.width, walls.height) == (30, 20) and walls.obstacles[0].picture.file == path and walls.sources
-    assert scene_for("dam-break").name.endswith("dam-break.toml")
-    assert scene_for(None).name.endswith("two-sources.toml")
+    assert scene_for("dam-break").name == "dam-break"  # a built-in is named by its name
+    assert scene_for(None).name == "two-sources"
     with pytest.raises(ValueError, match="obstacles"):
         scene_for("dam-break", obstacles=True)
     with pytest.raises(ValueError, match="neither a scene file nor a built-in"):

@@ -40,6 +40,7 @@ def register(commands) -> None:
 
 def run(args) -> int:
     from ..io.numpy_files import load_npy
+    from ..io.video import check_video_path
     from ..scene import build
     from ..scene.pictures import fluid_picture_scene, picture_grid
     from ..scene.run import run as run_scene
@@ -48,6 +49,15 @@ def run(args) -> int:
     image = Path(args.image)
     width, height = args.size or picture_grid(image, args.width)
     out = args.out or str(image.with_suffix(".mp4").name)
+    check_video_path("--out", out)
+    force = None
+    if args.force is not None:
+        force = load_npy(args.force, "--force")
+        if force.shape != (height, width, 2):
+            raise ValueError(
+                f"--force = {args.force!r} is not allowed: it holds an array of shape {force.shape}; expected "
+                f"(H, W, 2) = {(height, width, 2)} for the {width}x{height} grid"
+            )
     scene = fluid_picture_scene(
         image,
         width,
@@ -60,8 +70,8 @@ def run(args) -> int:
         outputs=Outputs(video=VideoOutput(out, every=args.steps_per_frame, fps=args.fps)),
     )
     sim = build(scene)
-    if args.force is not None:
-        sim.set_force_field(load_npy(args.force, "force"))
+    if force is not None:
+        sim.set_force_field(force)
     run_scene(sim, scene, progress=not args.quiet)
     print(f"wrote {out}: {args.frames} frames of {width}x{height} from {image}")
     return 0

@@ -70,11 +70,16 @@ def run(args) -> int:
     scenes = SCENES_3D if dims == 3 else SCENES_2D
     camera = Camera(azimuth=25.0, elevation=20.0)
     with (
-        FrameWriter(out, fps=args.fps) as writer,
+        FrameWriter(out, fps=args.fps, name="--out") as writer,
         tqdm(total=frames * len(scenes), desc="reflow demo", unit="frame", disable=True if args.quiet else None) as bar,
     ):
         for name in scenes:
-            sim = build(resolve(name), size=size)
+            try:
+                sim = build(resolve(name), size=size)
+            except ValueError as error:  # a --size too small for the scene
+                if args.size is None:
+                    raise
+                raise ValueError(f"--size = {'x'.join(map(str, args.size))} is not allowed: {error}") from None
             mass0 = sim.total_mass()
             for frame in range(frames):
                 sim.step(steps_per_frame)

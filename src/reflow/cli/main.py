@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
+from functools import partial
 
 from .. import __version__
 from . import animate, bench, demo, info, plot, run, scenes, validate, view
@@ -22,6 +24,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _warning(command: str, message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line, as errors are: ``reflow run: warning: ...``."""
+    print(f"reflow {command}: warning: {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -31,7 +38,9 @@ def main(argv: list[str] | None = None) -> int:
     from ..gpu import GLUnavailableError
 
     try:
-        return args.run(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = partial(_warning, args.command)
+            return args.run(args)
     except (GLUnavailableError, ValueError) as error:
         print(f"reflow {args.command}: error: {error}", file=sys.stderr)
         return 2

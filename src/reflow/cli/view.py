@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .arguments import grid_size, positive_int, scene_size
+from .arguments import grid_size, int_in, positive_int, scene_size
 
 
 def register(commands) -> None:
@@ -40,7 +40,9 @@ def register(commands) -> None:
     parser.add_argument("--steps-per-frame", type=positive_int, default=4, help="steps each frame (default 4; + / -)")
     parser.add_argument("--vsync", action="store_true", help="wait for the screen's refresh (default: off)")
     parser.add_argument("--record", metavar="OUT", help="record what the window shows: .mp4, .gif or folder/")
-    parser.add_argument("--record-fps", type=positive_int, default=30, help="frames per second of the recording")
+    parser.add_argument(
+        "--record-fps", type=int_in(1, 240), default=30, help="frames per second of the recording (default 30)"
+    )
     parser.add_argument("--no-panel", action="store_true", help="start with the panel hidden (Tab shows it)")
     parser.add_argument("--screenshots", default=".", metavar="FOLDER", help="where S saves PNGs (default: here)")
     parser.add_argument("--checkpoints", default="checkpoints", metavar="FOLDER", help="where C saves checkpoints")

@@ -39,6 +39,14 @@ def video_kind(name: str, path: str | os.PathLike) -> str:
     raise fail(name, str(path), "expected a .mp4 or .gif file, or a folder for PNG frames")
 
 
+def check_video_path(name: str, path: str | os.PathLike) -> str:
+    """:func:`video_kind` of ``path``, refusing a video file's name that is a folder."""
+    kind = video_kind(name, path)
+    if kind != "png" and Path(path).is_dir():
+        raise fail(name, str(path), "it is a folder; give the video file's name, or end the path with / for PNG frames")
+    return kind
+
+
 def upscale(frame: np.ndarray, scale: int) -> np.ndarray:
     """Nearest-neighbour enlargement by an integer factor."""
     if isinstance(scale, bool) or not isinstance(scale, (int, np.integer)) or scale < 1:
@@ -89,7 +97,7 @@ class FrameWriter:
             raise fail("first", first, "expected a whole number >= 0")
         self.first = int(first)  # the first PNG's number: a resumed run continues the earlier frames
         self.name = name  # the option or key that gave the path, for errors
-        self.kind = video_kind(name, path)
+        self.kind = check_video_path(name, path)
         self._writer = None  # MP4: imageio's ffmpeg writer
         self._gif: list[Image.Image] = []  # GIF: Pillow writes the frames at the end, as one file
         self._atomic: contextlib.AbstractContextManager | None = None

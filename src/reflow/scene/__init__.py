@@ -26,8 +26,9 @@ def builtin_scenes() -> dict[str, str]:
 def resolve(name_or_path: str | Path) -> Scene:
     """A scene file, or a built-in scene by name."""
     text = str(name_or_path)
-    if text in builtin_scenes():
-        return load_scene(Path(str(_BUILTINS.joinpath(f"{text}.toml"))))
+    if text in builtin_scenes():  # named by its name in messages, not by its file inside the package
+        path = Path(str(_BUILTINS.joinpath(f"{text}.toml")))
+        return parse_scene(path.read_text(encoding="utf-8"), text, path.parent)
     if not Path(text).exists() and not text.endswith(".toml"):
         raise SceneError(f"{text}: neither a scene file nor a built-in scene ({', '.join(builtin_scenes())})")
     return load_scene(text)

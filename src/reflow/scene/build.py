@@ -21,6 +21,9 @@ class _Units:
         fraction = scene.units == "fraction"
         self.scale = tuple(float(n) for n in sides) if fraction else (1.0,) * len(sides)
         self.length_scale = float(min(sides)) if fraction else 1.0
+        grid = " x ".join(map(str, sides))
+        #: Said after an error about a converted value: the value is the scene's, in cells.
+        self.note = f" (in cells: the scene's values are fractions of the {grid} grid)" if fraction else ""
 
     def position(self, p) -> tuple[float, ...]:
         return tuple(v * s for v, s in zip(p, self.scale))
@@ -231,7 +234,7 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
                     else:
                         sim.add_sink(units.position(e.area.position), rate=e.rate, **kwargs)
                 except ValueError as error:
-                    raise SceneError(f"{scene.name}: {group}[{i}].{error}") from None
+                    raise SceneError(f"{scene.name}: {group}[{i}].{error}{units.note}") from None
 
         if scene.force.kind == "stir" and scene.force.strength > 0:
             sim.set_force_field(stir_field(scene.force, shape, units.length_scale))

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import contextlib
+import warnings
+from pathlib import Path
 
 from tqdm import tqdm
 
@@ -10,7 +12,7 @@ from ..io import FrameWriter, upscale
 from ..io.checkpoint import CheckpointSeries
 from ..io.diagnostics import DiagnosticsLog
 from ..io.export import NpzFrames, VtkFrames
-from ..io.video import resumed_video_path, video_kind
+from ..io.video import check_mp4_frame, resumed_video_path, video_kind
 from ..sim import Simulation
 from .schema import Scene
 
@@ -26,8 +28,21 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
         if outputs.video is not None:
             video = outputs.video
             file = video.file
-            if sim.step_count > 0 and video_kind("output.video.file", file) != "png":
+            kind = video_kind("output.video.file", file)
+            if sim.step_count > 0 and kind != "png":
                 file = resumed_video_path(file, sim.step_count)
+            if kind == "mp4":  # frames H.264 cannot hold, refused now rather than at the first frame
+                height, width = (side * video.scale for side in sim.render(video.mode, origin="upper").shape[:2])
+                try:
+                    check_mp4_frame("output.video.file", file, width + width % 2, height + height % 2)
+                except ValueError as error:
+                    raise ValueError(f"{scene.name}: {error}") from None
+            if target // video.every <= sim.step_count // video.every:
+                warnings.warn(
+                    f"{scene.name}: output.video.file = {str(file)!r} gets no frame: its first is drawn at step "
+                    f"{(sim.step_count // video.every + 1) * video.every}, after the run's last, {target}",
+                    stacklevel=2,
+                )
             first = sim.step_count // video.every
             writer = stack.enter_context(FrameWriter(file, fps=video.fps, name="output.video.file", first=first))
             every.append(
@@ -51,6 +66,7 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             every.append((outputs.diagnostics.every, lambda: log.record(sim)))
         if outputs.checkpoints is not None:
             checkpoints = outputs.checkpoints
+            Path(checkpoints.folder).mkdir(parents=True, exist_ok=True)  # a folder that cannot be made fails now
             series = CheckpointSeries(checkpoints.folder, checkpoints.every, checkpoints.keep, since=sim.step_count)
             every.append((outputs.checkpoints.every, lambda: series.save(sim)))
         bar = stack.enter_context(
