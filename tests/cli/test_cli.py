@@ -86,6 +86,32 @@ def test_demo_bad_output(capsys, tmp_path):
     assert ".mp4 or .gif" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["demo", "--picture", "16x16"], "picture = 16x16 is not allowed without --3d"),
+        (["demo", "--out", ""], "out = '' is not allowed"),
+        (["demo", "--out", "{tmp}/d.mp4"], "--out = '{tmp}/d.mp4' is not allowed: it is a folder; give the video"),
+        (["demo", "--size", "4x4"], "--size = 4x4 is not allowed: two-sources: sources[0].position"),
+        (["animate", "x.png", "-o", "x.avi"], "--out = 'x.avi' is not allowed: expected a .mp4 or .gif file"),
+        (["view", "dam-break", "--width", "40"], "width = 40 is not allowed with 'dam-break': --width is for an image"),
+        (["view", "--screenshots", "{tmp}/file"], "screenshots = '{tmp}/file' is not allowed: it is a file"),
+        (["plot", "{tmp}"], "csv = '{tmp}' is not allowed: it is a folder"),
+    ],
+)
+def test_options_that_would_be_ignored_or_fail_later_are_refused(argv, message, capsys, tmp_path):
+    """Said before anything runs, in one line naming the option, exit 2."""
+    from PIL import Image
+
+    Image.fromarray(np.full((8, 8, 3), 200, np.uint8)).save(tmp_path / "x.png")
+    (tmp_path / "file").write_text("")
+    (tmp_path / "d.mp4").mkdir()
+    argv = [part.replace("{tmp}", str(tmp_path)).replace("x.png", str(tmp_path / "x.png")) for part in argv]
+    assert main([*argv, "--quiet"] if argv[0] in ("demo", "animate") else argv) == 2
+    error = capsys.readouterr().err
+    assert message.replace("{tmp}", str(tmp_path)) in error and error.count("\n") == 1
+
+
 def test_an_output_that_cannot_be_written_is_one_line(capsys, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")

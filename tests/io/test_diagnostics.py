@@ -233,3 +233,8 @@ def test_resuming_keeps_the_earlier_rows_and_refuses_a_damaged_log(tmp_path):
     with pytest.raises(ValueError, match="run.csv"):
         DiagnosticsLog(path, resume_at=10)
     assert path.read_text() == "not,a,log\n1,2,3\n"
+
+
+def test_a_log_resumes_at_a_step(tmp_path):
+    with pytest.raises(ValueError, match="resume_at = -3 is not allowed"):
+        DiagnosticsLog(tmp_path / "d.csv", resume_at=-3)

@@ -252,3 +252,9 @@ def test_upscale_takes_a_whole_factor(scale):
     with pytest.raises(ValueError, match=f"scale = {scale!r} is not allowed: expected an integer >= 1"):
         export_upscale(np.zeros((2, 3, 3), np.uint8), scale)
     assert export_upscale(np.zeros((2, 3, 3), np.uint8), 2).shape == (4, 6, 3)
+
+
+@pytest.mark.parametrize("first", [-1, 1.5, True])
+def test_the_first_frame_number_is_a_whole_number(tmp_path, first):
+    with pytest.raises(ValueError, match=f"first = {first!r} is not allowed"):
+        NpzFrames(tmp_path / "f", ("mass",), first=first)

@@ -44,6 +44,23 @@ def test_primitive_distances():
     np.testing.assert_allclose(sdf.plane(q, (0, 1), (0, -1)), [-3.0, 0.5])
 
 
+@pytest.mark.parametrize(
+    "shape,message",
+    [
+        (lambda c: sdf.sphere(c, (4, 4), float("nan")), "radius = nan is not allowed"),
+        (lambda c: sdf.sphere(c, (1, 2, 3), 1.0), "centre = (1, 2, 3) is not allowed: expected 2 numbers"),
+        (lambda c: sdf.box(c, (2, 2), (-1, 2)), "size = (-1, 2) is not allowed: sides are >= 0"),
+        (lambda c: sdf.plane(c, (4, 4), (0, 0)), "normal = (0.0, 0.0) is not allowed: expected a direction"),
+        (lambda c: sdf.capsule(c, (1, 1), (2, 2), -1.0), "radius = -1.0 is not allowed"),
+        (lambda c: sdf.cylinder(c, (1, 1), 1.0, 2.0, 0), "cylinders and tori are 3D"),
+    ],
+)
+def test_shapes_refuse_bad_sizes_and_positions(shape, message):
+    with pytest.raises(ValueError) as error:
+        shape(sdf.cell_centres((6, 8)))
+    assert message in str(error.value)
+
+
 def test_2d_rectangles_and_circles_keep_their_cells(tmp_path):
     """The 2D shapes go through the same primitives and cover exactly the cells they did."""
     grid = "[grid]\nwidth = 30\nheight = 20\n"

@@ -9,6 +9,7 @@ SCENES_2D = ("two-sources",)
 SCENES_3D = ("two-sources-3d", "dam-break-3d")
 #: (frames, steps between frames) unless given: a scene's video in 2D, each scene's in 3D.
 DEFAULT_LENGTH = {2: (300, 6), 3: (100, 6)}
+DEFAULT_PICTURE = (384, 384)  # 3D: the rendered picture's size
 ORBIT_DEGREES_PER_FRAME = 0.6  # the 3D camera circles the tank slowly while the fluid moves
 
 
@@ -33,9 +34,7 @@ def register(commands) -> None:
         help="output: .mp4, .gif, or a folder for PNG frames (default reflow-demo.mp4, reflow-demo-3d.mp4 in 3D)",
     )
     parser.add_argument("--mode", choices=RENDER_MODES, default="colour", help="what to draw (3D: not vorticity)")
-    parser.add_argument(
-        "--picture", type=grid_size, default=(384, 384), metavar="WxH", help="3D: the picture's size (default 384x384)"
-    )
+    parser.add_argument("--picture", type=grid_size, metavar="WxH", help="3D: the picture's size (default 384x384)")
     parser.add_argument("--scale", type=int_in(1, 64), default=1, help="integer upscaling of each frame (default 1)")
     parser.add_argument("--fps", type=int_in(1, 240), default=30, help="frames per second of the video (default 30)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -48,7 +47,15 @@ def _check(args, dims: int) -> None:
         raise ValueError(f"size = {'x'.join(map(str, args.size))} is not allowed: the demo is {dims}D, give {shape}")
     if dims == 3 and args.mode not in VOLUME_MODES:
         raise ValueError(f"mode = {args.mode!r} is not allowed in 3D: choose one of {', '.join(VOLUME_MODES)}")
-    if dims == 3 and max(args.picture) > MAX_PICTURE_SIDE:
+    if args.picture is not None and dims == 2:
+        raise ValueError(
+            "picture = {} is not allowed without --3d: a 2D demo draws a pixel a cell; use --scale".format(
+                "x".join(map(str, args.picture))
+            )
+        )
+    if args.out == "":
+        raise ValueError("out = '' is not allowed: give a .mp4 or .gif file, or a folder for PNG frames")
+    if dims == 3 and args.picture is not None and max(args.picture) > MAX_PICTURE_SIDE:
         picture = "x".join(map(str, args.picture))
         raise ValueError(f"picture = {picture} is not allowed: its sides must lie in [1, {MAX_PICTURE_SIDE}]")
 
@@ -87,7 +94,7 @@ def run(args) -> int:
                     picture = sim.render(args.mode, origin="upper")
                 else:
                     view = camera.replace(azimuth=camera.azimuth + ORBIT_DEGREES_PER_FRAME * frame)
-                    picture = sim.render(args.mode, origin="upper", camera=view, size=args.picture)
+                    picture = sim.render(args.mode, origin="upper", camera=view, size=args.picture or DEFAULT_PICTURE)
                 writer.append(upscale(picture, args.scale))
                 bar.update()
             d = sim.diagnostics()

@@ -65,6 +65,8 @@ def run(args) -> int:
     from ..io.atomic import atomic_write
     from ..io.diagnostics import DiagnosticsLog
 
+    if args.csv.is_dir():
+        raise ValueError(f"csv = {str(args.csv)!r} is not allowed: it is a folder; give a diagnostics .csv file")
     out = args.out or args.csv.with_suffix(".png")
     if out.suffix.lower() != ".png":
         raise ValueError(f"out = {str(out)!r} is not allowed: expected a .png file")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .arguments import positive_int, scene_size
+from ..scene.schema import MAX_STEPS
+from .arguments import int_in, scene_size
 
 
 def register(commands) -> None:
@@ -17,7 +18,9 @@ def register(commands) -> None:
     )
     parser.add_argument("scene", nargs="?", help="scene file or built-in name (optional with --resume)")
     parser.add_argument("--resume", metavar="CHECKPOINT", help="continue from a checkpoint (.npz)")
-    parser.add_argument("--steps", type=positive_int, help="total steps to reach (default: the scene's [run] steps)")
+    parser.add_argument(
+        "--steps", type=int_in(1, MAX_STEPS), help="total steps to reach (default: the scene's [run] steps)"
+    )
     parser.add_argument("--size", type=scene_size, metavar="WxH[xD]", help="override the grid size (WxHxD in 3D)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)

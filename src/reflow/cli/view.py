@@ -25,7 +25,7 @@ def register(commands) -> None:
     parser.add_argument(
         "--size", type=scene_size, metavar="WxH[xD]", help="grid size (default: the scene's; WxHxD for a 3D scene)"
     )
-    parser.add_argument("--width", type=positive_int, default=256, help="grid width for an image (default 256)")
+    parser.add_argument("--width", type=positive_int, help="grid width for an image (default 256)")
     parser.add_argument(
         "--grid",
         choices=("fixed", "window"),

@@ -15,7 +15,7 @@ from typing import Self
 
 import numpy as np
 
-from ..sim.validate import fail, number
+from ..sim.validate import fail, integer, number
 from .atomic import commit, temporary_beside
 
 COLUMNS = (
@@ -75,6 +75,8 @@ class DiagnosticsLog:
             raise fail("tolerance", tolerance, "must be > 0 (the accounting error allowed, relative to the mass)")
         #: The earlier log's header and rows before ``resume_at``, written ahead of the new rows.
         self._earlier: tuple[list[str], list[list[str]]] | None = None
+        if resume_at is not None:
+            resume_at = integer("resume_at", resume_at, 0, 2**62)
         if resume_at is not None and self.path.is_file():
             earlier = self.read(self.path)  # checked: a damaged log is refused, not overwritten
             with open(self.path, newline="", encoding="utf-8") as file:

@@ -20,8 +20,9 @@ from pyevtk.hl import imageToVTK
 from pyevtk.vtk import VtkGroup
 
 from ..render.fields import compute, field_names
-from ..sim.validate import fail
+from ..sim.validate import fail, integer
 from .atomic import atomic_path
+from .video import MAX_FRAME
 
 DEFAULT_FIELDS = ("mass", "velocity", "colour")
 #: The fields that :mod:`reflow.render.fields` gives on 3D grids (the vorticity is 2D only).
@@ -37,7 +38,7 @@ class _Frames:
     def __init__(self, folder: str | os.PathLike, fields=DEFAULT_FIELDS, *, first: int = 0):
         self.folder = Path(folder)
         self.fields = field_names(fields)
-        self.frames = first  # the next frame's number: a resumed run continues the earlier frames
+        self.frames = integer("first", first, 0, MAX_FRAME)  # the next frame's number: a resumed run continues
 
     def __enter__(self) -> Self:
         try:

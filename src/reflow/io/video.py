@@ -19,12 +19,13 @@ import imageio_ffmpeg
 import numpy as np
 from PIL import Image
 
-from ..sim.validate import fail, in_range
+from ..sim.validate import fail, in_range, integer
 from .atomic import atomic_path, atomic_write
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 MP4_LARGEST_SIDE = 16384  # libx264's
 MP4_PIXEL_LIMIT = 2**31 // 8  # ffmpeg's bound on (width + 128) * (height + 128)
+MAX_FRAME = 2**62  # the largest frame number (a step count's bound)
 FULL_DISK = 1 << 20  # bytes free below which a video that could not be finished is put down to a full disk
 
 
@@ -93,9 +94,7 @@ class FrameWriter:
         self.fps = in_range("fps", fps, 0.0, 1000.0, low_open=True)
         self.frames = 0
         self.size: tuple[int, int] | None = None  # (width, height) of the frames as written (MP4: even sides)
-        if isinstance(first, bool) or not isinstance(first, (int, np.integer)) or first < 0:
-            raise fail("first", first, "expected a whole number >= 0")
-        self.first = int(first)  # the first PNG's number: a resumed run continues the earlier frames
+        self.first = integer("first", first, 0, MAX_FRAME)  # the first PNG's number: a resumed run continues
         self.name = name  # the option or key that gave the path, for errors
         self.kind = check_video_path(name, path)
         self._writer = None  # MP4: imageio's ffmpeg writer

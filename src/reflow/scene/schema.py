@@ -118,6 +118,13 @@ def _choice(choices):
     return lambda name, value: choice(name, value, choices)
 
 
+def _shape(shapes: tuple[str, ...], dims: int):
+    """A shape's name: one of ``shapes``, listing in an error only those of ``dims`` dimensions
+    (a 3D-only shape named in 2D is refused where it is read, saying so)."""
+    listed = tuple(k for k in shapes if dims == 3 or k not in PRIMITIVES_3D_ONLY)
+    return lambda name, value: value if isinstance(value, str) and value in shapes else choice(name, value, listed)
+
+
 def _range(low, high, low_open=False):
     return lambda name, value: in_range(name, value, low, high, low_open=low_open)
 
@@ -242,7 +249,7 @@ class Primitive:
 
 def _primitive(t: _Table, shapes: tuple[str, ...], dims: int) -> Primitive:
     """A ``[[...]]`` table holding a primitive and nothing else."""
-    primitive = Primitive.read(t, t.take("shape", _choice(shapes), "rectangle"), dims)
+    primitive = Primitive.read(t, t.take("shape", _shape(shapes, dims), "rectangle"), dims)
     t.done()
     return primitive
 
@@ -290,7 +297,7 @@ class FluidRegion:
 
     @staticmethod
     def read(t: _Table, base: Path, dims: int) -> FluidRegion:
-        shape = t.take("shape", _choice(REGION_SHAPES), "rectangle")
+        shape = t.take("shape", _shape(REGION_SHAPES, dims), "rectangle")
         area = Primitive.read(t, shape, dims) if shape in PRIMITIVES else None
         picture = _picture(t, base, dims) if shape == "image" else None
         region = FluidRegion(
@@ -350,7 +357,7 @@ class Obstacle:
 
     @staticmethod
     def read(t: _Table, base: Path, dims: int) -> Obstacle:
-        shape = t.take("shape", _choice(OBSTACLE_SHAPES), "rectangle")
+        shape = t.take("shape", _shape(OBSTACLE_SHAPES, dims), "rectangle")
         area = Primitive.read(t, shape, dims) if shape in PRIMITIVES else None
         picture = _picture(t, base, dims) if shape == "image" else None
         mask = None
@@ -616,7 +623,7 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
         units = grid.take("units", _choice(UNITS), "cells")
         grid.done()
         run = top.table("run")
-        steps = run.take("steps", _int(0, MAX_STEPS), 1000) if run else 1000
+        steps = run.take("steps", _int(1, MAX_STEPS), 1000) if run else 1000
         if run:
             run.done()
         scene = Scene(
@@ -653,4 +660,6 @@ def load_scene(path: str | Path) -> Scene:
         raise SceneError(f"{path}: no such scene file") from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:
         raise SceneError(f"{path}: cannot be read as a UTF-8 text file ({error})") from None
+    except OSError as error:  # a device, a broken disk: named, not a bare errno
+        raise SceneError(f"{path}: cannot be read ({error.strerror or error})") from None
     return parse_scene(text, str(path), path.parent)

@@ -154,6 +154,8 @@ class Params:
         gravity = self.gravity
         if self.dim == 3 and _is_pair(gravity):
             gravity = (*gravity, 0.0)
+        if self.dim == 2 and isinstance(gravity, (tuple, list)) and len(gravity) == 3:
+            raise fail("gravity", gravity, "expected 2 numbers (gx, gy): the grid is 2D")
         set_("gravity", vector("gravity", gravity, self.dim, -MAX_MAGNITUDE, MAX_MAGNITUDE))
         choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
         choice("negative_pressure", self.negative_pressure, NEGATIVE_PRESSURES)

@@ -589,7 +589,7 @@ class Simulation:
                     "position",
                     describe(position),
                     f"each position must lie in its own cell [i, i+1] x [j, j+1]{' x [k, k+1]' * (dims == 3)}; "
-                    f"{int(outside.sum())} do not, first at {self._index_name} = {where}: {tuple(absolute[where])}",
+                    f"{int(outside.sum())} do not, first at {self._index_name} = {where}: {tuple(map(float, absolute[where]))}",
                 )
             updates["offset"] = offset
         motion, matter = (a.copy() for a in self._read_raw())

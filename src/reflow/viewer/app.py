@@ -38,6 +38,7 @@ from .window import Window, open_window
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".gif", ".bmp", ".tif", ".tiff", ".webp")
 GRID_MODES = ("fixed", "window")
+DEFAULT_IMAGE_WIDTH = 256  # cells across an image's grid
 BACKGROUND = (0.09, 0.09, 0.11)  # around the grid (letterboxing)
 DIAGNOSTICS_EVERY = 0.25  # seconds between diagnostics (a GPU reduction and a small read-back)
 TIMING_EVERY = 0.5  # seconds between timed steps (GL timer queries around each pass)
@@ -56,9 +57,10 @@ def is_image(source: str | os.PathLike | None) -> bool:
     return source is not None and Path(source).suffix.lower() in IMAGE_SUFFIXES and Path(source).is_file()
 
 
-def scene_for(source, *, size=None, width: int = 256, obstacles: bool = False) -> Scene:
+def scene_for(source, *, size=None, width: int | None = None, obstacles: bool = False) -> Scene:
     """The scene that ``reflow view SOURCE`` shows: a scene file, a built-in scene's name, or an
-    image (its pixels become fluid, or with ``obstacles`` its dark pixels obstacles in a jet)."""
+    image (its pixels become fluid, or with ``obstacles`` its dark pixels obstacles in a jet),
+    ``width`` cells wide (default 256) unless ``size`` is given."""
     if source is None:
         source = "two-sources"
     if is_image(source):
@@ -68,10 +70,12 @@ def scene_for(source, *, size=None, width: int = 256, obstacles: bool = False) -
             raise fail(
                 "size", "x".join(map(str, size)), f"an image {str(source)!r} makes a 2D scene: give WIDTHxHEIGHT"
             )
-        w, h = size or picture_grid(source, width)
+        w, h = size or picture_grid(source, width or DEFAULT_IMAGE_WIDTH)
         return (obstacle_picture_scene if obstacles else fluid_picture_scene)(source, w, h)
     if obstacles:
         raise ValueError(f"obstacles = True is not allowed with {str(source)!r}: --obstacles is for an image")
+    if width is not None:
+        raise ValueError(f"width = {width!r} is not allowed with {str(source)!r}: --width is for an image; use --size")
     return resolve(source)
 
 
@@ -113,7 +117,7 @@ class Viewer:
         *,
         simulation: Callable[[moderngl.Context], Simulation] | None = None,
         size: tuple[int, int] | None = None,
-        width: int = 256,
+        width: int | None = None,
         obstacles: bool = False,
         grid: str = "fixed",
         pixels_per_cell: int = 3,
@@ -147,6 +151,9 @@ class Viewer:
         self.steps_per_frame = int(steps_per_frame)
         self.screenshots = Path(screenshots)
         self.checkpoint_folder = Path(checkpoints)
+        for name, folder in (("screenshots", self.screenshots), ("checkpoints", self.checkpoint_folder)):
+            if folder.exists() and not folder.is_dir():  # said now, not when S or C is pressed
+                raise ValueError(f"{name} = {str(folder)!r} is not allowed: it is a file; give a folder")
         self.checkpoint_every = int(checkpoint_every)
         self.quiet = quiet
         self._script = script
