@@ -250,6 +250,24 @@ def test_a_diagonal_wall_one_cell_thick_holds_fluid_that_moves_two_cells_a_step(
     assert mass[x + y < 40].sum() > 150 and mass[x + y > 40].sum() == 0.0
 
 
+@pytest.mark.parametrize("stencil_radius, diffusion_radius", [(1, 0.01), (2, 0.1), (2, 0.49)])
+def test_a_diagonal_plane_of_voxels_holds_fluid_in_3d(stencil_radius, diffusion_radius):
+    """In 3D a box may pass through an edge voxel of a wall, such as (1, 1, 0), and leave it along
+    z into (1, 1, 1) beyond the wall; the walls stop it there too. A jet along (1, 1, 1) at the
+    plane x + y + z = 30 had carried up to a fifth of its mass through."""
+    side = 20
+    z, y, x = np.mgrid[0:side, 0:side, 0:side]
+    sim = reflow.Simulation(
+        side, side, side, stencil_radius=stencil_radius, diffusion_radius=diffusion_radius, gravity=(0.0, 0.0, 0.0)
+    )
+    sim.set_obstacles(x + y + z == 30)
+    speed = 0.95 * sim.params.max_speed
+    sim.add_source((6.0, 6.0, 6.0), 2.5, velocity=(speed, speed, speed), rate=2.0)
+    sim.step(150)
+    mass = sim.read()["mass"]
+    assert mass[x + y + z < 30].sum() > 250 and mass[x + y + z > 30].sum() == 0.0
+
+
 def test_no_cell_leaves_a_step_faster_than_the_speed_limit(rng):
     """A gathered velocity is a mean of clamped ones, but a sum of denormal masses rounds coarsely
     enough to make the mean far larger: the gather clamps it (and the colour) against that."""

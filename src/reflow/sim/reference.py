@@ -217,11 +217,14 @@ def box_overlaps_cell(lo, hi, n):
 def box_passes_cell(offset, s, n, r):
     """Whether the box moved from ``offset`` by ``s`` passes through the cell at offset ``n``: it
     overlaps the cell during the move and ends beyond it (a wall one cell thick crossed in one
-    step, which only a stencil of radius 2 allows). Along each axis the box overlaps the cell
-    while the displacement lies in ``(lo, hi)``."""
+    step), past its far side along an axis where ``n`` is not zero, or (in 3D) out of a side it
+    shares with the box's own row, as from the edge cell (1, 1, 0) into (1, 1, 1) across a
+    diagonal wall. Along each axis the box overlaps the cell while the displacement lies in
+    ``(lo, hi)``."""
     enter = np.zeros(offset.shape[:-1])
     leave = np.ones(offset.shape[:-1])
     beyond = np.zeros(offset.shape[:-1], bool)
+    out_along_row = np.zeros(offset.shape[:-1], bool)
     apart = np.zeros(offset.shape[:-1], bool)
     for axis, n_a in enumerate(n):
         lo = n_a - 0.5 - r - offset[..., axis]
@@ -235,7 +238,9 @@ def box_passes_cell(offset, s, n, r):
         leave = np.where(still, leave, np.minimum(leave, np.maximum(t_lo, t_hi)))
         if n_a != 0:
             beyond |= ~still & ((d >= hi) if n_a > 0 else (d <= lo))
-    return ~apart & beyond & (enter < leave)
+        else:
+            out_along_row |= ~still & ((d >= hi) | (d <= lo))
+    return ~apart & (beyond | out_along_row) & (enter < leave)
 
 
 def confine_to_fluid(offset, displacement, solid_padded, p: Params):
@@ -245,8 +250,9 @@ def confine_to_fluid(offset, displacement, solid_padded, p: Params):
     2. a box that reaches or passes through (:func:`box_passes_cell`) another solid cell retreats
        along the axis where that costs least, every retreat judged against step 1's displacement,
        so that their order (and a mirror image's) does not matter;
-    3. if a box still touches a solid cell, it is confined to its own cell (always possible,
-       since ``2 r < 1``).
+    3. if a box still touches or passes through a solid cell (step 2's retreats, each judged
+       alone, can together send it through one: in 3D, back down into a layer it had left), it
+       is confined to its own cell (always possible, since ``2 r < 1``).
     """
     radius = p.stencil_radius
     r = p.diffusion_radius
@@ -288,7 +294,9 @@ def confine_to_fluid(offset, displacement, solid_padded, p: Params):
     s = retreated
     touching = np.zeros(shape, bool)  # 3: the fallback
     for n in offsets:
-        touching |= solid_of[n] & box_overlaps_cell(offset + s - r, offset + s + r, n)
+        touching |= solid_of[n] & (
+            box_overlaps_cell(offset + s - r, offset + s + r, n) | box_passes_cell(offset, s, n, r)
+        )
     own = np.clip(s, -0.5 + r - offset + SAFETY_MARGIN, 0.5 - r - offset - SAFETY_MARGIN)
     return np.where(touching[..., None], own, s)
 

@@ -18,13 +18,14 @@ bool box_overlaps_cell(vecD lo, vecD hi, ivecD n) {
 }
 
 // Whether the box moved from offset by s passes through the cell at offset n: it overlaps the
-// cell during the move and ends beyond it (a wall one cell thick crossed in one step, which
-// only a stencil of radius 2 allows). Along each axis the box overlaps the cell while the
-// displacement lies in (lo, hi).
+// cell during the move and ends beyond it (a wall one cell thick crossed in one step), past its
+// far side along an axis where n is not zero, or (in 3D) out of a side it shares with the box's
+// own row, as from the edge cell (1, 1, 0) into (1, 1, 1) across a diagonal wall. Along each
+// axis the box overlaps the cell while the displacement lies in (lo, hi).
 bool box_passes_cell(vecD offset, vecD s, ivecD n) {
     float r = diffusion_radius;
     float enter = 0.0, leave = 1.0;
-    bool beyond = false;
+    bool beyond = false, out_along_row = false;
     for (int axis = 0; axis < DIMENSIONS; axis++) {
         float lo = float(n[axis]) - 0.5 - r - offset[axis];
         float hi = float(n[axis]) + 0.5 + r - offset[axis];
@@ -34,10 +35,11 @@ bool box_passes_cell(vecD offset, vecD s, ivecD n) {
             float t_lo = lo / s[axis], t_hi = hi / s[axis];
             enter = max(enter, min(t_lo, t_hi));
             leave = min(leave, max(t_lo, t_hi));
-            beyond = beyond || (n[axis] > 0 ? s[axis] >= hi : (n[axis] < 0 && s[axis] <= lo));
+            if (n[axis] != 0) beyond = beyond || (n[axis] > 0 ? s[axis] >= hi : s[axis] <= lo);
+            else out_along_row = out_along_row || s[axis] >= hi || s[axis] <= lo;
         }
     }
-    return beyond && enter < leave;
+    return (beyond || out_along_row) && enter < leave;
 }
 
 // Displacement along axis at which the box stops a margin short of cell n.
@@ -56,7 +58,9 @@ int nonzero_axes(ivecD n) {
 // 2. a box that reaches or passes through another solid cell retreats along its cheapest axis,
 //    every retreat judged against step 1's displacement, so that their order (and a mirror
 //    image's) does not matter;
-// 3. a box still touching a solid cell is confined to its own cell.
+// 3. a box still touching or passing through a solid cell (step 2's retreats, each judged alone,
+//    can together send it through one: in 3D, back down into a layer it had left) is confined to
+//    its own cell.
 vecD confine_to_fluid(vecD offset, vecD s, StencilMask solid_cells) {
     if (solid_cells == EMPTY_MASK) return s;
     float r = diffusion_radius;
@@ -90,7 +94,8 @@ vecD confine_to_fluid(vecD offset, vecD s, StencilMask solid_cells) {
     bool touching = false;
     for (int k = 0; k < STENCIL_CELLS; k++) {
         if (mask_has(solid_cells, k) && k != STENCIL_CENTRE)
-            touching = touching || box_overlaps_cell(offset + s - r, offset + s + r, stencil_offset(k));
+            touching = touching || box_overlaps_cell(offset + s - r, offset + s + r, stencil_offset(k))
+                    || box_passes_cell(offset, s, stencil_offset(k));
     }
     vecD own = clamp(s, -0.5 + r - offset + SAFETY_MARGIN, 0.5 - r - offset - SAFETY_MARGIN);
     return touching ? own : s;
