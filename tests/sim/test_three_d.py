@@ -145,3 +145,18 @@ def test_diagnostics_in_3d(rng):
 def test_bad_3d_input_names_the_field(call, field):
     with pytest.raises(ValueError, match=field):
         call()
+
+
+def test_a_source_whose_sphere_passes_through_voxel_centres_injects_its_rate(rng):
+    """The host divides a source's rate between the cells it counts; the shader must count the
+    same cells, boundary ones included (a dot() fused differently had added one voxel too many)."""
+    sim = reflow.Simulation(16, 16, 16)
+    for _ in range(40):
+        centre = rng.uniform(5, 11, 3).astype(np.float32)
+        rel = (np.floor(centre) + rng.integers(-3, 4, 3)).astype(np.float32) + np.float32(0.5) - centre
+        squared = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2]  # float32, in order
+        source = sim.add_source(tuple(map(float, centre)), float(np.sqrt(squared)), rate=1.0)
+        before = sim.injected_mass()
+        sim.step()
+        assert sim.injected_mass() - before == pytest.approx(1.0, abs=1e-6)
+        sim.remove_emitter(source)

@@ -29,7 +29,15 @@ shared double group_change[GROUP_SIZE];
 
 bool covers(Emitter e, ivecD cell) {
     vecD rel = vecD(whole_grid_cell(cell)) + 0.5 - vecD(e.centre);  // the table is in whole-grid coordinates
-    if (int(e.centre.w) == SHAPE_CIRCLE) return dot(rel, rel) <= e.extent.x * e.extent.x;
+    if (int(e.centre.w) == SHAPE_CIRCLE) {
+        // summed in order, each product rounded, as Emitter.covers does: the host counts the same
+        // cells when it divides a rate between them (dot() may fuse and round differently)
+        precise float squared = rel.x * rel.x + rel.y * rel.y;
+#if DIMENSIONS == 3
+        squared = squared + rel.z * rel.z;
+#endif
+        return squared <= e.extent.x * e.extent.x;
+    }
     return all(lessThanEqual(abs(rel), vecD(e.extent)));
 }
 

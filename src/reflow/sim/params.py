@@ -93,7 +93,8 @@ class Params:
         ``"fp32"``: 32 bytes a cell (48 in 3D); ``"packed"``: 16 (20 in 3D): 16-bit offsets and
         velocities, fp32 mass so conservation stays exact, 10-bit colour (mirror symmetry stays
         exact; the velocities' rounding lets momentum drift by 1e-3 to 2e-3 of its scale in 100
-        steps); see ``shaders/include/layout.glsl``.
+        steps, and the colour's rounding drifts the dye one way: small admixtures to a nearly pure
+        cell round away); see ``shaders/include/layout.glsl``.
     max_speed:
         Per-component speed clamp. ``None`` means the largest speed the
         invariant ``dt * max_speed + diffusion_radius <= stencil_radius``
