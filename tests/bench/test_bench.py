@@ -227,3 +227,15 @@ def test_bench_refuses_its_outputs_before_it_runs(tmp_path, monkeypatch, capsys,
     monkeypatch.setattr("reflow.bench.run", lambda *a, **k: pytest.fail("the benchmark ran"))
     assert main(["bench", "--sizes", "16x16", "--steps", "2", "--quiet", *extra]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_fragment_pipeline_reports_the_fluid_it_stepped():
+    """It steps textures of its own, not the Simulation it was made from: its filled fraction is
+    of those (a full 5x5 box settling under gravity empties its top rows, as the default does)."""
+    ctx = reflow.Simulation(1, 1).ctx
+    copy_gbps = copy_bandwidth(ctx, 1 << 20)[0]
+    fragment, compute = (
+        measure("full", v, (32, 24), 200, ctx, copy_gbps).as_dict() for v in ("thesis-fragment", "stencil-2")
+    )
+    assert fragment["filled_fraction"] < 1.0
+    assert fragment["filled_fraction"] == pytest.approx(compute["filled_fraction"], abs=0.1)

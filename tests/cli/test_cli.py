@@ -90,7 +90,7 @@ def test_demo_bad_output(capsys, tmp_path):
     "argv,message",
     [
         (["demo", "--picture", "16x16"], "picture = 16x16 is not allowed without --3d"),
-        (["demo", "--out", ""], "out = '' is not allowed"),
+        (["demo", "--out", ""], "--out = '' is not allowed"),
         (["demo", "--out", "{tmp}/d.mp4"], "--out = '{tmp}/d.mp4' is not allowed: it is a folder; give the video"),
         (["demo", "--size", "4x4"], "--size = 4x4 is not allowed: two-sources: sources[0].position"),
         (["animate", "x.png", "-o", "x.avi"], "--out = 'x.avi' is not allowed: expected a .mp4 or .gif file"),

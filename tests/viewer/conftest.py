@@ -30,7 +30,8 @@ def _start_xvfb(xvfb: str) -> tuple[subprocess.Popen, str]:
             continue
         # setpriv (util-linux) has Linux end Xvfb when the test process dies, even by a crash
         setpriv = shutil.which("setpriv")
-        command = [xvfb, f":{number}", "-screen", "0", XVFB_SCREEN, "-nolisten", "tcp"]
+        # -noreset: the server regenerates when its last client leaves, and refuses connections meanwhile
+        command = [xvfb, f":{number}", "-screen", "0", XVFB_SCREEN, "-nolisten", "tcp", "-noreset"]
         process = subprocess.Popen(
             [setpriv, "--pdeathsig", "TERM", *command] if setpriv else command,
             stdout=subprocess.DEVNULL,

@@ -266,6 +266,15 @@ def _wall_clock(stepper, ctx, steps: int) -> tuple[int, float, float]:
             return total, seconds, issuing
 
 
+def filled_after(stepper) -> float:
+    """The share of cells holding mass in what ``stepper`` stepped: a Simulation, or a
+    FragmentPipeline, which steps textures of its own."""
+    if isinstance(stepper, FragmentPipeline):
+        _, matter = stepper.read()
+        return float((matter[..., 0] > 0.0).mean())
+    return stepper.diagnostics()["filled_fraction"]
+
+
 def measure(
     case: str,
     variant: str,
@@ -317,7 +326,7 @@ def measure(
             achieved_gbps=achieved,
             copy_gbps=copy_gbps,
             bandwidth_fraction=achieved / copy_gbps if copy_gbps > 0 else float("nan"),
-            filled_fraction=sim.diagnostics()["filled_fraction"],
+            filled_fraction=filled_after(stepper),
             fill_steps=filled.steps if filled else 0,
             fill_seconds=filled.seconds if filled else 0.0,
             fill_fraction=fill_fraction,

@@ -93,6 +93,7 @@ def markdown(report: dict) -> str:
 
 def plot(report: dict, path) -> None:
     """Cells/s against cells, one line a (case, variant); written atomically."""
+    import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -104,9 +105,17 @@ def plot(report: dict, path) -> None:
     series: dict[tuple[str, str], list[tuple[int, float]]] = {}
     for r in report["results"]:
         series.setdefault((r["case"], r["variant"]), []).append((r["cells"], r["cells_per_second"]))
-    for (case, variant), points in sorted(series.items()):
+    colours = matplotlib.colormaps["tab20"].colors  # 20, so that the whole variant matrix stays apart
+    markers = "os^D"  # and past 20 series another marker
+    for i, ((case, variant), points) in enumerate(sorted(series.items())):
         points.sort()
-        axes.plot([p[0] for p in points], [p[1] for p in points], marker="o", label=f"{case} / {variant}")
+        axes.plot(
+            [p[0] for p in points],
+            [p[1] for p in points],
+            marker=markers[i // len(colours) % len(markers)],
+            color=colours[i % len(colours)],
+            label=f"{case} / {variant}",
+        )
     axes.set_xscale("log")
     axes.set_yscale("log")
     axes.set_xlabel("cells")

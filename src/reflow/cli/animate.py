@@ -48,9 +48,7 @@ def run(args) -> int:
 
     image = Path(args.image)
     width, height = args.size or picture_grid(image, args.width)
-    if args.out == "":
-        raise ValueError("out = '' is not allowed: give a .mp4 or .gif file, or a folder for PNG frames")
-    out = args.out or str(image.with_suffix(".mp4").name)
+    out = str(image.with_suffix(".mp4").name) if args.out is None else args.out
     check_video_path("--out", out)
     force = None
     if args.force is not None:

@@ -141,4 +141,5 @@ def _check_output(name: str, path: str | None, suffix: str | None) -> None:
     if target.is_dir():
         raise ValueError(f"{name} = {path!r} is not allowed: it is a folder; give the file's name")
     if not target.parent.is_dir():
-        raise ValueError(f"{name} = {path!r} is not allowed: its folder {str(target.parent)!r} does not exist")
+        problem = "is a file" if target.parent.exists() else "does not exist"
+        raise ValueError(f"{name} = {path!r} is not allowed: its folder {str(target.parent)!r} {problem}")

@@ -53,8 +53,10 @@ def _check(args, dims: int) -> None:
                 "x".join(map(str, args.picture))
             )
         )
-    if args.out == "":
-        raise ValueError("out = '' is not allowed: give a .mp4 or .gif file, or a folder for PNG frames")
+    if args.out is not None:
+        from ..io.video import check_video_path
+
+        check_video_path("--out", args.out)
     if dims == 3 and args.picture is not None and max(args.picture) > MAX_PICTURE_SIDE:
         picture = "x".join(map(str, args.picture))
         raise ValueError(f"picture = {picture} is not allowed: its sides must lie in [1, {MAX_PICTURE_SIDE}]")

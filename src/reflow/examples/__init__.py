@@ -57,6 +57,10 @@ def main(
         except ValueError as error:
             print(f"{name}: error: {error}", file=sys.stderr)
             return 2
+        except OSError as error:  # an --out that cannot be written: one line, as the commands say it
+            where = f": {error.filename}" if error.filename else ""
+            print(f"{name}: error: {error.strerror or error}{where}", file=sys.stderr)
+            return 1
         d = sim.diagnostics()
         error = d["mass"] - (mass0 + d["injected"] - d["removed"])
         print(

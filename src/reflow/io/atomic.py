@@ -3,6 +3,7 @@ so a failed or interrupted write never destroys the previous file."""
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from collections.abc import Iterator
@@ -16,6 +17,9 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     rename is atomic); returns its open descriptor and its path."""
     if path.is_dir():
         raise ValueError(f"path = {str(path)!r} is not allowed: it is a folder; give the file's name")
+    in_the_way = next((parent for parent in path.parents if parent.exists() and not parent.is_dir()), None)
+    if in_the_way is not None:  # mkdir would say "File exists" of the file being written
+        raise OSError(errno.ENOTDIR, "Not a directory (a file is in the way of the folder)", str(in_the_way))
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         handle, name = tempfile.mkstemp(prefix=f".{path.name}-", suffix=suffix, dir=path.parent)

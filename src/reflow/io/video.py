@@ -41,7 +41,9 @@ def video_kind(name: str, path: str | os.PathLike) -> str:
 
 
 def check_video_path(name: str, path: str | os.PathLike) -> str:
-    """:func:`video_kind` of ``path``, refusing a video file's name that is a folder."""
+    """:func:`video_kind` of ``path``, refusing an empty path and a video file's name that is a folder."""
+    if str(path) == "":
+        raise fail(name, "", "give a .mp4 or .gif file, or a folder for PNG frames")
     kind = video_kind(name, path)
     if kind != "png" and Path(path).is_dir():
         raise fail(name, str(path), "it is a folder; give the video file's name, or end the path with / for PNG frames")

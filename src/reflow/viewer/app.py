@@ -27,8 +27,9 @@ from ..gpu.shaders import draw_program, forget
 from ..io.images import fluid_from_image, load_image, obstacle_mask
 from ..render.camera import Camera
 from ..scene import Scene, build, resolve
+from ..scene.schema import Outputs, VideoOutput
 from ..sim.simulation import RENDER_MODES, VOLUME_MODES, Simulation
-from ..sim.validate import fail
+from ..sim.validate import fail, integer
 from . import controls
 from .controls import Rect
 from .panel import HEIGHT as PANEL_HEIGHT
@@ -136,10 +137,9 @@ class Viewer:
     ):
         if grid not in GRID_MODES:
             raise ValueError(f"grid = {grid!r} is not allowed: choose 'fixed' or 'window'")
-        if int(pixels_per_cell) < 1:
-            raise ValueError(f"pixels_per_cell = {pixels_per_cell!r} is not allowed: expected an integer >= 1")
-        if int(steps_per_frame) < 1:
-            raise ValueError(f"steps_per_frame = {steps_per_frame!r} is not allowed: expected an integer >= 1")
+        pixels_per_cell = integer("pixels_per_cell", pixels_per_cell, 1, 1 << 16)
+        steps_per_frame = integer("steps_per_frame", steps_per_frame, 1, 1 << 30)
+        checkpoint_every = integer("checkpoint_every", checkpoint_every, 1, 1 << 62)
         if simulation is not None and (source is not None or grid != "fixed"):
             raise ValueError(
                 "simulation = a function is not allowed with a source or grid = 'window': it builds the simulation"
@@ -162,6 +162,9 @@ class Viewer:
             from ..io.video import FrameWriter
 
             recorder = FrameWriter(record, fps=record_fps, name="record")  # checks the path before a window opens
+            if self.scene is not None:  # and that the recording writes over none of the scene's files
+                recording = Outputs(video=VideoOutput(str(record)))
+                dataclasses.replace(self.scene, outputs=recording).check_output_paths()
 
         # what the panel and the keys change
         self.running = True
@@ -757,10 +760,13 @@ class Viewer:
             writer, self._writer = self._writer, None
             try:
                 writer.__exit__(None, None, None)
-            except (RuntimeError, OSError, ValueError) as exc:  # e.g. no frame written: raised once all is released
+            except (RuntimeError, OSError, ValueError) as exc:  # e.g. a full disk: raised once all is released
                 error = exc
             else:
-                self._say(f"wrote {self.record_path}: {writer.frames} frames")
+                if writer.frames:
+                    self._say(f"wrote {self.record_path}: {writer.frames} frames")
+                else:
+                    self._say(f"recorded no frame: {self.record_path} not written")
         if getattr(self, "_gui", None) is not None:
             self._gui.shutdown()
             self._imgui.destroy_context(self._gui_context)
