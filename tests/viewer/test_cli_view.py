@@ -45,3 +45,19 @@ def test_the_headless_commands_need_none_of_the_viewers_dependencies(tmp_path):
     )
     assert result.returncode == 2, result.stderr
     assert "pip install 'reflow[viewer]'" in result.stderr
+
+
+def test_a_recording_over_the_shown_picture_or_nowhere_is_refused_before_a_window(tmp_path):
+    import numpy as np
+    from PIL import Image
+
+    picture = tmp_path / "picture.gif"
+    Image.fromarray(np.full((12, 16, 3), 200, np.uint8)).save(picture)
+    before = picture.read_bytes()
+    for record, message in [
+        (str(picture), "output.video.file = "),
+        ("", "record = '' is not allowed"),
+    ]:
+        result = reflow("view", str(picture), "--record", record)
+        assert result.returncode == 2 and message in result.stderr and "Traceback" not in result.stderr
+    assert picture.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["picture.gif"]
