@@ -231,11 +231,17 @@ def test_bench_refuses_its_outputs_before_it_runs(tmp_path, monkeypatch, capsys,
 
 def test_the_fragment_pipeline_reports_the_fluid_it_stepped():
     """It steps textures of its own, not the Simulation it was made from: its filled fraction is
-    of those (a full 5x5 box settling under gravity empties its top rows, as the default does)."""
-    ctx = reflow.Simulation(1, 1).ctx
-    copy_gbps = copy_bandwidth(ctx, 1 << 20)[0]
-    fragment, compute = (
-        measure("full", v, (32, 24), 200, ctx, copy_gbps).as_dict() for v in ("thesis-fragment", "stencil-2")
-    )
-    assert fragment["filled_fraction"] < 1.0
-    assert fragment["filled_fraction"] == pytest.approx(compute["filled_fraction"], abs=0.1)
+    of those (a box full of fluid at half the rest density settles under gravity into its lower
+    half, as in the compute step)."""
+    from reflow.bench.fragment import FragmentPipeline
+    from reflow.bench.measure import filled_after
+
+    made, twin = (reflow.Simulation(32, 24, stencil_radius=2) for _ in range(2))
+    for sim in (made, twin):
+        sim.write(mass=np.full((24, 32), 0.5))
+    pipeline = FragmentPipeline(made)
+    pipeline.step(600)
+    twin.step(600)
+    assert filled_after(made) == 1.0 and filled_after(pipeline) < 1.0
+    assert filled_after(pipeline) == pytest.approx(filled_after(twin), abs=0.05)
+    pipeline.release()
