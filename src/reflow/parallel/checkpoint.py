@@ -142,7 +142,7 @@ def _manifest_problem(manifest: dict) -> str | None:
     sides = manifest["grid_size"]
     if not isinstance(sides, list) or len(sides) not in (2, 3) or not all(_whole(n, 1) for n in sides):
         return f"grid_size = {sides!r}, expected 2 or 3 whole numbers >= 1"
-    rows = sides[-1] if len(sides) == 3 else sides[1]  # slabs are rows of the slowest axis
+    rows = sides[-1]  # slabs are rows of the slowest axis (y in 2D, z in 3D)
     slabs = manifest["slabs"]
     if not isinstance(slabs, list) or not slabs or not all(_slab_entry(slab, rows) for slab in slabs):
         return f"slabs = {slabs!r}, expected a list of {{file: 'rows_*.npz', first, end}} rows within 0 and {rows}"
