@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import reflow
-from reflow.render import Camera, fields
-from reflow.sim.simulation import RENDER_MODES
+from reflow.render import Camera, fields, shading
+from reflow.render.shading import RENDER_MODES
 from tests.conftest import random_state
 from tests.render.test_fields import assert_pixels_match, expected_pixels
 
@@ -185,7 +185,7 @@ def test_slice_pictures_are_the_planes_of_the_fields(rng):
     for axis, index in (("x", 3), ("y", 0), ("z", 6)):
         fluid = fields.plane(state["mass"], axis, index) > 0
         solid = fields.plane(sim.obstacles, axis, index)
-        size = sim.slice_size(axis)
+        size = shading.slice_size(sim.grid_size, axis)
         colour = sim.render_slice(axis, index)
         assert colour.shape == (size[1], size[0], 3)
         fill = np.clip(fields.plane(state["mass"], axis, index) / sim.params.rest_density, 0.0, 1.0)

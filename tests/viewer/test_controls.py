@@ -9,7 +9,7 @@ from PIL import Image
 
 import reflow
 from reflow.render import Camera
-from reflow.sim.simulation import RENDER_MODES
+from reflow.render.shading import RENDER_MODES
 from reflow.viewer import controls
 from reflow.viewer.controls import Rect
 

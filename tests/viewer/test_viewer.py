@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from reflow.sim.simulation import RENDER_MODES
+from reflow.render.shading import RENDER_MODES
 from reflow.viewer import controls
 from reflow.viewer.app import Viewer
 from reflow.viewer.controls import KEY_LEFT_SHIFT, KEY_TAB, MOD_SHIFT, MOUSE_LEFT, MOUSE_RIGHT, PRESS, RELEASE

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..sim.simulation import MAX_PICTURE_SIDE, RENDER_MODES, VOLUME_MODES
+from ..render.shading import MAX_PICTURE_SIDE, RENDER_MODES, VOLUME_MODES
 from .arguments import grid_size, int_in, positive_int, scene_size
 
 SCENES_2D = ("two-sources",)

@@ -14,6 +14,7 @@ import numpy as np
 from ..sim import reference
 from ..sim.params import Params
 from ..sim.validate import fail
+from .shading import SLICE_AXES
 
 #: What :meth:`Simulation.read` gives.
 STATE_FIELDS = ("mass", "velocity", "colour", "position")
@@ -66,9 +67,6 @@ def speed(state: dict[str, np.ndarray]) -> np.ndarray:
     """``|velocity|``."""
     magnitude = np.linalg.norm(state["velocity"].astype(np.float64), axis=-1)
     return np.where(state["mass"] > 0, magnitude, 0.0)
-
-
-SLICE_AXES = ("x", "y", "z")
 
 
 def plane(values: np.ndarray, axis: str, index: int) -> np.ndarray:

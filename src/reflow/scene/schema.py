@@ -18,9 +18,9 @@ from pathlib import Path
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
 from ..io.video import video_kind
 from ..render.fields import FIELDS
+from ..render.shading import RENDER_MODES, VOLUME_MODES
 from ..sim.emitters import ROUND, SQUARE
 from ..sim.params import Params, field_names
-from ..sim.simulation import RENDER_MODES, VOLUME_MODES
 from ..sim.validate import choice, fail, in_range, integer, vector
 
 UNITS = ("cells", "fraction")

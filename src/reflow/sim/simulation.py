@@ -1,4 +1,4 @@
-"""The simulation: the state on the GPU, the step, sources and sinks, diagnostics, rendering.
+"""The simulation: the state on the GPU, the step, sources and sinks, diagnostics, pictures.
 
 The host is thin: :meth:`Simulation.step` only binds buffers and dispatches the
 passes; nothing is read back inside it. Programs are compiled and buffers
@@ -19,8 +19,9 @@ from ..gpu import compute_program, get_context, read_buffer
 from ..gpu.context import is_software
 from ..gpu.shaders import linear_groups, set_uniforms
 from ..gpu.timing import pass_seconds
+from ..render import shading
 from ..render.camera import Camera
-from ..render.colormap import COLORMAP_NAMES, glsl_samples
+from ..render.colormap import glsl_samples
 from . import reference, storage
 from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
 from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names
@@ -44,16 +45,7 @@ STRIP_ROWS, MIN_STRIP_ROWS, STREAM_GROUPS = 64, 8, 2048
 COLUMN_CELLS = {"software": 16, "gpu": 1}
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
 MOMENTS = 7  # the diagnostics reduction's row: mass, kinetic energy, momentum x, y, z, max speed, filled cells
-RENDER_MODES = ("colour", "density", "speed", "vorticity", "pressure")
-#: The modes of the ray-marched 3D picture (vorticity has a direction: slices draw it).
-VOLUME_MODES = ("colour", "density", "speed", "pressure")
-SLICE_AXES = ("x", "y", "z")
 PICTURE_WORKGROUP = 16  # the picture passes' work-groups are 16 x 16 pixels
-DEFAULT_PICTURE = (512, 512)  # pixels of a 3D picture unless told
-MAX_PICTURE_SIDE = 8192  # pixels
-DEFAULT_OPACITY = 1.0  # the 3D picture's absorption per cell of fluid at the rest density
-#: The colour map of each mode but "colour" (which draws the dye) unless one is given.
-DEFAULT_COLORMAPS = {"density": "inferno", "speed": "inferno", "vorticity": "coolwarm", "pressure": "inferno"}
 
 
 def _has_density_pass(p: Params) -> bool:
@@ -872,16 +864,13 @@ class Simulation:
             for name, value in (("camera", camera), ("size", size), ("background", background), ("opacity", opacity)):
                 if value is not None:
                     raise fail(name, value, "a 2D picture has one pixel a cell; cameras and their options are for 3D")
-            uniforms = self.shading_uniforms(mode, colormap=colormap, scale=scale)
+            uniforms = shading.shading_uniforms(self._params, self.grid_size, mode, colormap=colormap, scale=scale)
             return self._draw("render", uniforms, (self.width, self.height), origin)
         if mode == "vorticity":
             raise fail("mode", mode, "vorticity is drawn on a plane in 3D: use render_slice(axis, index, 'vorticity')")
-        width, height = DEFAULT_PICTURE if size is None else vector("size", size, 2, 1, MAX_PICTURE_SIDE)
-        if width != int(width) or height != int(height):
-            raise fail("size", size, "expected whole numbers of pixels (width, height)")
-        picture = (int(width), int(height))
-        uniforms = self.shading_uniforms(mode, colormap=colormap, scale=scale)
-        uniforms.update(self.volume_uniforms(camera, picture[0] / picture[1], background, opacity))
+        picture = shading.picture_size(size)
+        uniforms = shading.shading_uniforms(self._params, self.grid_size, mode, colormap=colormap, scale=scale)
+        uniforms.update(shading.volume_uniforms(self.grid_size, camera, picture[0] / picture[1], background, opacity))
         uniforms["picture_size"] = picture
         return self._draw("raymarch", uniforms, picture, origin)
 
@@ -905,9 +894,9 @@ class Simulation:
         ``"kernel"`` estimator sums over neighbours in 3D. :func:`reflow.render.fields.plane`
         cuts the same plane out of an array."""
         choice("origin", origin, ("lower", "upper"))
-        uniforms = self.shading_uniforms(mode, colormap=colormap, scale=scale)
-        uniforms.update(self.slice_uniforms(axis, index))
-        return self._draw("render", uniforms, self.slice_size(axis), origin)
+        uniforms = shading.shading_uniforms(self._params, self.grid_size, mode, colormap=colormap, scale=scale)
+        uniforms.update(shading.slice_uniforms(self.grid_size, axis, index))
+        return self._draw("render", uniforms, shading.slice_size(self.grid_size, axis), origin)
 
     def _draw(self, program_name: str, uniforms: dict[str, object], size: tuple[int, int], origin: str) -> np.ndarray:
         """Run a picture pass (one invocation a pixel) and read back its (height, width, 3) picture."""
@@ -930,83 +919,10 @@ class Simulation:
         image = np.frombuffer(self._pixels.read(size=needed), np.uint8).reshape(height, width, 4)[..., :3]
         return np.ascontiguousarray(image[::-1] if origin == "upper" else image)
 
-    def shading_uniforms(
-        self, mode: str = "colour", *, colormap: str | None = None, scale: float | None = None
-    ) -> dict[str, object]:
-        """The uniform values that ``shaders/include/shade.glsl`` needs to colour the cells as
-        :meth:`render` does with these arguments (validated the same way)."""
-        choice("mode", mode, RENDER_MODES)
-        if mode == "colour":
-            for name, value in (("colormap", colormap), ("scale", scale)):
-                if value is not None:
-                    raise fail(name, value, "the 'colour' mode draws the dye and takes no colour map or scale")
-            colormap_index, scale = 0, 1.0  # unused by the dye
-        else:
-            colormap = DEFAULT_COLORMAPS[mode] if colormap is None else choice("colormap", colormap, COLORMAP_NAMES)
-            scale = (
-                self.default_render_scale(mode) if scale is None else in_range("scale", scale, 0.0, 1e30, low_open=True)
-            )
-            colormap_index = COLORMAP_NAMES.index(colormap)
-        p = self._params
-        return {
-            "grid_size": self.grid_size,
-            "mode": RENDER_MODES.index(mode),
-            "colormap_index": colormap_index,
-            "scale": scale,
-            "rest_density": p.rest_density,
-            "stiffness": p.stiffness,
-            "exponent": p.exponent,
-            "kernel_radius": p.kernel_radius,
-            "velocity_scale": self._velocity_scale(p),  # the packed storage's, for programs of one's own
-        }
-
-    def _require_3d(self, name: str, value) -> None:
-        if self.dimensions != 3:
-            raise fail(name, value, "slices and cameras are for 3D grids; a 2D grid is its own picture: use render()")
-
-    def slice_size(self, axis: str) -> tuple[int, int]:
-        """(width, height) in pixels of :meth:`render_slice`'s picture normal to ``axis``."""
-        self._require_3d("axis", axis)
-        w, h, d = self.grid_size
-        return {"x": (d, h), "y": (w, d), "z": (w, h)}[choice("axis", axis, SLICE_AXES)]
-
-    def slice_uniforms(self, axis: str, index: int | None = None) -> dict[str, int]:
-        """The uniforms of ``shade.glsl`` that choose :meth:`render_slice`'s plane (validated the same way)."""
-        self._require_3d("axis", axis)
-        number = SLICE_AXES.index(choice("axis", axis, SLICE_AXES))
-        cells = self.grid_size[number]
-        index = cells // 2 if index is None else integer(f"index (of axis {axis})", index, 0, cells - 1)
-        return {"slice_axis": number, "slice_index": index}
-
-    def volume_uniforms(
-        self, camera: Camera | None, aspect: float, background=None, opacity: float | None = None
-    ) -> dict[str, object]:
-        """The uniforms of ``include/volume.glsl`` for a picture of ``aspect`` = width / height, as
-        :meth:`render` in 3D uses them (validated the same way)."""
-        self._require_3d("camera", camera)
-        camera = Camera() if camera is None else camera
-        if not isinstance(camera, Camera):
-            raise fail("camera", camera, "expected a reflow.render.Camera")
-        return {
-            **camera.uniforms(self.grid_size, aspect),
-            "background": (0.0, 0.0, 0.0) if background is None else vector("background", background, 3, 0.0, 1.0),
-            "opacity": DEFAULT_OPACITY if opacity is None else in_range("opacity", opacity, 0.0, 1e3, low_open=True),
-        }
-
     def default_render_scale(self, mode: str) -> float:
-        """The value :meth:`render` puts at the top of the map unless told: twice the rest density
-        (density), ``max_speed`` (speed), ``max_speed / 8``, a difference of ``max_speed`` over 8
-        cells (vorticity), and the pressure at twice the rest density (pressure)."""
-        choice("mode", mode, tuple(DEFAULT_COLORMAPS))
-        p = self._params
-        if mode == "density":
-            return 2.0 * p.rest_density
-        if mode == "speed":
-            return p.max_speed
-        if mode == "vorticity":
-            return p.max_speed / 8.0
-        pressure = float(reference.equation_of_state(2.0 * p.rest_density, p))
-        return pressure if pressure > 0.0 else 1.0  # stiffness 0: every pressure is 0, any scale draws it
+        """The value :meth:`render` puts at the top of the map of ``mode`` unless told
+        (:func:`reflow.render.shading.default_scale`)."""
+        return shading.default_scale(mode, self._params)
 
     # --- restart ------------------------------------------------------------------
 

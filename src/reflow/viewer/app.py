@@ -25,10 +25,12 @@ import numpy as np
 
 from ..gpu.shaders import draw_program, forget
 from ..io.images import fluid_from_image, load_image, obstacle_mask
+from ..render import shading
 from ..render.camera import Camera
+from ..render.shading import RENDER_MODES, SLICE_AXES, VOLUME_MODES
 from ..scene import Scene, build, resolve
 from ..scene.schema import Outputs, VideoOutput
-from ..sim.simulation import RENDER_MODES, VOLUME_MODES, Simulation
+from ..sim.simulation import Simulation
 from ..sim.validate import fail, integer
 from . import controls
 from .controls import Rect
@@ -342,7 +344,7 @@ class Viewer:
     def picture_size(self) -> tuple[int, int]:
         """The flat picture's (width, height) in cells: the grid's, or the slice's."""
         if self.three_d:
-            return self.sim.slice_size(self.slice_axis)
+            return shading.slice_size(self.sim.grid_size, self.slice_axis)
         return (self.sim.width, self.sim.height)
 
     def viewport(self) -> Rect:
@@ -494,7 +496,7 @@ class Viewer:
             self.set_slice_view(not self.slice_view)
         elif name == "slice axis":
             self.slice_axis = controls.next_axis(self.slice_axis)
-            self.slice_index = self.sim.grid_size[controls.SLICE_AXES.index(self.slice_axis)] // 2
+            self.slice_index = self.sim.grid_size[SLICE_AXES.index(self.slice_axis)] // 2
         else:
             self.move_slice(1 if name == "slice forward" else -1)
 
@@ -507,7 +509,7 @@ class Viewer:
 
     def move_slice(self, step: float) -> None:
         """3D: move the slice ``step`` cells along its axis (within the grid)."""
-        cells = self.sim.grid_size[controls.SLICE_AXES.index(self.slice_axis)]
+        cells = self.sim.grid_size[SLICE_AXES.index(self.slice_axis)]
         self.slice_index = controls.move_slice(self.slice_index, cells, step)
 
     def reset(self, size: tuple[int, int] | None = None) -> None:
@@ -649,16 +651,18 @@ class Viewer:
         sim, ctx = self.sim, self.ctx
         program = draw_program(ctx, "fullscreen.glsl", "view_fragment.glsl", sim.shader_defines())
         try:
-            uniforms = sim.shading_uniforms(self.mode, colormap=self.colormap, scale=self.scale)
+            uniforms = shading.shading_uniforms(
+                sim.params, sim.grid_size, self.mode, colormap=self.colormap, scale=self.scale
+            )
         except ValueError as error:
             self.panel.error = str(error)
             self.colormap = self.scale = None
-            uniforms = sim.shading_uniforms(self.mode)
+            uniforms = shading.shading_uniforms(sim.params, sim.grid_size, self.mode)
         viewport = self.viewport()
         if self.three_d:
             aspect = viewport.width / max(viewport.height, 1.0)
-            uniforms.update(sim.volume_uniforms(self.camera, aspect, BACKGROUND))
-            uniforms.update(sim.slice_uniforms(self.slice_axis, self.slice_index))
+            uniforms.update(shading.volume_uniforms(sim.grid_size, self.camera, aspect, BACKGROUND))
+            uniforms.update(shading.slice_uniforms(sim.grid_size, self.slice_axis, self.slice_index))
             uniforms["show_volume"] = not self.slice_view
         uniforms["viewport"] = (viewport.x, viewport.y, viewport.width, viewport.height)
         uniforms["background"] = BACKGROUND

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
+from ..render.shading import SLICE_AXES
 
 # GLFW's values.
 RELEASE, PRESS, REPEAT = 0, 1, 2
@@ -82,7 +83,6 @@ SCROLL_FACTOR = 1.15  # brush radius change per scroll notch
 ORBIT_DEGREES = 0.4  # camera turn per screen unit of a drag
 ZOOM_FACTOR = 1.1  # camera zoom change per scroll notch
 MIN_ZOOM = 0.2
-SLICE_AXES = ("x", "y", "z")
 
 
 def command_for_char(codepoint: int) -> str | None:

@@ -17,8 +17,9 @@ import dataclasses
 
 from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
 from ..render.colormap import COLORMAP_NAMES
+from ..render.shading import SLICE_AXES
 from ..sim.params import DENSITY_ESTIMATORS, EQUATIONS_OF_STATE
-from .controls import KEY_HELP, MIN_ZOOM, MOUSE_HELP, SLICE_AXES
+from .controls import KEY_HELP, MIN_ZOOM, MOUSE_HELP
 
 WIDTH = 340  # screen units, times the window's ui_scale
 HEIGHT = 560  # a first window is at least this tall when the panel shows

@@ -4,7 +4,7 @@
 // show the same picture. The fields it draws have numpy twins in reflow/render/fields.py.
 // Needs grid.glsl, layout.glsl, step.glsl (with its accessors) and colormap.glsl included before it.
 
-// Indices into RENDER_MODES of reflow/sim/simulation.py.
+// Indices into RENDER_MODES of reflow/render/shading.py.
 const int MODE_COLOUR = 0, MODE_DENSITY = 1, MODE_SPEED = 2, MODE_VORTICITY = 3, MODE_PRESSURE = 4;
 const vec3 SOLID_COLOUR = vec3(0.35, 0.36, 0.4);
 
