@@ -152,7 +152,6 @@ def _set(container, key, value):
         (lambda meta, arrays: arrays["matter"].__setitem__((0, 0, 0), -1.0), "negative mass"),
         (lambda meta, arrays: arrays["motion"].__setitem__((0, 0, 0), 0.9), "offset outside its cell"),
         (lambda meta, arrays: arrays["motion"].__setitem__((0, 0, 2), 1e30), "velocity beyond any step's reach"),
-        (lambda meta, arrays: arrays["matter"].__setitem__((0, 0, 0), 1e38), "a mass beyond the largest"),
         (lambda meta, arrays: arrays["matter"].__setitem__((0, 0, 2), 7.0), "a colour outside \\[0, 1\\]"),
         (lambda meta, arrays: arrays["ledger"].__setitem__(0, -1.0), "a source that injected a negative mass"),
         (lambda meta, arrays: _set(arrays, "motion", arrays["motion"].astype(str)), "motion = .* expected float32"),

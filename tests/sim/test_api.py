@@ -5,6 +5,7 @@ import pytest
 
 import reflow
 from reflow.gpu import shaders
+from reflow.sim.params import MAX_MASS
 from tests.conftest import random_state, sim_centres
 
 
@@ -55,6 +56,34 @@ def test_bad_write_is_refused_and_loses_nothing(fields, name, allowed):
         sim.write(**fields)
     assert str(error.value).startswith(name) and allowed in str(error.value)
     assert sim.total_mass() == pytest.approx(20.0)
+
+
+def test_velocities_are_bounded_by_what_the_storage_and_the_step_reach():
+    """fp32 takes up to 1e6, or at a small dt the step's own reach R / dt; the packed storage
+    holds R / dt at most, and says so rather than clip what it cannot store."""
+    fast = reflow.Simulation(4, 3, dt=1e-6, stencil_radius=2, viscosity=0.0)
+    fast.write(velocity=np.full((3, 4, 2), 1.5e6))
+    assert fast.read()["velocity"].max() == np.float32(1.5e6)
+    packed = reflow.Simulation(4, 3, storage="packed")
+    packed.write(velocity=np.full((3, 4, 2), -1.0))
+    with pytest.raises(ValueError, match=r"velocity = .* must lie in \[-1, 1\]"):
+        packed.write(velocity=np.full((3, 4, 2), 3.0))
+    assert packed.read()["velocity"].min() == -1.0
+
+
+def test_a_cell_may_gather_more_than_is_written_and_still_restart():
+    """MAX_MASS bounds what write() puts in a cell; cells that gather several such masses make a
+    state that a checkpoint keeps and restores."""
+    sim = reflow.Simulation(8, 6, gravity=(0.0, 0.0))
+    mass = np.zeros(sim.shape)
+    mass[2:4, 2:6] = MAX_MASS
+    velocity = np.zeros(sim.shape + (2,))
+    velocity[2:4, 2:4, 0], velocity[2:4, 4:6, 0] = 0.3, -0.3
+    sim.write(mass=mass, velocity=velocity)
+    sim.step(20)
+    assert sim.read()["mass"].max() > MAX_MASS
+    again = reflow.Simulation.from_snapshot(sim.snapshot())
+    np.testing.assert_array_equal(again.read()["mass"], sim.read()["mass"])
 
 
 def test_mass_cannot_be_written_into_obstacles():
@@ -309,6 +338,19 @@ def test_brush_pushes_fluid_along_the_drag():
     sim.set_brush(None)
     with pytest.raises(ValueError, match="strength"):
         sim.set_brush((1.0, 1.0), strength=-1.0)
+
+
+def test_a_step_too_long_for_the_brush_is_refused():
+    """The brush relaxes at ``strength`` per unit time: ``strength * dt`` beyond 1 overshoots, so a
+    dt that would make it so is refused as set_brush refuses the strength, and nothing changes."""
+    sim = reflow.Simulation(16, 12)
+    sim.set_brush((8.0, 6.0), radius=4.0, velocity=(0.1, 0.0), strength=1.0)
+    with pytest.raises(ValueError, match=r"dt = 4.0 is not allowed: the brush's strength 1 allows dt <= 1"):
+        sim.set_params(dt=4.0, viscosity=0.05)
+    assert sim.params.dt == 1.0 and sim.brush["strength"] == 1.0
+    sim.set_brush(None)
+    sim.set_params(dt=4.0, viscosity=0.05)
+    reflow.Simulation.from_snapshot(sim.snapshot())
 
 
 def test_timed_step_names_every_pass():

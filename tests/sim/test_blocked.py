@@ -42,35 +42,40 @@ def assert_matches(got, expected, sim, storage):
 
 @pytest.mark.parametrize("estimator,eos,storage", CASES)
 def test_both_steps_of_a_dispatch_match_the_reference(rng, estimator, eos, storage):
-    """A grid of 3 x 2 tiles, so that the halo crosses tile edges and the grid's walls. In fp32
-    the second step is checked against the reference stepped from the GPU's own first step, so
-    each step is held to the one-step tolerance; the packed storage keeps the state between the
-    two steps unquantised in shared memory, so there the reference's two steps are the truth."""
+    """A grid of 3 x 2 tiles, so that the halo crosses tile edges and the grid's walls. The
+    second step is checked against the reference stepped from the GPU's own first step (the
+    dispatch keeps its first step as storage would), so each step is held to the one-step
+    tolerance."""
     first = blocked(37, 29, estimator, eos, storage)
     state = decoded_state(first, random_state(first, rng).solid)
     both = reflow.Simulation.from_snapshot(first.snapshot())
     first.step(1)
-    after_one = reference.step(state, first.params)
-    assert_matches(first.read(), after_one, first, storage)
+    assert_matches(first.read(), reference.step(state, first.params), first, storage)
     both.step(STEPS_PER_DISPATCH["blocked"])  # one dispatch
     assert both.step_count == 2
-    start = after_one if storage == "packed" else decoded_state(first, state.solid)
-    assert_matches(both.read(), reference.step(start, both.params), both, storage)
+    assert_matches(both.read(), reference.step(decoded_state(first, state.solid), both.params), both, storage)
 
 
-@pytest.mark.parametrize("n", [3, 5])
-def test_odd_step_counts_run_every_step(rng, n):
-    """n = 2k + 1: k dispatches of two steps and one of one, the same steps as the fused pipeline's."""
-    sim = blocked(40, 35)
+@pytest.mark.parametrize("storage", ["fp32", "packed"])
+def test_the_steps_are_the_fused_pipelines_however_they_are_split(rng, storage):
+    """n = 2k + 1: k dispatches of two steps and one of one, the fused pipeline's steps bit for
+    bit; so a run split at an odd step, or restarted there from a checkpoint, is the same run."""
+    sim = blocked(40, 35, storage=storage)
     random_state(sim, rng)
     fused = reflow.Simulation.from_snapshot(sim.snapshot())
     fused.set_params(pipeline="fused")
-    sim.step(n)
-    fused.step(n)
-    assert sim.step_count == n and sim.time == pytest.approx(n * sim.params.dt)
-    got, expected = sim.read(), fused.read()
-    for name in ("mass", "velocity", "position", "colour"):
-        np.testing.assert_allclose(got[name], expected[name], rtol=0, atol=TOLERANCE, err_msg=name)
+    split = reflow.Simulation.from_snapshot(sim.snapshot())
+    sim.step(5)
+    fused.step(5)
+    split.step(1)
+    restarted = reflow.Simulation.from_snapshot(split.snapshot())
+    restarted.step(4)
+    assert sim.step_count == 5 and sim.time == pytest.approx(5 * sim.params.dt)
+    expected = sim.read()
+    for other in (fused, restarted):
+        got = other.read()
+        for name in ("mass", "velocity", "position", "colour"):
+            np.testing.assert_array_equal(got[name], expected[name], err_msg=name)
 
 
 def test_sources_and_sinks_act_between_every_two_steps(rng):

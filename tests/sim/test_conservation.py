@@ -139,11 +139,10 @@ def test_extreme_parameters_stay_finite(rng, params):
 def test_a_full_box_at_rest_stays_at_rest(shape, params):
     """Every cell at the rest mass, no gravity: with negative pressure clipped (the default) the
     walls' density deficit pulls nothing, so nothing moves; with it kept, the fluid leaves the walls."""
-    from reflow.validate.common import rest_mass
 
     gravity = (0.0,) * len(shape)
     sim = reflow.Simulation(*shape, gravity=gravity, **params)
-    rest = rest_mass(sim.params)
+    rest = sim.params.rest_mass
     sim.write(mass=np.full(sim.shape, rest))
     sim.step(500)
     s = sim.read()

@@ -131,3 +131,19 @@ def test_a_kernel_without_neighbours_bounds_the_viscosity_by_its_width():
     assert p.kernel_radius == 0.7
     with pytest.raises(ValueError, match=r"viscosity = 0.1 is not allowed: must lie in \[0, 0.06125\]"):
         Params(kernel_radius=0.7)
+
+
+def test_rest_mass_is_the_rest_density_over_the_lattice_density():
+    p = Params()
+    # a unit-mass lattice: W(0) + 4 W(1) + 4 W(sqrt 2) with h = 1.5
+    assert p.lattice_density == pytest.approx(1.16981, abs=1e-5)
+    assert p.replace(rest_density=2.0).rest_mass == pytest.approx(2.0 / 1.16981, rel=1e-5)
+    assert p.replace(density_estimator="cell").rest_mass == p.rest_density
+    assert p.replace(stencil_radius=2).lattice_density == pytest.approx(1.0138, abs=1e-4)
+    assert p.replace(dim=3).lattice_density > p.lattice_density  # 27 neighbours, the 3D kernel
+
+
+def test_dimensions_are_whole():
+    assert type(Params(dim=3.0).dim) is int
+    with pytest.raises(ValueError, match=r"dim = 2.5 is not allowed: the grid has 2 or 3 dimensions"):
+        Params(dim=2.5)

@@ -49,12 +49,8 @@ def test_units_map_gravity_to_standard_gravity():
     assert units.viscosity(1.0) == pytest.approx(units.cell_metres**2 / units.time_seconds)
 
 
-def test_rest_mass_and_speed_of_sound():
+def test_speed_of_sound():
     p = Params()
-    # a unit-mass lattice: W(0) + 4 W(1) + 4 W(sqrt 2) with h = 1.5
-    assert common.lattice_density(p) == pytest.approx(1.16981, abs=1e-5)
-    assert common.rest_mass(p.replace(rest_density=2.0)) == pytest.approx(2.0 / 1.16981, rel=1e-5)
-    assert common.lattice_density(p.replace(density_estimator="cell")) == 1.0
     assert common.speed_of_sound(p.replace(stiffness=0.5, exponent=7.0, rest_density=2.0)) == pytest.approx(
         math.sqrt(0.5 * 7.0 / 2.0)
     )
@@ -90,7 +86,7 @@ def test_the_dam_break_starts_in_hydrostatic_equilibrium(eos, exponent):
     p = COLLAPSE.params(16).replace(equation_of_state=eos, exponent=exponent)
     g = -p.gravity[1]
     mass = hydrostatic_mass(p, 16)
-    density = mass / common.rest_mass(p) * p.rest_density
+    density = mass / p.rest_mass * p.rest_density
     # each row's density gives, through the equation of state, the weight of the fluid above it
     depth = 16 - (np.arange(16) + 0.5)
     assert reference.equation_of_state(density, p) == pytest.approx(p.rest_density * g * depth, rel=1e-9)

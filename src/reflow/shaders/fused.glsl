@@ -112,7 +112,8 @@ void density_and_forces(int start) {
 }
 
 // Reintegration into the tile: the next step's state over the region `margin` cells from the
-// tile's edge. Cells outside the grid stay empty, as state_at is there in the other pipelines.
+// tile's edge, as storage would keep it. Cells outside the grid stay empty, as state_at is
+// there in the other pipelines.
 void gather_into_tile(int margin) {
     int lane = int(gl_LocalInvocationIndex);
     Cell gathered[GATHER_PER_THREAD];
@@ -120,7 +121,7 @@ void gather_into_tile(int margin) {
         int i = lane + k * THREADS;
         if (i >= region_size(margin)) break;
         ivec2 cell = region_cell(i, margin);
-        gathered[k] = in_domain(cell) ? gather(cell) : EMPTY_CELL;
+        gathered[k] = in_domain(cell) ? as_stored(gather(cell)) : EMPTY_CELL;
     }
     barrier();
     for (int k = 0; k < GATHER_PER_THREAD; k++) {

@@ -35,7 +35,7 @@ MAX_EXPONENT = 10.0
 #: rest (docs/validation.md) blew up just past the limit, and at 0.97 of it with ``r = 0.25``.
 VISCOSITY_MARGIN = 0.9
 MAX_MAGNITUDE = 1e6  # bound on gravity, densities and speeds: beyond it float32 physics is meaningless
-MAX_MASS = 2.0**100  # a cell's mass (1.3e30): exact in float32, so a mass read back can be written again
+MAX_MASS = 2.0**100  # the most mass write() puts in a cell (1.3e30, exact in float32); the step may gather more
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,8 @@ class Params:
         Support ``h`` of the SPH kernel (Wendland C2), in cells.
         ``None`` means ``stencil_radius + 0.5``.
     rest_density:
-        ``rho0``: the density at which pressure vanishes (mass per cell).
+        ``rho0``: the density at which pressure vanishes; a full lattice of cells holding
+        :attr:`rest_mass` each is at it (``rho0`` itself with the ``"cell"`` estimator).
     stiffness:
         ``k`` of the equation of state.
     exponent:
@@ -77,7 +78,7 @@ class Params:
     negative_pressure:
         ``"clip"`` (the default): ``max(p, 0)``, so the density deficit of a free surface or
         a wall gives no tension (the common weakly compressible treatment): a box full of
-        fluid at rest at (or below) the rest density stays at rest, exactly (compressed, it
+        fluid at rest holding at most :attr:`rest_mass` a cell stays at rest, exactly (compressed, it
         piles up against the walls, whose density sums lack neighbours); ``"keep"``: the equation of state's value, whose
         tension at walls and surfaces sets fluid at rest moving and acts as a spurious
         surface tension (docs/validation.md).
@@ -122,6 +123,7 @@ class Params:
         set_ = lambda name, value: object.__setattr__(self, name, value)
         if isinstance(self.dim, bool) or self.dim not in DIMENSIONS:
             raise fail("dim", self.dim, "the grid has 2 or 3 dimensions")
+        set_("dim", int(self.dim))
         if isinstance(self.stencil_radius, bool) or self.stencil_radius not in STENCIL_RADII:
             raise fail("stencil_radius", self.stencil_radius, "choose 1 (3x3 stencil) or 2 (5x5 stencil)")
         set_("stencil_radius", int(self.stencil_radius))
@@ -192,6 +194,24 @@ class Params:
         """Largest per-component speed that keeps every box inside the stencil."""
         return (self.stencil_radius - self.diffusion_radius) / self.dt
 
+    @property
+    def lattice_density(self) -> float:
+        """The density the estimator gives a full lattice of unit masses at the cell centres:
+        ``sum_j W(|d_j|, h)`` over the stencil for ``"kernel"`` (in 2D 1.170 on the 3x3 stencil,
+        1.014 on 5x5; in 3D 1.260 and 1.013), 1 for ``"cell"``."""
+        if self.density_estimator == "cell":
+            return 1.0
+        from .reference import kernel_w, stencil
+
+        h = self.kernel_radius
+        return float(sum(kernel_w(math.hypot(*d), h, self.dim) for d in stencil(self.stencil_radius, self.dim)))
+
+    @property
+    def rest_mass(self) -> float:
+        """The mass a cell of fluid at rest holds at the rest density (zero pressure) in the bulk:
+        ``rest_density / lattice_density``. A full box at rest stays at rest holding at most this."""
+        return self.rest_density / self.lattice_density
+
     def replace(self, **changes) -> Params:
         """A validated copy with ``changes`` applied (``max_speed`` follows unless given)."""
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
@@ -223,13 +243,11 @@ def viscosity_limit(p: Params) -> float:
     rest mass), ``L`` its rate for the fastest mode, the checkerboard ``(-1)^(x+y[+z])``: in 2D
     0.540 / dt on the 5x5 stencil (tighter than ``h^2/8 = 0.78``), 0.459 / dt on the 3x3 one
     (looser than 0.28)."""
-    from .reference import VISCOSITY_SOFTENING, kernel_dw, kernel_w, stencil
+    from .reference import VISCOSITY_SOFTENING, kernel_dw, stencil
 
     h, dims = p.kernel_radius, p.dim
     offsets = stencil(p.stencil_radius, dims)
-    lattice = 1.0
-    if p.density_estimator == "kernel":
-        lattice = sum(kernel_w(math.hypot(*d), h, dims) for d in offsets)
+    lattice = p.lattice_density
     rate = 0.0
     for d in offsets:
         r = math.hypot(*d)

@@ -75,6 +75,13 @@ SNAPSHOT_KEYS = frozenset(
 )
 
 
+def velocity_bound(params: Params) -> float:
+    """The largest velocity component a state may hold: what the packed storage can store
+    (``R / dt``), else :data:`MAX_MAGNITUDE` or, at a small ``dt``, the step's reach ``R / dt``."""
+    reach = params.stencil_radius / params.dt
+    return reach if params.storage == "packed" else max(MAX_MAGNITUDE, reach)
+
+
 def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params) -> None:
     """A snapshot's state arrays: what the shaders or :meth:`Simulation.write` wrote, or refused
     with the field that is not."""
@@ -88,14 +95,12 @@ def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims:
         raise fail("solid", str(solid.dtype), "expected a bool mask")
     if np.abs(motion[..., :dims]).max(initial=0.0) > 0.5:
         raise fail("motion", "an offset outside its cell", "offsets lie in [-0.5, 0.5]")
-    fastest = max(MAX_MAGNITUDE, params.stencil_radius / params.dt)  # write()'s bound, or the step's reach
+    fastest = velocity_bound(params)
     if np.abs(motion[..., dims:]).max(initial=0.0) > fastest:
         raise fail("motion", "a velocity beyond any step's reach", f"velocities lie in [-{fastest:g}, {fastest:g}]")
     mass = matter[..., 0]
     if (mass < 0).any():
         raise fail("matter", "a negative mass", "masses are >= 0")
-    if (mass > MAX_MASS).any():
-        raise fail("matter", "a mass beyond the largest", f"masses are <= {MAX_MASS:g}")
     colour = matter[..., 1:]
     if (colour < 0).any() or (colour > 1).any():
         raise fail("matter", "a colour outside [0, 1]", "colours lie in [0, 1]")
@@ -269,9 +274,21 @@ class Simulation:
         return self._params
 
     def set_params(self, params: Params | None = None, **changes) -> Params:
-        """Validate and apply new parameters between steps; recompiles only if a discrete option changed."""
+        """Validate and apply new parameters between steps; recompiles only if a discrete option changed.
+
+        The state is kept; the packed storage holds velocities up to ``R / dt``, so a longer step
+        clips faster components to the new bound (the step's own clamp, ``max_speed``, is tighter).
+        A ``dt`` beyond what the brush's strength allows (:meth:`set_brush`) is refused."""
         new = self._make_params(params or self._params, changes)
         old = self._params
+        strength = self._brush[1][1]
+        if strength * new.dt > 1.0:
+            raise fail(
+                "dt",
+                new.dt,
+                f"the brush's strength {strength:g} allows dt <= {1.0 / strength:g} (strength * dt <= 1): "
+                "weaken or lift it with set_brush first",
+            )
         discrete = ("stencil_radius", "density_estimator", "equation_of_state", "negative_pressure", "pipeline")
         discrete += ("storage",)
         rebuild = any(getattr(new, k) != getattr(old, k) for k in discrete)
@@ -553,8 +570,9 @@ class Simulation:
     def write(self, *, mass=None, velocity=None, colour=None, position=None) -> None:
         """Replace any subset of the fields (same shapes as :meth:`read`); the others are kept.
 
-        Mass must be >= 0 and absent from obstacle cells, colour in [0, 1], and each
-        position inside its own cell."""
+        Mass must lie in [0, MAX_MASS] and be absent from obstacle cells, velocity components
+        within :func:`velocity_bound` (with the packed storage, the ``R / dt`` it can store),
+        colour in [0, 1], and each position inside its own cell."""
         shape, dims = self.shape, self.dimensions
         updates = {}
         if mass is not None:
@@ -568,7 +586,10 @@ class Simulation:
                     f"obstacle cells hold no mass; {int(inside.sum())} do, first at {self._index_name} = {where}",
                 )
         if velocity is not None:
-            updates["velocity"] = array("velocity", velocity, shape + (dims,), -1e6, 1e6, indexed=self._index_name)
+            fastest = velocity_bound(self._params)
+            updates["velocity"] = array(
+                "velocity", velocity, shape + (dims,), -fastest, fastest, indexed=self._index_name
+            )
         if colour is not None:
             updates["colour"] = array("colour", colour, shape + (3,), 0.0, 1.0, indexed=self._index_name)
         if position is not None:

@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..sim import reference
 from ..sim.params import Params
 
 SIZES = ("small", "full", "large")  # large: for a GPU (hours on llvmpipe)
@@ -145,21 +144,6 @@ def device(sim) -> str:
     return f"{info['GL_RENDERER']} ({info['GL_VENDOR']}, OpenGL {info['GL_VERSION']})"
 
 
-def lattice_density(params: Params) -> float:
-    """The kernel density of a full lattice of unit masses at the cell centres, ``sum_j W(|d_j|, h)``
-    over the stencil: the fluid is at its rest density when every cell holds
-    ``rest_density / lattice_density`` (the ``"cell"`` estimator: ``rest_density``)."""
-    if params.density_estimator == "cell":
-        return 1.0
-    offsets = reference.stencil(params.stencil_radius, params.dim)
-    return float(sum(reference.kernel_w(math.hypot(*d), params.kernel_radius, params.dim) for d in offsets))
-
-
-def rest_mass(params: Params) -> float:
-    """The mass a cell holds at rest in the bulk: ``rest_density / lattice_density``."""
-    return params.rest_density / lattice_density(params)
-
-
 def speed_of_sound(params: Params) -> float:
     """``c = sqrt(dp/drho)`` at the rest density: ``sqrt(k lambda / rho0)`` for Tait, ``sqrt(k)`` for Moroz's."""
     if params.equation_of_state == "tait":
@@ -170,7 +154,7 @@ def speed_of_sound(params: Params) -> float:
 def flow_speed(state: dict, params: Params) -> float:
     """The fluid's top speed: the largest speed of a cell holding at least :data:`FLUID_SHARE` of
     the rest mass (near-empty cells, spray, are left out)."""
-    fluid = state["mass"] >= FLUID_SHARE * rest_mass(params)
+    fluid = state["mass"] >= FLUID_SHARE * params.rest_mass
     if not fluid.any():
         return 0.0
     return float(np.linalg.norm(state["velocity"][fluid].astype(np.float64), axis=-1).max())

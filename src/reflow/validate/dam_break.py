@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .common import Figure, Result, Timer, Units, check_size, device, flow_speed, params_text, rest_mass
+from .common import Figure, Result, Timer, Units, check_size, device, flow_speed, params_text
 from .common import speed_of_sound as sound
 from .martin_moyce import COLUMN_METRES, digitised, front
 from .setup import COLLAPSE, Physics
@@ -132,7 +132,7 @@ def _collapse(column: int, physics: Physics, settle: float, samples: int) -> Col
     g = -params.gravity[1]
     width, height = round(TANK[0] * column), round(TANK[1] * column)
     sim = Simulation(width, height, params)
-    m_rest = rest_mass(params)
+    m_rest = params.rest_mass
     mass = np.zeros((height, width))
     mass[:column, :column] = hydrostatic_mass(params, column)[:, None]
     scale = math.sqrt(column / g)  # time per unit of T
@@ -176,7 +176,7 @@ def hydrostatic_mass(params, column: int) -> np.ndarray:
     g = -params.gravity[1]
     pressure = params.rest_density * g * (column - (np.arange(column) + 0.5))
     ratio = density_ratio(pressure, params)
-    return rest_mass(params) * ratio
+    return params.rest_mass * ratio
 
 
 def density_ratio(pressure, params) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Hydrostatic: a column of fluid at rest in a closed tank under gravity.
 
 The tank is the whole grid (its border is solid); fluid fills its lower ``depth`` rows at the
-bulk rest mass (:func:`~reflow.validate.common.rest_mass`), at rest, and settles under gravity.
+bulk rest mass (:attr:`reflow.Params.rest_mass`), at rest, and settles under gravity.
 At rest the pressure (the equation of state of the density the forces see,
 :func:`reflow.render.fields.pressure`) must grow linearly with depth, ``dp/dy = -ρ0 g``, and
 the fluid must stop moving. Measured:
@@ -34,7 +34,7 @@ import numpy as np
 
 from ..render import fields
 from ..sim.params import Params
-from .common import Figure, Result, Timer, Units, check_size, device, mean_speed, params_text, rest_mass
+from .common import Figure, Result, Timer, Units, check_size, device, mean_speed, params_text
 from .common import speed_of_sound as sound
 from .setup import AT_REST, Physics
 
@@ -89,7 +89,7 @@ def run(size: str = "full", physics: Physics = AT_REST) -> Result:
     height = s.depth + s.headroom
     sim = Simulation(s.width, height, params)
     mass = np.zeros((height, s.width))
-    mass[: s.depth] = rest_mass(params)
+    mass[: s.depth] = params.rest_mass
     sim.write(mass=mass)
     time_scale = math.sqrt(s.depth / g)
     sim.step(round(s.settle * time_scale / params.dt))

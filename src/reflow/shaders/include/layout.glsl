@@ -131,17 +131,26 @@ float load_mass(ivec2 cell) {
     return in_domain(cell) ? uintBitsToFloat(state_in[cell_index(cell)].z) : 0.0;
 }
 
-Cell load_cell(ivec2 cell) {
-    uvec4 q = state_in[cell_index(cell)];
+uvec4 pack_cell(Cell c) {
+    return uvec4(packSnorm2x16(2.0 * c.offset), packSnorm2x16(c.velocity / velocity_scale), floatBitsToUint(c.mass),
+                 pack_colour(c.colour));
+}
+
+Cell unpack_cell(uvec4 q) {
     return Cell(0.5 * unpackSnorm2x16(q.x), unpackSnorm2x16(q.y) * velocity_scale, uintBitsToFloat(q.z),
                 unpack_colour(q.w));
 }
 
+Cell load_cell(ivec2 cell) { return unpack_cell(state_in[cell_index(cell)]); }
+
 void store_cell(ivec2 cell, Cell c) {
     uint i = cell_index(cell);
-    state_out[i] = uvec4(packSnorm2x16(2.0 * c.offset), packSnorm2x16(c.velocity / velocity_scale),
-                         floatBitsToUint(c.mass), pack_colour(c.colour) | (state_in[i].w & SOLID_FLAG));
+    state_out[i] = pack_cell(c) | uvec4(0u, 0u, 0u, state_in[i].w & SOLID_FLAG);
 }
+
+// The cell as storing and loading it again gives it back, for state kept in shared memory
+// between steps (shaders/fused.glsl), so that two steps of a dispatch are two stored steps.
+Cell as_stored(Cell c) { return unpack_cell(pack_cell(c)); }
 
 // The forces stage's result: the whole cell with its new velocity.
 void store_moved(ivec2 cell, Cell moved) { store_cell(cell, moved); }
@@ -195,6 +204,8 @@ void store_cell(ivecD cell, Cell c) {
     store_moved(cell, c);
     matter_out[cell_index(cell)] = vec4(c.mass, c.colour);
 }
+
+Cell as_stored(Cell c) { return c; }
 #endif
 
 #if STORAGE_TEXTURES
