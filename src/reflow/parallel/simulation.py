@@ -17,6 +17,7 @@ from ..sim import Params
 from ..sim.emitters import Emitter
 from ..sim.params import MAX_MASS
 from ..sim.reference import cell_centres
+from ..sim.simulation import velocity_bound
 from ..sim.validate import array, describe, fail, grid_sides, integer
 from .decomposition import halo_rows, split
 from .devices import rank_context
@@ -232,7 +233,8 @@ class DistributedSimulation:
                     f"obstacle cells hold no mass; {int(inside.sum())} do, first at {index} = {where}",
                 )
         if fields["velocity"] is not None:
-            array("velocity", fields["velocity"], shape + (dims,), -1e6, 1e6, indexed=index)
+            fastest = velocity_bound(self.params)
+            array("velocity", fields["velocity"], shape + (dims,), -fastest, fastest, indexed=index)
         if fields["colour"] is not None:
             array("colour", fields["colour"], shape + (3,), 0.0, 1.0, indexed=index)
         if fields["position"] is not None:
