@@ -88,9 +88,13 @@ def test_a_resumed_run_continues_its_diagnostics_log(tmp_path, monkeypatch):
 def test_resume_without_a_scene_file_uses_the_saved_scene(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "s.toml").write_text(SCENE)
-    assert main(["run", "s.toml", "--steps", "60", "--quiet"]) == 0
-    assert main(["run", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--steps", "40", "--quiet"]) == 0
-    assert "the run is at step 60, at or past the 40 to reach: nothing to step" in capsys.readouterr().err
+    assert main(["run", "s.toml", "--quiet"]) == 0
+    log = (tmp_path / "out/run.csv").read_bytes()
+    # a step the run has passed is refused before any output is opened: the log keeps its later rows
+    assert main(["run", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--steps", "60", "--quiet"]) == 2
+    assert "steps = 60 is not allowed: the run is at step 60 already" in capsys.readouterr().err
+    assert (tmp_path / "out/run.csv").read_bytes() == log
+    (tmp_path / "out/ckpt/checkpoint_0000000120.npz").unlink()
     assert main(["run", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--quiet"]) == 0
     assert (tmp_path / "out/ckpt/checkpoint_0000000120.npz").exists()
 
@@ -113,6 +117,14 @@ def test_resume_takes_the_scene_of_its_grid_from_any_folder(tmp_path, monkeypatc
     (tmp_path / "wide.toml").write_text(SCENE.replace("width = 48", "width = 64"))
     assert main(["run", str(tmp_path / "wide.toml"), "--resume", checkpoint, "--quiet"]) == 2
     assert "it holds a run of a 48 x 32 (2D) scene, the scene is 64 x 32 (2D)" in capsys.readouterr().err
+    # the same grid with other physics would be ignored: refused; other outputs and steps are the scene's to change
+    heavy = masked.replace('file = "wall.npy"', 'file = "none.npy"') + "[params]\nviscosity = 0.0\n"
+    (tmp_path / "sub/heavy.toml").write_text(heavy)
+    np.save(tmp_path / "sub/none.npy", np.zeros_like(wall))
+    assert main(["run", str(tmp_path / "sub/heavy.toml"), "--resume", checkpoint, "--quiet"]) == 2
+    assert "its run has other params, obstacles than the scene" in capsys.readouterr().err
+    (tmp_path / "sub/longer.toml").write_text(masked.replace("steps = 120", "steps = 70"))
+    assert main(["run", str(tmp_path / "sub/longer.toml"), "--resume", checkpoint, "--quiet"]) == 0
 
 
 def test_run_errors(tmp_path, monkeypatch, capsys):

@@ -147,3 +147,8 @@ def test_dimensions_are_whole():
     assert type(Params(dim=3.0).dim) is int
     with pytest.raises(ValueError, match=r"dim = 2.5 is not allowed: the grid has 2 or 3 dimensions"):
         Params(dim=2.5)
+
+
+def test_an_integer_beyond_any_float_is_named_by_its_size():
+    with pytest.raises(ValueError, match=r"^viscosity = an integer of 1329 bits is not allowed: expected a finite"):
+        Params(viscosity=10**400)

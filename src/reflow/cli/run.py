@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from ..scene.schema import MAX_STEPS
@@ -55,12 +54,6 @@ def run(args) -> int:
         sim = build(scene, size=args.size)
     mass0 = sim.total_mass() - sim.injected_mass() + sim.removed_mass()
     since = f" since step {sim.step_count}" if sim.step_count else ""  # a checkpoint holds no earlier mass
-    target = scene.steps if args.steps is None else args.steps
-    if sim.step_count >= target:
-        print(
-            f"{scene.name}: the run is at step {sim.step_count}, at or past the {target} to reach: nothing to step",
-            file=sys.stderr,
-        )
     d = run_scene(sim, scene, args.steps, progress=not args.quiet)
     error = d["mass"] - (mass0 + d["injected"] - d["removed"])
     print(

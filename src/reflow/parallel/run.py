@@ -21,7 +21,7 @@ from ..io.checkpoint import continued_checkpoints
 from ..io.diagnostics import DiagnosticsLog, accounting_text
 from ..io.export import NpzFrames, VtkFrames
 from ..scene import build, resolve
-from ..scene.run import advance, resumed_scene
+from ..scene.run import advance, resumed_scene, steps_to_reach
 from ..scene.schema import Scene
 
 
@@ -63,7 +63,7 @@ class CheckpointFolders:
 
 def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = True) -> dict:
     """As :func:`reflow.scene.run.run`, for a DistributedSimulation (collective)."""
-    target = scene.steps if steps is None else steps
+    target = steps_to_reach(sim, scene, steps)
     outputs = scene.outputs
     if outputs.video is not None:
         raise ValueError(

@@ -20,7 +20,7 @@ from .schema import Scene
 def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bool = True) -> dict:
     """Advance ``sim`` to ``steps`` (default: the scene's run length) in total, writing the
     scene's outputs on their schedules. Returns the final diagnostics."""
-    target = scene.steps if steps is None else steps
+    target = steps_to_reach(sim, scene, steps)
     outputs = scene.outputs
     scene.check_output_paths()
     with contextlib.ExitStack() as stack:
@@ -82,6 +82,23 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
     return sim.diagnostics()
 
 
+#: What a scene says of the physics: a resumed run must be of the same.
+PHYSICS = ("units", "params", "fluid", "sources", "sinks", "obstacles", "force")
+
+
+def steps_to_reach(sim, scene: Scene, steps: int | None) -> int:
+    """The step a run of ``scene`` ends at: ``steps``, or the scene's; refused if ``sim`` (resumed
+    from a checkpoint) is there already, before an output is opened (a log would lose its later rows)."""
+    target = scene.steps if steps is None else steps
+    if sim.step_count >= target:
+        name = "steps" if steps is not None else f"{scene.name}: run.steps"
+        raise ValueError(
+            f"{name} = {target} is not allowed: the run is at step {sim.step_count} already; "
+            "give a later step to reach"
+        )
+    return target
+
+
 def resumed_scene(sim, scene: Scene | None, checkpoint) -> Scene:
     """The scene that a run resumed from ``checkpoint`` into ``sim`` continues: ``scene``, or the
     one the checkpoint holds; refused if it is not the same grid's. Kept as ``sim.scene``."""
@@ -104,6 +121,16 @@ def resumed_scene(sim, scene: Scene | None, checkpoint) -> Scene:
         raise ValueError(
             f"checkpoint = {str(checkpoint)!r} is not allowed with {scene.name}: it holds a run of a "
             f"{describe_grid(saved)} scene, the scene is {describe_grid(scene.grid_size)}"
+        )
+    if sim.scene is not None:
+        differ = [name for name in PHYSICS if getattr(scene, name) != getattr(sim.scene, name)]
+    else:  # saved by the API without a scene: only the parameters are known
+        differ = ["params"] if scene.params.replace(dim=sim.dimensions) != sim.params else []
+    if differ:
+        raise ValueError(
+            f"checkpoint = {str(checkpoint)!r} is not allowed with {scene.name}: its run has other "
+            f"{', '.join(differ)} than the scene, and a resumed run keeps the checkpoint's; resume with "
+            "the scene it was saved with (or none), changing only [run] and [output]"
         )
     sim.scene = scene
     return scene

@@ -10,7 +10,14 @@ import numpy as np
 
 
 def fail(name: str, value, allowed: str) -> ValueError:
-    return ValueError(f"{name} = {value!r} is not allowed: {allowed}")
+    return ValueError(f"{name} = {shown(value)} is not allowed: {allowed}")
+
+
+def shown(value) -> str:
+    """``repr(value)``, but an integer beyond any float (too long to read, or to print at all) by its size."""
+    if isinstance(value, int) and value.bit_length() > 128:
+        return f"an integer of {value.bit_length()} bits"
+    return repr(value)
 
 
 def describe(value) -> str:
@@ -25,6 +32,8 @@ def number(name: str, value) -> float:
         raise fail(name, value, "expected a real number")
     try:
         result = float(value)
+    except OverflowError:  # an integer beyond any float
+        raise fail(name, value, "expected a finite number") from None
     except (TypeError, ValueError):
         raise fail(name, value, "expected a real number") from None
     if not math.isfinite(result):
