@@ -168,3 +168,9 @@ def test_failed_write_keeps_the_previous_file(tmp_path):
         raise RuntimeError("interrupted")
     assert target.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["clip.gif"]  # no temporary file left behind
+
+
+def test_no_command_is_a_usage_error(capsys):
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("usage: reflow") and "give a COMMAND" in err

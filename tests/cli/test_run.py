@@ -216,12 +216,17 @@ def test_a_video_that_cannot_be_encoded_or_gets_no_frame_is_said_before_the_run(
         capsys.readouterr().err
     )
     assert not (tmp_path / "d.csv").exists()  # refused before the run began
-    (tmp_path / "short.toml").write_text(scene + "[output.video]\nfile = 'v.mp4'\nevery = 10\n")
+    late = "[[output.frames]]\nformat = 'npz'\nfolder = 'f'\nevery = 5\n[output.checkpoints]\nfolder = 'c'\nevery = 8\n"
+    (tmp_path / "short.toml").write_text(scene + "[output.video]\nfile = 'v.mp4'\nevery = 10\n" + late)
     assert main(["run", "short.toml", "--steps", "4", "--quiet"]) == 0
-    assert capsys.readouterr().err.splitlines()[0] == (
-        "reflow run: warning: short.toml: output.video.file = 'v.mp4' gets no frame: its first is drawn at step 10, "
-        "after the run's last, 4"
-    )
+    assert capsys.readouterr().err.splitlines()[:3] == [
+        "reflow run: warning: short.toml: output.video.file = 'v.mp4' gets no frame: its first is due at step 10, "
+        "after the run's last, 4",
+        "reflow run: warning: short.toml: output.frames[0].folder = 'f' gets no frame: its first is due at step 5, "
+        "after the run's last, 4",
+        "reflow run: warning: short.toml: output.checkpoints.folder = 'c' gets no checkpoint: its first is due at "
+        "step 8, after the run's last, 4",
+    ]
     assert not (tmp_path / "v.mp4").exists()
 
 

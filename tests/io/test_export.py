@@ -114,6 +114,23 @@ def test_vti_frames_read_back_with_vtk(sim, tmp_path):
     assert [t for _, t in written] == [0.0, 3.0, 6.0]
 
 
+def test_a_resumed_series_keeps_the_frames_before_its_first_by_number(sim, tmp_path):
+    """Frame numbers outgrow their five digits: frame_99999 comes before frame_100001."""
+    with VtkFrames(tmp_path, ("mass",), first=99_998) as frames:
+        for _ in range(4):
+            frames.write(sim)
+            sim.step(1)
+    assert [name for name, _ in read_pvd(tmp_path)][-1] == "frame_100001.vti"
+    with VtkFrames(tmp_path, ("mass",), first=100_001) as frames:
+        frames.write(sim)
+    assert [name for name, _ in read_pvd(tmp_path)] == [
+        "frame_99998.vti",
+        "frame_99999.vti",
+        "frame_100000.vti",
+        "frame_100001.vti",
+    ]
+
+
 @pytest.mark.parametrize("writer", [NpzFrames, VtkFrames])
 @pytest.mark.parametrize("names", [("mass", "curl"), "Mass", ()])
 def test_bad_field_names_are_refused_before_anything_is_written(tmp_path, writer, names):

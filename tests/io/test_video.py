@@ -21,6 +21,16 @@ def test_video_frame_rates_are_checked(tmp_path, fps, allowed):
     assert allowed in str(error.value) and not (tmp_path / "v.mp4").exists()
 
 
+def test_a_gif_is_refused_a_frame_rate_its_hundredths_of_a_second_cannot_keep(rng, tmp_path):
+    with pytest.raises(ValueError, match=r"fps = 240 is not allowed: a GIF's frame times .* at most 50 for a GIF"):
+        FrameWriter(tmp_path / "v.gif", fps=240)
+    with FrameWriter(tmp_path / "v.gif", fps=50) as writer:
+        for frame in frames(rng, 3):
+            writer.append(frame)
+    with Image.open(tmp_path / "v.gif") as gif:
+        assert gif.info["duration"] == 20
+
+
 @pytest.mark.parametrize("out", ["v.mp4", "v.gif", "frames/"])
 def test_frames_are_checked(rng, tmp_path, out):
     with FrameWriter(tmp_path / out) as writer:

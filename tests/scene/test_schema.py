@@ -85,6 +85,14 @@ BAD_SCENES = [
         MINIMAL + "[[output.frames]]\nformat = 'npz'\nfolder = 'f'\nfields = ['mass', 'heat']\n",
         "output.frames[0].fields[1] = 'heat'",
     ),
+    (
+        MINIMAL + "[[output.frames]]\nformat = 'npz'\nfolder = 'f'\nfields = ['mass', 'mass']\n",
+        "output.frames[0].fields = ['mass', 'mass'] is not allowed: name each one once",
+    ),
+    (
+        MINIMAL + "[output.diagnostics]\nfile = 'd.csv'\ntolerance = 0\n",
+        "output.diagnostics.tolerance = 0 is not allowed: must lie in (0, 1]",
+    ),
     (MINIMAL + "[run]\nsteps = -5\n", "run.steps = -5 is not allowed"),
     (MINIMAL + "[grid\n", "not valid TOML"),
     ("[grid]\nwidth = 32\nwidth = 33\n", "not valid TOML"),

@@ -376,14 +376,19 @@ def run(
     largest = max((math.prod(size) for _, _, size in runnable), default=0)
     copy_bytes = min(info["max_storage_block_bytes"], max(largest * 16, 64 << 20))
     copy_gbps, timer = copy_bandwidth(ctx, copy_bytes)
-    results = []
+    # Every size filled first, the smallest first: a size the thesis's scene does not fit fails
+    # before any figure is measured (and lost).
     fills: dict[tuple[int, ...], Fill] = {}
+    for size in sorted({size for case, _, size in runnable if case == "thesis"}, key=math.prod):
+        try:
+            fills[size] = fill(size, ctx, fill_seconds)
+        except ValueError as error:
+            raise ValueError(
+                f"sizes = {'x'.join(map(str, size))} is not allowed for the thesis case: {error}"
+            ) from None
+    results = []
     for case, variant, size in runnable:
-        filled = None
-        if case == "thesis":
-            if size not in fills:
-                fills[size] = fill(size, ctx, fill_seconds)
-            filled = fills[size]
+        filled = fills.get(size) if case == "thesis" else None
         results.append(measure(case, variant, size, steps, ctx, copy_gbps, filled).as_dict())
         if progress is not None:
             progress(1)

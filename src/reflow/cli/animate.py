@@ -71,7 +71,10 @@ def run(args) -> int:
     )
     sim = build(scene)
     if force is not None:
-        sim.set_force_field(force)
+        try:
+            sim.set_force_field(force)
+        except ValueError as error:
+            raise ValueError(f"--force = {args.force!r} is not allowed: {error}") from None
     run_scene(sim, scene, progress=not args.quiet)
     print(f"wrote {out}: {args.frames} frames of {width}x{height} from {image}")
     return 0

@@ -3,12 +3,31 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+
+def _digits(text: str) -> bool:
+    """ASCII digits only ("64²" is not a number, though str.isdigit says so)."""
+    text = text.strip()
+    return text.isascii() and text.isdigit()
+
+
+def same_files(paths: dict[str, object]) -> None:
+    """Refuse two of the command's files (options named by the keys; None: not given) that are one."""
+    seen = {}
+    for name, path in paths.items():
+        if path is None:
+            continue
+        key = Path(path).resolve()
+        if key in seen:
+            raise ValueError(f"{name} = {str(path)!r} is not allowed: it is also {seen[key]}; give another file")
+        seen[key] = f"{name} ({str(path)!r})"
 
 
 def grid_size(text: str) -> tuple[int, int]:
     """Parse ``WxH``."""
     parts = text.lower().split("x")
-    if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+    if len(parts) != 2 or not all(_digits(p) for p in parts):
         raise argparse.ArgumentTypeError(f"size = {text!r} is not allowed: expected WIDTHxHEIGHT, e.g. 256x192")
     width, height = (int(p) for p in parts)
     if width < 1 or height < 1:
@@ -19,7 +38,7 @@ def grid_size(text: str) -> tuple[int, int]:
 def scene_size(text: str) -> tuple[int, ...]:
     """Parse ``WxH`` or, for 3D scenes, ``WxHxD``."""
     parts = text.lower().split("x")
-    if len(parts) not in (2, 3) or not all(p.strip().isdigit() for p in parts):
+    if len(parts) not in (2, 3) or not all(_digits(p) for p in parts):
         raise argparse.ArgumentTypeError(
             f"size = {text!r} is not allowed: expected WIDTHxHEIGHT, or WIDTHxHEIGHTxDEPTH in 3D, e.g. 64x48x32"
         )

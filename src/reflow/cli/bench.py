@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..bench.measure import FILL_SECONDS, FILL_TARGET, VARIANTS
 from ..io.atomic import atomic_write
-from .arguments import non_negative_float, positive_int, scene_size
+from .arguments import non_negative_float, positive_int, same_files, scene_size
 
 
 def register(commands) -> None:
@@ -82,6 +82,7 @@ def run(args) -> int:
             )
     for name, path, suffix in (("markdown", args.markdown, None), ("plot", args.plot, ".png")):
         _check_output(name, path, suffix)
+    same_files({"compare": args.compare, "markdown": args.markdown, "plot": args.plot})
     cases = CASES if args.case == "both" else (args.case,)
     variants = ("default",) if args.variants is None else tuple(dict.fromkeys(args.variants or VARIANTS))
     total = len(jobs(sizes, cases, variants))

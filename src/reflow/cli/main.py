@@ -32,9 +32,10 @@ def _warning(command: str, message, category, filename, lineno, file=None, line=
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 0
+    if args.command is None:  # as argparse answers a missing argument
+        parser.print_help(sys.stderr)
+        print("reflow: error: give a COMMAND (reflow demo runs the default demo)", file=sys.stderr)
+        return 2
     from ..gpu import GLUnavailableError
 
     try:

@@ -64,12 +64,14 @@ def draw(columns: dict, title: str):
 def run(args) -> int:
     from ..io.atomic import atomic_write
     from ..io.diagnostics import DiagnosticsLog
+    from .arguments import same_files
 
     if args.csv.is_dir():
         raise ValueError(f"csv = {str(args.csv)!r} is not allowed: it is a folder; give a diagnostics .csv file")
     out = args.out or args.csv.with_suffix(".png")
     if out.suffix.lower() != ".png":
         raise ValueError(f"out = {str(out)!r} is not allowed: expected a .png file")
+    same_files({"csv": args.csv, "out": out})
     try:
         columns = DiagnosticsLog.read(args.csv)
     except OSError as error:

@@ -35,6 +35,10 @@ def run(args) -> int:
 
     if args.scene is None and args.resume is None:
         raise ValueError("scene = None is not allowed: give a scene file or built-in name, or --resume CHECKPOINT")
+    if args.resume is not None and not args.resume.strip():
+        raise ValueError(
+            "resume = '' is not allowed: give a checkpoint file (.npz), or a checkpoint folder of an MPI run"
+        )
     if args.resume is not None and args.size is not None:
         raise ValueError(
             f"size = {'x'.join(map(str, args.size))} is not allowed with --resume: the checkpoint holds its grid"

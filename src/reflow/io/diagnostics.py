@@ -16,7 +16,7 @@ from typing import Self
 import numpy as np
 
 from ..sim.validate import fail, integer, number
-from .atomic import commit, temporary_beside
+from .atomic import commit, named_as, temporary_beside
 
 COLUMNS = (
     "step",
@@ -103,8 +103,9 @@ class DiagnosticsLog:
 
     def _write(self, row) -> None:
         try:
-            self._writer.writerow(row)
-            self._file.flush()  # a crash keeps every row recorded so far
+            with named_as(self.path, self._temporary):
+                self._writer.writerow(row)
+                self._file.flush()  # a crash keeps every row recorded so far
         except OSError:
             self._write_failed = True
             raise
@@ -172,11 +173,13 @@ class DiagnosticsLog:
         committed = False
         try:
             if self.records and not self._write_failed:
-                commit(file, temporary, self.path)
+                with named_as(self.path, temporary):
+                    commit(file, temporary, self.path)
                 committed = True
         finally:
             try:
-                file.close()  # flushes, so it may fail too (a full disk)
+                with named_as(self.path, temporary):
+                    file.close()  # flushes, so it may fail too (a full disk)
             finally:
                 if not committed:
                     temporary.unlink(missing_ok=True)

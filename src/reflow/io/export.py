@@ -11,6 +11,7 @@ replaced.
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Self
 from xml.etree import ElementTree
@@ -81,6 +82,12 @@ class NpzFrames(_Frames):
             np.savez_compressed(file, step=np.int64(step), time=np.float64(time), **data)
 
 
+def frame_number(name: str, suffix: str) -> int:
+    """The number of a frame's file name (``frame_00012.vti``: 12, ``frame_123456.vti``: 123456), or -1."""
+    found = re.fullmatch(r"frame_(\d+)" + re.escape(suffix), name)
+    return int(found[1]) if found else -1
+
+
 def _vtk_cells(field: np.ndarray, dims: int):
     """A [y, x] or [z, y, x] field as pyevtk cell data: (W, H, D) arrays (D = 1 in 2D), which it
     writes x fastest as VTK wants; a vector field as a tuple of 3 components, z = 0 for (x, y)
@@ -116,7 +123,7 @@ class VtkFrames(_Frames):
             listed = [(e.get("file", ""), float(e.get("timestep", "nan"))) for e in entries]
         except (OSError, ElementTree.ParseError, ValueError):
             return []
-        return [(name, time) for name, time in listed if name < f"frame_{first:05d}{self.suffix}"]
+        return [(name, time) for name, time in listed if -1 < frame_number(name, self.suffix) < first]
 
     def _write(self, path, data, step, time, dims):
         with atomic_path(path) as temporary:

@@ -84,6 +84,9 @@ def resumed_video_path(path: str | os.PathLike, step: int) -> Path:
     return path.with_name(f"{path.stem}-from-step-{step}{path.suffix}")
 
 
+MAX_GIF_FPS = 50
+
+
 class FrameWriter:
     """Writes (H, W, 3) uint8 frames in image order to ``path``: ``.mp4``, ``.gif``, or a folder
     (a path with no suffix, or ending in ``/``) that receives ``frame_00000.png``, ... (each frame
@@ -99,6 +102,13 @@ class FrameWriter:
         self.first = integer("first", first, 0, MAX_FRAME)  # the first PNG's number: a resumed run continues
         self.name = name  # the option or key that gave the path, for errors
         self.kind = check_video_path(name, path)
+        if self.kind == "gif" and self.fps > MAX_GIF_FPS:
+            raise fail(
+                "fps",
+                fps,
+                f"a GIF's frame times are whole hundredths of a second, and shorter ones than 2 are slowed "
+                f"down by viewers: at most {MAX_GIF_FPS} for a GIF",
+            )
         self._writer = None  # MP4: imageio's ffmpeg writer
         self._gif: list[Image.Image] = []  # GIF: Pillow writes the frames at the end, as one file
         self._atomic: contextlib.AbstractContextManager | None = None
@@ -121,6 +131,7 @@ class FrameWriter:
                 quality=8,
                 pixelformat="yuv420p",
                 macro_block_size=1,
+                ffmpeg_log_level="error",  # not libx264's notes on levels; a failure still says why
             )
         return self
 

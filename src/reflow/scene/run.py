@@ -37,18 +37,17 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
                     check_mp4_frame("output.video.file", file, width + width % 2, height + height % 2)
                 except ValueError as error:
                     raise ValueError(f"{scene.name}: {error}") from None
-            if target // video.every <= sim.step_count // video.every:
-                warnings.warn(
-                    f"{scene.name}: output.video.file = {str(file)!r} gets no frame: its first is drawn at step "
-                    f"{(sim.step_count // video.every + 1) * video.every}, after the run's last, {target}",
-                    stacklevel=2,
-                )
+            warn_if_never(
+                scene, f"output.video.file = {str(file)!r} gets no frame", video.every, sim.step_count, target
+            )
             first = sim.step_count // video.every
             writer = stack.enter_context(FrameWriter(file, fps=video.fps, name="output.video.file", first=first))
             every.append(
                 (video.every, lambda: writer.append(upscale(sim.render(video.mode, origin="upper"), video.scale)))
             )
-        for frames in outputs.frames:
+        for i, frames in enumerate(outputs.frames):
+            what = f"output.frames[{i}].folder = {str(frames.folder)!r} gets no frame"
+            warn_if_never(scene, what, frames.every, sim.step_count, target)
             kind = NpzFrames if frames.format == "npz" else VtkFrames
             writer_of_frames = stack.enter_context(
                 kind(frames.folder, frames.fields, first=sim.step_count // frames.every)
@@ -66,6 +65,8 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             every.append((outputs.diagnostics.every, lambda: log.record(sim)))
         if outputs.checkpoints is not None:
             checkpoints = outputs.checkpoints
+            what = f"output.checkpoints.folder = {str(checkpoints.folder)!r} gets no checkpoint"
+            warn_if_never(scene, what, checkpoints.every, sim.step_count, target)
             Path(checkpoints.folder).mkdir(parents=True, exist_ok=True)  # a folder that cannot be made fails now
             series = CheckpointSeries(checkpoints.folder, checkpoints.every, checkpoints.keep, since=sim.step_count)
             every.append((outputs.checkpoints.every, lambda: series.save(sim)))
@@ -86,6 +87,16 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
 PHYSICS = ("units", "params", "fluid", "sources", "sinks", "obstacles", "force")
 
 
+def warn_if_never(scene: Scene, what: str, every: int, step: int, target: int) -> None:
+    """Warn that an output written every ``every`` steps gets nothing between ``step`` and ``target``."""
+    if target // every <= step // every:
+        warnings.warn(
+            f"{scene.name}: {what}: its first is due at step {(step // every + 1) * every}, after the run's "
+            f"last, {target}",
+            stacklevel=3,
+        )
+
+
 def steps_to_reach(sim, scene: Scene, steps: int | None) -> int:
     """The step a run of ``scene`` ends at: ``steps``, or the scene's; refused if ``sim`` (resumed
     from a checkpoint) is there already, before an output is opened (a log would lose its later rows)."""
@@ -93,8 +104,7 @@ def steps_to_reach(sim, scene: Scene, steps: int | None) -> int:
     if sim.step_count >= target:
         name = "steps" if steps is not None else f"{scene.name}: run.steps"
         raise ValueError(
-            f"{name} = {target} is not allowed: the run is at step {sim.step_count} already; "
-            "give a later step to reach"
+            f"{name} = {target} is not allowed: the run is at step {sim.step_count} already; give a later step to reach"
         )
     return target
 

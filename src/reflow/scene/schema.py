@@ -80,7 +80,7 @@ class _Table:
         self.taken.add(key)
         items = self.data.get(key, [])
         if not isinstance(items, list):
-            raise fail(self.name(key), items, f"expected an array of tables, written [[{key}]]")
+            raise fail(self.name(key), items, f"expected an array of tables, written [[{self.name(key)}]]")
         return [_Table(item, f"{self.name(key)}[{i}]") for i, item in enumerate(items)]
 
     def table(self, key: str) -> _Table | None:
@@ -173,7 +173,10 @@ def _strings(choices):
     def check(name, value):
         if not isinstance(value, list) or not value:
             raise fail(name, value, f"expected a list of names from {', '.join(choices)}")
-        return tuple(choice(f"{name}[{i}]", v, choices) for i, v in enumerate(value))
+        names = tuple(choice(f"{name}[{i}]", v, choices) for i, v in enumerate(value))
+        if len(set(names)) < len(names):
+            raise fail(name, value, "name each one once")
+        return names
 
     return check
 
@@ -264,7 +267,11 @@ class Picture:
 def _existing_file(t: _Table, base: Path, what: str) -> Path:
     file = base / t.take("file", _string)
     if not file.is_file():
-        raise fail(t.name("file"), str(file), f"no such {what} file")
+        raise fail(
+            t.name("file"),
+            str(file),
+            f"it is a folder; give the {what} file" if file.is_dir() else f"no such {what} file",
+        )
     return file
 
 
@@ -508,7 +515,9 @@ class Outputs:
             f.done()
         if (d := t.table("diagnostics")) is not None:
             diagnostics = DiagnosticsOutput(
-                d.take("file", _string), d.take("every", every, 50), d.take("tolerance", _range(0.0, 1.0), 1e-5)
+                d.take("file", _string),
+                d.take("every", every, 50),
+                d.take("tolerance", _range(0.0, 1.0, low_open=True), 1e-5),
             )
             d.done()
         if (c := t.table("checkpoints")) is not None:
