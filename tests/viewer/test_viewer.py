@@ -320,6 +320,18 @@ def test_the_grid_follows_the_window_when_asked(still_scene, tmp_path, monkeypat
     assert sizes == [(80, 40), (50, 30)]
 
 
+def test_a_window_too_small_for_the_scene_says_so(tmp_path):
+    """The built-in scene's sources, in fractions of the grid, cover no cell of a 3 x 2 grid."""
+    with pytest.raises(
+        ValueError,
+        match=r"grid = 'window': the window's 300 x 200 pixels .* at 100 pixels a cell, "
+        r"give a 3 x 2 grid, which the scene does not fit \(two-sources: sources\[0\]",
+    ):
+        open_viewer(
+            "two-sources", tmp_path, None, grid="window", pixels_per_cell=100, window_size=(300, 200), panel=False
+        )
+
+
 def test_headless_simulations_work_before_and_after_a_viewer(still_scene, tmp_path):
     """reflow's headless EGL context is set aside while the window's context is current."""
     import reflow

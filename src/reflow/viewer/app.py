@@ -29,7 +29,7 @@ from ..render import shading
 from ..render.camera import Camera
 from ..render.shading import RENDER_MODES, SLICE_AXES, VOLUME_MODES
 from ..scene import Scene, build, resolve
-from ..scene.schema import Outputs, VideoOutput
+from ..scene.schema import Outputs, SceneError, VideoOutput
 from ..sim.simulation import Simulation
 from ..sim.validate import fail, integer
 from . import controls
@@ -234,8 +234,18 @@ class Viewer:
                     self.window.glfw.show_window(self.window.handle)
             self.ctx: moderngl.Context = self.window.ctx
             if grid == "window" and flat_scene:  # a 3D grid keeps its size: the window shows a picture of it
-                grid_size = controls.grid_for_area(self._view_area(), self.pixels_per_cell)
-            self.sim = self._build(grid_size)
+                area = self._view_area()
+                grid_size = controls.grid_for_area(area, self.pixels_per_cell)
+                try:
+                    self.sim = self._build(grid_size)
+                except SceneError as error:
+                    raise SceneError(
+                        f"grid = 'window': the window's {area.width:g} x {area.height:g} pixels beside the panel, at "
+                        f"{self.pixels_per_cell:g} pixels a cell, give a {grid_size[0]} x {grid_size[1]} grid, "
+                        f"which the scene does not fit ({error}); open a larger window or take fewer pixels a cell"
+                    ) from None
+            else:
+                self.sim = self._build(grid_size)
             self.paint_density = self.sim.params.rest_density
             self.slice_index = self.sim.grid_size[-1] // 2
             self._start_gui()
