@@ -219,13 +219,11 @@ def test_a_video_that_cannot_be_encoded_or_gets_no_frame_is_said_before_the_run(
     late = "[[output.frames]]\nformat = 'npz'\nfolder = 'f'\nevery = 5\n[output.checkpoints]\nfolder = 'c'\nevery = 8\n"
     (tmp_path / "short.toml").write_text(scene + "[output.video]\nfile = 'v.mp4'\nevery = 10\n" + late)
     assert main(["run", "short.toml", "--steps", "4", "--quiet"]) == 0
+    due = "reflow run: warning: short.toml: {} gets no {}: its first is due at step {}, after the run's last, 4"
     assert capsys.readouterr().err.splitlines()[:3] == [
-        "reflow run: warning: short.toml: output.video.file = 'v.mp4' gets no frame: its first is due at step 10, "
-        "after the run's last, 4",
-        "reflow run: warning: short.toml: output.frames[0].folder = 'f' gets no frame: its first is due at step 5, "
-        "after the run's last, 4",
-        "reflow run: warning: short.toml: output.checkpoints.folder = 'c' gets no checkpoint: its first is due at "
-        "step 8, after the run's last, 4",
+        due.format("output.video.file = 'v.mp4'", "frame", 10),
+        due.format("output.frames[0].folder = 'f'", "frame", 5),
+        due.format("output.checkpoints.folder = 'c'", "checkpoint", 8),
     ]
     assert not (tmp_path / "v.mp4").exists()
 
