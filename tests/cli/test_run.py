@@ -124,7 +124,8 @@ def test_resume_takes_the_scene_of_its_grid_from_any_folder(tmp_path, monkeypatc
     assert main(["run", str(tmp_path / "sub/heavy.toml"), "--resume", checkpoint, "--quiet"]) == 2
     assert "its run has other params, obstacles than the scene" in capsys.readouterr().err
     (tmp_path / "sub/longer.toml").write_text(masked.replace("steps = 120", "steps = 70"))
-    assert main(["run", str(tmp_path / "sub/longer.toml"), "--resume", checkpoint, "--quiet"]) == 0
+    # by a relative path: its mask's path is not the saved scene's, the file is
+    assert main(["run", "../sub/longer.toml", "--resume", checkpoint, "--quiet"]) == 0
 
 
 def test_run_errors(tmp_path, monkeypatch, capsys):

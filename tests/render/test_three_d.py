@@ -210,3 +210,19 @@ def test_slice_vorticity_of_a_solid_body_rotation_about_each_axis():
     for axis, components in rotations.items():
         state = {"mass": np.ones((d, h, w)), "velocity": omega * np.stack(components, axis=-1)}
         np.testing.assert_allclose(fields.slice_vorticity(state, axis, 4), 2 * omega, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "axis,index,message",
+    [
+        ("z", -1, r"index \(of axis z\) = -1 is not allowed: must be an integer in \[0, 3\]"),
+        ("x", 6, r"index \(of axis x\) = 6 is not allowed: must be an integer in \[0, 5\]"),
+        ("y", True, r"index \(of axis y\) = True is not allowed"),
+        ("w", 0, r"axis = 'w' is not allowed"),
+    ],
+)
+def test_a_plane_outside_the_grid_is_refused_as_render_slice_refuses_it(axis, index, message):
+    values = np.zeros((4, 5, 6))  # [z, y, x]
+    with pytest.raises(ValueError, match=message):
+        fields.plane(values, axis, index)
+    assert fields.plane(values, "y", 4).shape == (4, 6)

@@ -95,7 +95,7 @@ def run(args) -> int:
                 if dims == 2:
                     picture = sim.render(args.mode, origin="upper")
                 else:
-                    view = camera.replace(azimuth=camera.azimuth + ORBIT_DEGREES_PER_FRAME * frame)
+                    view = camera.replace(azimuth=(camera.azimuth + ORBIT_DEGREES_PER_FRAME * frame) % 360.0)
                     picture = sim.render(args.mode, origin="upper", camera=view, size=args.picture or DEFAULT_PICTURE)
                 writer.append(upscale(picture, args.scale))
                 bar.update()

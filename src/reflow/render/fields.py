@@ -13,7 +13,7 @@ import numpy as np
 
 from ..sim import reference
 from ..sim.params import Params
-from ..sim.validate import fail
+from ..sim.validate import fail, integer
 from .shading import SLICE_AXES
 
 #: What :meth:`Simulation.read` gives.
@@ -74,13 +74,17 @@ def plane(values: np.ndarray, axis: str, index: int) -> np.ndarray:
     indexed ``[row, column]`` as its picture (row 0 at the bottom): normal to ``"z"``, ``[y, x]``;
     to ``"x"``, ``[y, depth - 1 - z]`` (seen from +x); to ``"y"``, ``[depth - 1 - z, x]`` (from above)."""
     values = np.asarray(values)
+    if axis not in SLICE_AXES:
+        raise fail("axis", axis, "choose one of " + ", ".join(repr(a) for a in SLICE_AXES))
+    if values.ndim < 3:
+        raise fail("values", f"an array of shape {values.shape}", "expected a 3D grid's [z, y, x, ...] array")
+    cells = values.shape[2 - SLICE_AXES.index(axis)]
+    index = integer(f"index (of axis {axis})", index, 0, cells - 1)
     if axis == "z":
         return values[index]
     if axis == "x":
         return np.swapaxes(values[:, :, index], 0, 1)[:, ::-1]
-    if axis == "y":
-        return values[:, index, :][::-1]
-    raise fail("axis", axis, "choose one of " + ", ".join(repr(a) for a in SLICE_AXES))
+    return values[:, index, :][::-1]
 
 
 def plane_velocity(velocity: np.ndarray, axis: str, index: int) -> np.ndarray:

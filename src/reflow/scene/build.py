@@ -78,7 +78,7 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
     scaled = f" ({scaled_shape} at scale {mask.scale})" if mask.scale > 1 else ""
     if any(n > side for n, side in zip(scaled_shape, grid_shape)):  # before enlarging it
         key, value = (f"{where}.scale", mask.scale) if mask.scale > 1 else (f"{where}.file", file)
-        raise fail(key, value, f"the mask{scaled} is larger than the grid's shape {grid_shape}")
+        raise fail(key, value, f"{holds}{scaled}, larger than the grid's shape {grid_shape} (indexed {index})")
     solid = data.astype(bool)
     for axis in range(solid.ndim):
         solid = np.repeat(solid, mask.scale, axis=axis)

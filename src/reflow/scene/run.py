@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import warnings
 from pathlib import Path
 
@@ -87,6 +88,18 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
 PHYSICS = ("units", "params", "fluid", "sources", "sinks", "obstacles", "force")
 
 
+def _same(value):
+    """``value`` (a part of a scene) in a form equal for equal physics: its files' paths resolved, so
+    that a scene read by a relative path and the same scene saved in a checkpoint compare equal."""
+    if dataclasses.is_dataclass(value):
+        return tuple((f.name, _same(getattr(value, f.name))) for f in dataclasses.fields(value))
+    if isinstance(value, (tuple, list)):
+        return tuple(_same(item) for item in value)
+    if isinstance(value, Path):
+        return value.resolve()
+    return value
+
+
 def warn_if_never(scene: Scene, what: str, every: int, step: int, target: int) -> None:
     """Warn that an output written every ``every`` steps gets nothing between ``step`` and ``target``."""
     if target // every <= step // every:
@@ -133,7 +146,7 @@ def resumed_scene(sim, scene: Scene | None, checkpoint) -> Scene:
             f"{describe_grid(saved)} scene, the scene is {describe_grid(scene.grid_size)}"
         )
     if sim.scene is not None:
-        differ = [name for name in PHYSICS if getattr(scene, name) != getattr(sim.scene, name)]
+        differ = [name for name in PHYSICS if _same(getattr(scene, name)) != _same(getattr(sim.scene, name))]
     else:  # saved by the API without a scene: only the parameters are known
         differ = ["params"] if scene.params.replace(dim=sim.dimensions) != sim.params else []
     if differ:
