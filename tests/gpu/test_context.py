@@ -30,6 +30,12 @@ def test_bad_device_index(monkeypatch):
     monkeypatch.setenv("REFLOW_DEVICE", "99")
     with pytest.raises(context.GLUnavailableError, match="EGL device 99.*OpenGL 4.3"):
         context.create_context()
+    monkeypatch.setenv("REFLOW_DEVICE", "99,0")  # the ranks' list: a process alone takes the first
+    with pytest.raises(context.GLUnavailableError, match="EGL device 99"):
+        context.create_context()
+    monkeypatch.setenv("REFLOW_DEVICE", "0,x")
+    with pytest.raises(ValueError, match=r"REFLOW_DEVICE = '0,x' is not allowed: expected EGL device indices"):
+        context.create_context()
 
 
 def test_includes_are_expanded_once():

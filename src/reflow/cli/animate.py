@@ -16,14 +16,24 @@ def register(commands) -> None:
         "Defaults: no gravity and a gentle stir.",
     )
     parser.add_argument("image", help="the picture (any format Pillow reads)")
-    parser.add_argument("-o", "--out", default=None, help="output .mp4, .gif or folder/ (default: IMAGE.mp4)")
+    parser.add_argument(
+        "-o",
+        "--out",
+        default=None,
+        help="output .mp4, .gif or folder/ (default: the image's name with .mp4, in the current folder)",
+    )
     grid = parser.add_mutually_exclusive_group()
-    grid.add_argument("--width", type=positive_int, default=256, help="grid width; the height follows the picture")
+    grid.add_argument(
+        "--width", type=positive_int, default=256, help="grid width (default 256); the height follows the picture"
+    )
     grid.add_argument("--size", type=grid_size, metavar="WxH", help="grid size (instead of --width)")
     parser.add_argument("--frames", type=positive_int, default=200, help="frames (default 200)")
     parser.add_argument("--steps-per-frame", type=positive_int, default=5, help="steps between frames (default 5)")
     parser.add_argument(
-        "--stir", type=float_in(0.0, MAX_MAGNITUDE), default=0.002, help="peak acceleration of the stir (0: none)"
+        "--stir",
+        type=float_in(0.0, MAX_MAGNITUDE),
+        default=0.002,
+        help="peak acceleration of the stir (default 0.002; 0: none)",
     )
     parser.add_argument(
         "--force", metavar="FIELD.npy", help="a chosen force field instead of the stir: an (H, W, 2) acceleration array"
@@ -31,9 +41,16 @@ def register(commands) -> None:
     parser.add_argument(
         "--gravity", type=float_in(-MAX_MAGNITUDE, MAX_MAGNITUDE), default=0.0, help="downward gravity (default 0)"
     )
-    parser.add_argument("--mass", choices=("uniform", "alpha", "brightness"), default="uniform", help="mass from")
-    parser.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the stir pattern")
-    parser.add_argument("--fps", type=int_in(1, 240), default=30, help="frames per second")
+    parser.add_argument(
+        "--mass",
+        choices=("uniform", "alpha", "brightness"),
+        default="uniform",
+        help="where each cell's mass comes from (default uniform)",
+    )
+    parser.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the stir pattern (default 0)")
+    parser.add_argument(
+        "--fps", type=int_in(1, 240), default=30, help="frames per second (default 30; a GIF at most 50)"
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(run=run)
 

@@ -16,7 +16,11 @@ def register(commands) -> None:
         "Outputs (video, frames, diagnostics, checkpoints) are those the scene's [output] names.",
     )
     parser.add_argument("scene", nargs="?", help="scene file or built-in name (optional with --resume)")
-    parser.add_argument("--resume", metavar="CHECKPOINT", help="continue from a checkpoint (.npz)")
+    parser.add_argument(
+        "--resume",
+        metavar="CHECKPOINT",
+        help="continue from a checkpoint: a .npz, or the folder of one written under MPI",
+    )
     parser.add_argument(
         "--steps", type=int_in(1, MAX_STEPS), help="total steps to reach (default: the scene's [run] steps)"
     )

@@ -24,7 +24,7 @@ def register(commands) -> None:
         "--size",
         choices=SIZES,
         default="full",
-        help="small: the test suite's sizes (seconds); full: the documented figures (minutes on llvmpipe); "
+        help="small: the test suite's sizes (seconds); full (the default): the documented figures (minutes on llvmpipe); "
         "large: four times the column, for a GPU (hours on llvmpipe)",
     )
     parser.add_argument(

@@ -32,10 +32,22 @@ def _help() -> str:
         )
     return (
         "reflow needs OpenGL 4.3 (compute shaders) through EGL. On Debian/Ubuntu without a GPU, "
-        "install Mesa's software renderer: apt-get install libegl1 libgl1-mesa-dri. With an NVIDIA "
+        "install Mesa's software renderer: apt-get install libegl1 libgl1 libgl1-mesa-dri. With an NVIDIA "
         "GPU, install its driver's EGL library (libnvidia-egl). REFLOW_DEVICE=<index> chooses an "
         "EGL device."
     )
+
+
+def chosen_devices() -> list[int]:
+    """The EGL device indices that ``REFLOW_DEVICE`` names (``0``, or ``0,1,2,3`` for the ranks of
+    a host, reflow.parallel); empty when it is unset."""
+    value = os.environ.get("REFLOW_DEVICE", "").strip()
+    if not value:
+        return []
+    devices = [part.strip() for part in value.split(",")]
+    if not all(device.isascii() and device.isdigit() for device in devices):
+        raise ValueError(f"REFLOW_DEVICE = {value!r} is not allowed: expected EGL device indices (0 or 0,1,2,3)")
+    return [int(device) for device in devices]
 
 
 def is_software(renderer: str) -> bool:
@@ -48,11 +60,8 @@ def _create(device_index: int) -> moderngl.Context:
 
 def create_context(device: int | None = None) -> moderngl.Context:
     """A new context on EGL device ``device``, or on the best device when ``None``."""
-    if device is None and os.environ.get("REFLOW_DEVICE", "").strip():
-        value = os.environ["REFLOW_DEVICE"].strip()
-        if not value.isdigit():
-            raise ValueError(f"REFLOW_DEVICE = {value!r} is not allowed: expected an EGL device index (0, 1, ...)")
-        device = int(value)
+    if device is None and chosen_devices():
+        device = chosen_devices()[0]  # a process alone is its host's local rank 0 (reflow.parallel)
     try:
         if device is not None:
             return _create(device)

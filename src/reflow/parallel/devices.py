@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from ..gpu.context import GLUnavailableError, create_context, is_software
+from ..gpu.context import GLUnavailableError, chosen_devices, create_context, is_software
 
 #: Variables that the MPI launchers reflow knows set to the number of ranks: MPICH (Hydra's PMI),
 #: Open MPI, and PMIx-based launchers.
@@ -26,12 +26,9 @@ def rank_context(local_rank: int):
     list gives local rank i the device ``list[i % len(list)]`` (one index: every rank); unset,
     local rank i takes EGL device i if that is a GPU, else the device reflow picks by itself
     (so a software renderer is shared by all the ranks of a host)."""
-    value = os.environ.get("REFLOW_DEVICE", "").strip()
-    if value:
-        devices = [part.strip() for part in value.split(",")]
-        if not all(device.isdigit() for device in devices):
-            raise ValueError(f"REFLOW_DEVICE = {value!r} is not allowed: expected EGL device indices (0 or 0,1,2,3)")
-        return create_context(int(devices[local_rank % len(devices)]))
+    devices = chosen_devices()
+    if devices:
+        return create_context(devices[local_rank % len(devices)])
     try:
         ctx = create_context(local_rank)
     except GLUnavailableError:  # fewer EGL devices than ranks on this host

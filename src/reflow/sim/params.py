@@ -78,7 +78,7 @@ class Params:
     negative_pressure:
         ``"clip"`` (the default): ``max(p, 0)``, so the density deficit of a free surface or
         a wall gives no tension (the common weakly compressible treatment): a box full of
-        fluid at rest holding at most :attr:`rest_mass` a cell stays at rest (exactly on the 3x3 stencil, to float rounding on 5x5; compressed, it
+        fluid at rest without gravity, holding at most :attr:`rest_mass` a cell, stays at rest (exactly on the 3x3 stencil, to float rounding on 5x5; compressed, it
         piles up against the walls, whose density sums lack neighbours); ``"keep"``: the equation of state's value, whose
         tension at walls and surfaces sets fluid at rest moving and acts as a spurious
         surface tension (docs/validation.md).
