@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .arguments import same_files
+
 FIGURE_INCHES = (11.0, 9.0)
 DPI = 100
 
@@ -64,7 +66,6 @@ def draw(columns: dict, title: str):
 def run(args) -> int:
     from ..io.atomic import atomic_write
     from ..io.diagnostics import DiagnosticsLog
-    from .arguments import same_files
 
     if args.csv.is_dir():
         raise ValueError(f"csv = {str(args.csv)!r} is not allowed: it is a folder; give a diagnostics .csv file")

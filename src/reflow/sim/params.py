@@ -78,10 +78,11 @@ class Params:
     negative_pressure:
         ``"clip"`` (the default): ``max(p, 0)``, so the density deficit of a free surface or
         a wall gives no tension (the common weakly compressible treatment): a box full of
-        fluid at rest without gravity, holding at most :attr:`rest_mass` a cell, stays at rest (exactly on the 3x3 stencil, to float rounding on 5x5; compressed, it
-        piles up against the walls, whose density sums lack neighbours); ``"keep"``: the equation of state's value, whose
-        tension at walls and surfaces sets fluid at rest moving and acts as a spurious
-        surface tension (docs/validation.md).
+        fluid at rest without gravity, holding at most :attr:`rest_mass` a cell, stays at rest
+        (exactly on the 3x3 stencil, to float rounding on 5x5; compressed, it piles up against
+        the walls, whose density sums lack neighbours); ``"keep"``: the equation of state's
+        value, whose tension at walls and surfaces sets fluid at rest moving and acts as a
+        spurious surface tension (docs/validation.md).
     pipeline:
         ``"fused"``: one dispatch a step over shared-memory tiles (the state is read and written
         once); ``"separate"``: one dispatch a stage (density, forces, reintegration); ``"blocked"``:

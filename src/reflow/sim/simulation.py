@@ -909,10 +909,11 @@ class Simulation:
         :meth:`render`: the plane normal to ``axis`` (``"x"``, ``"y"`` or ``"z"``) through cell
         ``index`` of that axis (default: the middle one), seen from the axis's positive side as the
         orbit camera sees it. ``"z"``: columns x, rows y, (H, W, 3), as a 2D grid; ``"x"``: columns
-        z from the front (depth - 1) on the left to the back (0), rows y, (H, D, 3); ``"y"``: columns
-        x, rows z from the front at the bottom to the back at the top, (D, W, 3), a view from above. Its vorticity is the curl's
-        component along ``axis``, positive counter-clockwise in the picture; the density of the
-        ``"kernel"`` estimator sums over neighbours in 3D. :func:`reflow.render.fields.plane`
+        z from the front (depth - 1) on the left to the back (0), rows y, (H, D, 3); ``"y"``:
+        columns x, rows z from the front at the bottom to the back at the top, (D, W, 3), a view
+        from above. Its vorticity is the curl's component along ``axis``, positive
+        counter-clockwise in the picture; the density of the ``"kernel"`` estimator sums over
+        neighbours in 3D. :func:`reflow.render.fields.plane`
         cuts the same plane out of an array."""
         choice("origin", origin, ("lower", "upper"))
         uniforms = shading.shading_uniforms(self._params, self.grid_size, mode, colormap=colormap, scale=scale)
