@@ -351,6 +351,10 @@ def test_a_step_too_long_for_the_brush_is_refused():
     sim.set_brush(None)
     sim.set_params(dt=4.0, viscosity=0.05)
     reflow.Simulation.from_snapshot(sim.snapshot())
+    # at a small dt the step's own speeds pass 1e6, and so may the brush's
+    tiny = reflow.Simulation(16, 12, dt=1e-6, stencil_radius=2, viscosity=0.0)
+    tiny.set_brush((8.0, 6.0), velocity=(0.9 * tiny.params.max_speed, 0.0), strength=1.0)
+    assert tiny.brush["velocity"][0] > 1e6
 
 
 def test_timed_step_names_every_pass():

@@ -171,3 +171,16 @@ def test_view_opens_a_3d_scene_at_its_size(grid, capsys):
     argv = ["view", "dam-break-3d", "--size", "16x12x10", "--frames", "2", "--grid", grid, "--window", "480x320"]
     assert main(argv) == 0
     assert "of dam-break-3d on 16x12x10" in capsys.readouterr().out
+
+
+def test_reset_rebuilds_a_3d_scene(tmp_path):
+    result = {}
+
+    def script(v):
+        yield 3
+        typed(v, "r")
+        result["after"] = (v.sim.step_count, v.sim.grid_size, v.panel.error)
+        yield
+
+    Viewer("dam-break-3d", size=(16, 12, 10), window_size=(480, 320), quiet=True, script=script).run()
+    assert result["after"] == (0, (16, 12, 10), None)

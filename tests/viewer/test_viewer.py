@@ -284,6 +284,51 @@ def test_reset_rebuilds_the_scene_and_keeps_the_panel_parameters(still_scene, tm
     assert steps == 0 and stiffness == 0.5 and mass == pytest.approx(40 * 28)
 
 
+def test_a_checkpoint_taken_while_pushing_holds_no_brush(still_scene, tmp_path):
+    """The push tool's brush is the mouse's, not the run's: a resumed run is not pushed forever."""
+    import reflow
+
+    folder = tmp_path / "checkpoints"
+
+    def script(v):
+        typed(v, "c")
+        yield from drag(v, (34.0, 32.0), (62.0, 32.0), 8)  # 16 steps, a checkpoint every 4
+
+    open_viewer(still_scene, tmp_path, script, checkpoints=folder, checkpoint_every=4).run()
+    saved = sorted(folder.glob("*.npz"))
+    assert saved and all(reflow.Simulation.load(path).brush is None for path in saved)
+
+
+def test_a_recording_cut_short_by_an_interrupt_keeps_the_previous_file(still_scene, tmp_path):
+    out = tmp_path / "session.gif"
+    out.write_bytes(b"the previous recording")
+
+    def script(v):
+        yield 3
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        open_viewer(still_scene, tmp_path, script, record=out, panel=False).run()
+    assert out.read_bytes() == b"the previous recording"
+
+
+def test_news_replaces_an_earlier_refusal(still_scene, tmp_path):
+    image = tmp_path / "blob.png"
+    Image.fromarray(np.full((8, 8, 4), 255, np.uint8)).save(image)
+    shown = []
+
+    def script(v):
+        v.on_drop([str(tmp_path / "missing.png")])
+        shown.append(v.panel.error)
+        v.on_drop([str(image)])
+        shown.append((v.panel.error, v.status))
+        yield
+
+    open_viewer(still_scene, tmp_path, script).run()
+    assert shown[0] and "missing.png" in shown[0]
+    assert shown[1] == (None, "blob.png became fluid")
+
+
 def test_checkpoints_are_saved_while_switched_on(still_scene, tmp_path):
     folder = tmp_path / "checkpoints"
 
@@ -353,3 +398,5 @@ def test_bad_arguments_are_refused_before_a_window_opens(still_scene, tmp_path):
         Viewer(still_scene, grid="elastic")
     with pytest.raises(ValueError, match="steps_per_frame"):
         Viewer(still_scene, steps_per_frame=0)
+    with pytest.raises(ValueError, match=r"size = 48x32x16 is not allowed: the scene is 2D, give WxH"):
+        Viewer(still_scene, size=(48, 32, 16))

@@ -126,7 +126,8 @@ def stir_field(force: Force, grid_shape: tuple[int, ...], length_scale: float) -
     return field * (force.strength / peak) if peak > 0 else field
 
 
-def _grid_size(scene: Scene, size) -> tuple[int, ...]:
+def grid_size_of(scene: Scene, size) -> tuple[int, ...]:
+    """The grid a run of ``scene`` at ``size`` has: ``size``, refused if not of the scene's dimensions, or the scene's."""
     if size is None:
         return scene.grid_size
     sides = tuple(size)
@@ -160,7 +161,7 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
     ``(w, h, d)`` as the scene has (scenes in ``"fraction"`` units scale with it).
     ``simulation(width, height, depth, params)`` makes the empty simulation instead, such as a
     reflow.parallel.DistributedSimulation."""
-    sides = _grid_size(scene, size)
+    sides = grid_size_of(scene, size)
     units = _Units(scene, sides)
     depth = sides[2] if len(sides) == 3 else None
     try:

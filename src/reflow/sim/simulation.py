@@ -684,7 +684,8 @@ class Simulation:
             centre = vector("position", position, dims, -1e6, 1e6)
             radius = in_range("radius", radius, 0.0, 1e6, low_open=True)
             strength = in_range("strength", strength, 0.0, 1.0 / self._params.dt)
-            velocity = vector("velocity", (0.0,) * dims if velocity is None else velocity, dims, -1e6, 1e6)
+            fastest = max(MAX_MAGNITUDE, self._params.largest_speed)  # the step's own, at a small dt
+            velocity = vector("velocity", (0.0,) * dims if velocity is None else velocity, dims, -fastest, fastest)
             self._brush = (centre, (radius, strength), velocity)
         self._upload_uniforms()
 

@@ -29,6 +29,7 @@ from ..render import shading
 from ..render.camera import Camera
 from ..render.shading import RENDER_MODES, SLICE_AXES, VOLUME_MODES
 from ..scene import Scene, build, resolve
+from ..scene.build import grid_size_of
 from ..scene.schema import Outputs, SceneError, VideoOutput
 from ..sim.simulation import Simulation
 from ..sim.validate import fail, integer
@@ -209,7 +210,7 @@ class Viewer:
 
         self.panel = Panel(self)
         self.panel.visible = panel
-        grid_size = None if self.scene is None else size or self.scene.grid_size
+        grid_size = None if self.scene is None else grid_size_of(self.scene, size)
         flat_scene = self.scene is not None and self.scene.dimensions == 2
         picture = grid_size if flat_scene else VOLUME_ASPECT  # what the first window is shaped for
         self._closed = False
@@ -522,9 +523,9 @@ class Viewer:
         cells = self.sim.grid_size[SLICE_AXES.index(self.slice_axis)]
         self.slice_index = controls.move_slice(self.slice_index, cells, step)
 
-    def reset(self, size: tuple[int, int] | None = None) -> None:
+    def reset(self, size: tuple[int, ...] | None = None) -> None:
         """Rebuild the scene (at ``size``, default the current grid), keeping the panel's parameters."""
-        size = size or (self.sim.width, self.sim.height)
+        size = size or self.sim.grid_size
         try:
             sim = self._build(size, self.sim.params)
         except ValueError as error:
@@ -532,6 +533,7 @@ class Viewer:
             return
         self.sim.release()
         self.sim = sim
+        self.panel.error = None  # an earlier refusal to rebuild is past
         self._end_tool()
         self.stats = None
         self._last_checkpoint_step = sim.step_count
@@ -539,7 +541,9 @@ class Viewer:
         self._last_diagnostics = -1e9
 
     def _say(self, text: str) -> None:
+        """Show ``text`` as the latest news: in place of an earlier refusal too."""
         self.status = text
+        self.panel.error = None
         if not self.quiet:
             print(f"reflow view: {text}")
 
@@ -596,8 +600,10 @@ class Viewer:
                         break
                 self.frame()
                 wait -= 1
-        finally:
-            self.close()
+        except BaseException as error:  # e.g. Ctrl+C: the recording is dropped, as any interrupted write
+            self.close(error)
+            raise
+        self.close()
         return self.frames
 
     def frame(self) -> None:
@@ -754,7 +760,14 @@ class Viewer:
                 self._checkpoints = CheckpointSeries(
                     self.checkpoint_folder, self.checkpoint_every, since=self._last_checkpoint_step
                 )
-            path = self._checkpoints.save(self.sim)
+            held = self.sim.brush if self._tool == "push" else None  # the mouse's, not the run's: not saved
+            if held is not None:
+                self.sim.set_brush(None)
+            try:
+                path = self._checkpoints.save(self.sim)
+            finally:
+                if held is not None:
+                    self.sim.set_brush(**held)
         except OSError as error:
             self.panel.error = f"cannot write a checkpoint in {self.checkpoint_folder}: {error.strerror or error}"
             self.checkpointing = False
@@ -764,8 +777,9 @@ class Viewer:
 
     # --- the end -------------------------------------------------------------------------
 
-    def close(self) -> None:
-        """Finish the recording and release the simulation, the panel and the window."""
+    def close(self, interrupted: BaseException | None = None) -> None:
+        """Finish the recording and release the simulation, the panel and the window. ``interrupted``:
+        the error that ends the viewer; the recording is then dropped and the previous file kept."""
         if self._closed:
             return
         self._closed = True
@@ -773,15 +787,24 @@ class Viewer:
         if self._writer is not None:
             writer, self._writer = self._writer, None
             try:
-                writer.__exit__(None, None, None)
+                if interrupted is not None:
+                    writer.__exit__(type(interrupted), interrupted, interrupted.__traceback__)
+                else:
+                    writer.__exit__(None, None, None)
             except (RuntimeError, OSError, ValueError) as exc:  # e.g. a full disk: raised once all is released
-                error = exc
+                error = exc if interrupted is None else None
             else:
-                if writer.frames:
+                if interrupted is not None:
+                    self._say(f"interrupted: {self.record_path} not written")
+                elif writer.frames:
                     self._say(f"wrote {self.record_path}: {writer.frames} frames")
                 else:
                     self._say(f"recorded no frame: {self.record_path} not written")
         if getattr(self, "_gui", None) is not None:
+            if self.window is not None:  # an interrupted GL call may have left its error for the panel's teardown
+                for _ in range(16):
+                    if self.window.ctx.error == "GL_NO_ERROR":
+                        break
             self._gui.shutdown()
             self._imgui.destroy_context(self._gui_context)
             self._gui = None

@@ -18,7 +18,8 @@ import dataclasses
 from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
 from ..render.colormap import COLORMAP_NAMES
 from ..render.shading import SLICE_AXES
-from ..sim.params import DENSITY_ESTIMATORS, EQUATIONS_OF_STATE
+from ..sim.params import DENSITY_ESTIMATORS, EQUATIONS_OF_STATE, MAX_MAGNITUDE
+from ..sim.validate import in_range
 from .controls import KEY_HELP, MIN_ZOOM, MOUSE_HELP
 
 WIDTH = 340  # screen units, times the window's ui_scale
@@ -250,8 +251,11 @@ class Panel:
         if changed:
             host.paint_colour = tuple(min(max(float(c), 0.0), 1.0) for c in colour)
         changed, density = imgui.slider_float("paint density", host.paint_density, 0.05, 4.0, "%.2f")
-        if changed and density > 0:
-            host.paint_density = float(density)
+        if changed:
+            try:  # as paint() would refuse it, at every stroke
+                host.paint_density = in_range("paint density", density, 0.0, MAX_MAGNITUDE, low_open=True)
+            except ValueError as error:
+                self.error = str(error)
         imgui.text("dropped images become")
         for index, name in enumerate(DROP_CHOICES):
             imgui.same_line()
