@@ -400,3 +400,5 @@ def test_bad_arguments_are_refused_before_a_window_opens(still_scene, tmp_path):
         Viewer(still_scene, steps_per_frame=0)
     with pytest.raises(ValueError, match=r"size = 48x32x16 is not allowed: the scene is 2D, give WxH"):
         Viewer(still_scene, size=(48, 32, 16))
+    with pytest.raises(ValueError, match=r"size = '40x20' is not allowed: grid = 'window' sizes the grid"):
+        Viewer(still_scene, grid="window", size=(40, 20))

@@ -217,6 +217,10 @@ class Viewer:
         self.window: Window | None = None
         self._writer = None
         self.sim: Simulation | None = None
+        if grid == "window" and flat_scene and size is not None:
+            raise fail(
+                "size", "x".join(map(str, size)), "grid = 'window' sizes the grid by the window; give one or the other"
+            )
         try:
             self.window = open_window(
                 window_size or (1, 1), self._title(), vsync=vsync, visible=False if window_size is None else visible
@@ -625,7 +629,8 @@ class Viewer:
             self._last_diagnostics = now
         self.draw()
         self._draw_gui()
-        if self._writer is not None or self._screenshot_due:
+        minimised = 0 in self.window.framebuffer_size  # nothing shown: nothing to record until it is back
+        if (self._writer is not None or self._screenshot_due) and not minimised:
             frame = self.read_frame()
             if self._writer is not None:
                 self._record_size = self._record_size or (frame.shape[1], frame.shape[0])
