@@ -53,3 +53,14 @@ def make(kind, name: str, **options):
     sim = kind(*sides, **params, **options)
     set_up(sim)
     return sim
+
+
+def rewrite_mass(sim) -> None:
+    """Step the "2d" case 5 steps, writing only its mass after the first: the other fields keep
+    what the step made of them, halo rows included."""
+    sim.step(1)
+    rng = np.random.default_rng(11)
+    solid = sim.obstacles
+    mass = None if solid is None else np.where(solid, 0.0, rng.uniform(0.2, 1.2, sim.shape))
+    sim.write(mass=mass)
+    sim.step(4)

@@ -66,6 +66,10 @@ DOCTORED = [
     (lambda m, s: s.pop("motion"), "its slabs lack motion"),
     (lambda m, s: _set(s, "motion", s["motion"][:, :, :3]), "motion = 'float32 (12, 16, 3)'"),
     (lambda m, s: _set(s, "matter", s["matter"][:5]), "holds 5 rows of matter, not its rows 0 to 12"),
+    (lambda m, s: m["slabs"].append(dict(m["slabs"][0])), "expected rows that tile 0 to 12, each row once"),
+    (lambda m, s: m["retired"].__setitem__("source", -1.0), "retired = {'source': -1.0"),
+    (lambda m, s: m["emitters"][0].pop("colour"), "emitters = [{'kind': 'source'"),
+    (lambda m, s: m["ledger_totals"].__setitem__(0, -15.0), "sources add mass (>= 0), sinks take it (<= 0)"),
 ]
 
 
@@ -78,7 +82,7 @@ def test_a_damaged_checkpoint_folder_is_refused_naming_what_is_wrong(tmp_path):
     from tests.parallel.conftest import environment
 
     folder = tmp_path / "checkpoint"
-    save = f"from reflow.parallel import DistributedSimulation as D; d = D(16, 12); d.write(mass=__import__('numpy').full((12, 16), 0.5)); d.step(3); d.save({str(folder)!r})"
+    save = f"from reflow.parallel import DistributedSimulation as D; d = D(16, 12); d.write(mass=__import__('numpy').full((12, 16), 0.5)); d.add_source((8.0, 6.0), 2.0); d.step(3); d.save({str(folder)!r})"
     subprocess.run([sys.executable, "-c", save], check=True, env=environment(), timeout=120)
     cases = [(_doctored(folder, change), message) for change, message in DOCTORED]
     probe = (

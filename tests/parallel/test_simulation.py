@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import reflow
-from tests.parallel.cases import CASES, make, set_up
+from tests.parallel.cases import CASES, make, rewrite_mass, set_up
 from tests.parallel.conftest import WORKER, mpiexec, require_mpi, run_worker
 
 require_mpi()
@@ -68,6 +68,16 @@ def test_mass_is_conserved_across_rank_borders(distributed):
 def test_several_steps_between_exchanges_match_one_grid(tmp_path):
     found = run_worker(tmp_path, 2, "exchange-every", 3)
     assert_same(found, one_grid("2d"))
+
+
+def test_a_second_simulation_in_the_process_leaves_the_first_alone(tmp_path):
+    assert_same(run_worker(tmp_path, 2, "beside"), one_grid("2d"))
+
+
+def test_a_field_written_between_exchanges_keeps_the_others_halos(tmp_path):
+    sim = make(reflow.Simulation, "2d")
+    rewrite_mass(sim)
+    assert_same(run_worker(tmp_path, 2, "rewritten", 2), sim)
 
 
 def test_a_rank_that_cannot_start_stops_every_rank_with_its_reason(tmp_path):

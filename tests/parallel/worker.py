@@ -13,7 +13,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository, 
 
 from reflow.parallel import DistributedSimulation
 from reflow.parallel.simulation import StartError
-from tests.parallel.cases import CASES, make, set_up
+from tests.parallel.cases import CASES, make, rewrite_mass, set_up
 
 
 def results(sim, prefix: str) -> dict[str, np.ndarray]:
@@ -54,6 +54,23 @@ def exchange_every(output, steps_per_exchange):
     return results(sim, "")
 
 
+def beside(output):
+    """The "2d" case stepped while another distributed simulation lives in the same process."""
+    sim = make(DistributedSimulation, "2d")
+    other = DistributedSimulation(20, 30)
+    sim.step(CASES["2d"][2])
+    found = results(sim, "")
+    other.release()
+    return found
+
+
+def rewritten(output, steps_per_exchange):
+    """The "2d" case, its mass written anew between two halo exchanges (see rewrite_mass)."""
+    sim = make(DistributedSimulation, "2d", steps_per_exchange=int(steps_per_exchange))
+    rewrite_mass(sim)
+    return results(sim, "")
+
+
 def save(output, folder, steps):
     sim = make(DistributedSimulation, "2d")
     sim.step(int(steps))
@@ -77,7 +94,15 @@ def start(output):
     return {}
 
 
-COMMANDS = {"cases": cases, "exchange-every": exchange_every, "save": save, "resume": resume, "start": start}
+COMMANDS = {
+    "cases": cases,
+    "exchange-every": exchange_every,
+    "beside": beside,
+    "rewritten": rewritten,
+    "save": save,
+    "resume": resume,
+    "start": start,
+}
 
 if __name__ == "__main__":
     command, output, *arguments = sys.argv[1:]

@@ -1,9 +1,11 @@
 """Checkpoints of a distributed simulation: a folder with one ``.npz`` a slab and one manifest.
 
 Each rank writes its owned rows (the raw state, obstacles and force field, as
-:mod:`reflow.io.checkpoint` keeps them), atomically; once all have, the root writes
-``manifest.json``: the grid, the slabs' files and rows, parameters, emitters, the ledger
-totals of every emitter, step, time and scene. A manifest thus only names complete slabs.
+:mod:`reflow.io.checkpoint` keeps them), atomically, to a file named for its rows and the
+save; once all have, the root writes ``manifest.json``: the grid, the slabs' files and rows,
+parameters, emitters, the ledger totals of every emitter, step, time and scene, and then removes
+the slabs of earlier saves. A manifest thus only names complete slabs, and a save that fails
+leaves the checkpoint that was in the folder as it was.
 Loading reassembles each rank's rows, halo included, from whichever slabs overlap them, so a
 checkpoint loads onto any number of ranks and the run continues bit for bit.
 """
@@ -14,6 +16,7 @@ import dataclasses
 import json
 import math
 import re
+import secrets
 import warnings
 from pathlib import Path
 
@@ -23,7 +26,7 @@ from .. import __version__
 from ..io.atomic import atomic_write
 from ..io.numpy_files import DAMAGED_FILE_ERRORS
 from ..sim import Params
-from ..sim.emitters import Emitter
+from ..sim.emitters import KINDS, Emitter
 from ..sim.params import MAX_MAGNITUDE
 from ..sim.simulation import check_state
 from ..sim.validate import array
@@ -59,7 +62,10 @@ def save(sim: DistributedSimulation, path) -> None:
     arrays = {"motion": motion, "matter": matter, "solid": slab._solid[bounds.owned]}
     if slab.force_field is not None:
         arrays["force_field"] = slab.force_field[bounds.owned]
-    name = f"rows_{bounds.first:07d}_{bounds.end:07d}.npz"
+    # Files of this save's own, so that the checkpoint already in the folder stays whole until the
+    # new manifest replaces it (its slabs are removed only then).
+    save_id = sim.comm.bcast(secrets.token_hex(4) if sim.rank == ROOT else None, root=ROOT)
+    name = f"rows_{bounds.first:07d}_{bounds.end:07d}_{save_id}.npz"
 
     def write_slab():
         with atomic_write(folder / name) as file:
@@ -93,7 +99,7 @@ def save(sim: DistributedSimulation, path) -> None:
         with atomic_write(folder / MANIFEST, "w") as file:
             json.dump(manifest, file, indent=1)
         listed = {s["file"] for s in slabs}
-        for old in folder.glob("rows_*.npz"):  # the slabs of an earlier save onto other ranks
+        for old in folder.glob("rows_*.npz"):  # the slabs of earlier saves
             if old.name not in listed:
                 old.unlink()
 
@@ -146,14 +152,27 @@ def _manifest_problem(manifest: dict) -> str | None:
     slabs = manifest["slabs"]
     if not isinstance(slabs, list) or not slabs or not all(_slab_entry(slab, rows) for slab in slabs):
         return f"slabs = {slabs!r}, expected a list of {{file: 'rows_*.npz', first, end}} rows within 0 and {rows}"
-    if not isinstance(manifest["params"], dict) or not isinstance(manifest["emitters"], list):
+    bounds = sorted((slab["first"], slab["end"]) for slab in slabs)
+    if [first for first, _ in bounds] != [0, *(end for _, end in bounds[:-1])] or bounds[-1][1] != rows:
+        return f"slabs = {slabs!r}, expected rows that tile 0 to {rows}, each row once"
+    emitters = manifest["emitters"]
+    if not isinstance(manifest["params"], dict) or not isinstance(emitters, list):
         return "params and emitters must be a table and a list"
+    fields = {f.name for f in dataclasses.fields(Emitter)}
+    if not all(isinstance(e, dict) and set(e) == fields and e["kind"] in KINDS for e in emitters):
+        return f"emitters = {emitters!r}, expected sources and sinks, each with {', '.join(sorted(fields))}"
     totals = manifest["ledger_totals"]
-    if not isinstance(totals, list) or len(totals) != len(manifest["emitters"]) or not all(map(_number, totals)):
+    if not isinstance(totals, list) or len(totals) != len(emitters) or not all(map(_number, totals)):
         return f"ledger_totals = {totals!r}, expected a number an emitter"
+    if any(total < 0 if e["kind"] == "source" else total > 0 for e, total in zip(emitters, totals)):
+        return f"ledger_totals = {totals!r}: sources add mass (>= 0), sinks take it (<= 0)"
     retired = manifest["retired"]
-    if not isinstance(retired, dict) or set(retired) != {"source", "sink"} or not all(map(_number, retired.values())):
-        return f"retired = {retired!r}, expected the source and sink totals"
+    if (
+        not isinstance(retired, dict)
+        or set(retired) != set(KINDS)
+        or not all(_number(v, 0.0) for v in retired.values())
+    ):
+        return f"retired = {retired!r}, expected the mass (>= 0) that retired sources and sinks moved"
     if not _number(manifest["removed_by_obstacles"], 0.0) or not _number(manifest["time"], 0.0):
         return "removed_by_obstacles and time must be numbers >= 0"
     if not _whole(manifest["step_count"], 0, 2**62):
@@ -168,7 +187,7 @@ def _slab_entry(slab, rows: int) -> bool:
     return (
         isinstance(slab, dict)
         and isinstance(slab.get("file"), str)
-        and re.fullmatch(r"rows_\d+_\d+\.npz", slab["file"]) is not None
+        and re.fullmatch(r"rows_\d+_\d+_[0-9a-f]+\.npz", slab["file"]) is not None
         and _whole(slab.get("first"), 0, rows)
         and _whole(slab.get("end"), 0, rows)
         and slab["first"] < slab["end"]
@@ -179,7 +198,7 @@ def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str,
     """This rank's rows, halo included, of every saved array, from the slabs that overlap them."""
     first, end = sim.bounds.local_first, sim.bounds.local_end
     found: dict[str, np.ndarray] = {}
-    filled = 0
+    filled: dict[str, int] = {}  # rows of each array, so that one that some slabs lack is seen
     for slab in manifest["slabs"]:
         low, high = max(first, slab["first"]), min(end, slab["end"])
         if low >= high:
@@ -205,9 +224,10 @@ def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str,
             elif found[key].shape[1:] != rows.shape[1:]:
                 raise _corrupt(path, f"its slabs' rows of {key} differ in shape")
             found[key][low - first : high - first] = rows[low - slab["first"] : high - slab["first"]]
-        filled += high - low
-    if filled != end - first:
-        raise _corrupt(path, f"its slabs do not cover rows {first} to {end}")
+            filled[key] = filled.get(key, 0) + high - low
+    partial = [key for key, count in filled.items() if count != end - first]
+    if partial:
+        raise _corrupt(path, f"its slabs differ: {', '.join(partial)} in some, not in the others")
     missing = [key for key in SLAB_ARRAYS if key not in found]
     if missing:
         raise _corrupt(path, f"its slabs lack {', '.join(missing)}")

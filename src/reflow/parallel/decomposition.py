@@ -53,10 +53,11 @@ def split(rows: int, ranks: int, halo: int) -> list[SlabBounds]:
         raise ValueError(f"ranks = {ranks} is not allowed: expected at least 1")
     sizes = [rows // ranks + (rank < rows % ranks) for rank in range(ranks)]
     if ranks > 1 and min(sizes) < halo:
+        most = max(1, rows // halo)
         raise ValueError(
             f"ranks = {ranks} is not allowed for a grid of {rows} rows along its slowest axis: each rank must own "
             f"at least the halo of {halo} rows (3 x stencil_radius x steps_per_exchange), so at most "
-            f"{max(1, rows // halo)} ranks"
+            f"{most} rank{'s' if most > 1 else ''}"
         )
     slabs, first = [], 0
     for rank, size in enumerate(sizes):

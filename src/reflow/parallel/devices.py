@@ -21,11 +21,22 @@ def launched_ranks() -> int:
     return 1
 
 
+#: The context of this process's rank, made once: every DistributedSimulation of the process
+#: draws on it, as every Simulation draws on reflow.gpu.get_context()'s.
+_contexts: dict[int, object] = {}
+
+
 def rank_context(local_rank: int):
-    """A context for the rank ``local_rank`` of its host: ``REFLOW_DEVICE`` as a comma-separated
-    list gives local rank i the device ``list[i % len(list)]`` (one index: every rank); unset,
-    local rank i takes EGL device i if that is a GPU, else the device reflow picks by itself
-    (so a software renderer is shared by all the ranks of a host)."""
+    """The context of the rank ``local_rank`` of its host, made on first use: ``REFLOW_DEVICE`` as
+    a comma-separated list gives local rank i the device ``list[i % len(list)]`` (one index: every
+    rank); unset, local rank i takes EGL device i if that is a GPU, else the device reflow picks by
+    itself (so a software renderer is shared by all the ranks of a host)."""
+    if local_rank not in _contexts:
+        _contexts[local_rank] = _new_context(local_rank)
+    return _contexts[local_rank]
+
+
+def _new_context(local_rank: int):
     devices = chosen_devices()
     if devices:
         return create_context(devices[local_rank % len(devices)])

@@ -21,7 +21,7 @@ from ..io.checkpoint import continued_checkpoints
 from ..io.diagnostics import DiagnosticsLog, accounting_text
 from ..io.export import NpzFrames, VtkFrames
 from ..scene import build, resolve
-from ..scene.run import advance, resumed_scene, steps_to_reach
+from ..scene.run import advance, resumed_scene, steps_to_reach, warn_if_never
 from ..scene.schema import Scene
 
 
@@ -52,13 +52,19 @@ class CheckpointFolders:
         self.kept = [path for path in continued_checkpoints(self.folder, "checkpoint_*", since) if path.is_dir()]
 
     def save(self, sim) -> None:
+        from .simulation import agree
+
         path = self.folder / f"checkpoint_{sim.step_count:010d}"
         sim.save(path)
         self.kept = [kept for kept in self.kept if kept != path] + [path]
         while len(self.kept) > self.keep:
             old = self.kept.pop(0)
-            if sim.rank == 0 and old.is_dir():
-                shutil.rmtree(old)
+
+            def remove(old=old):
+                if sim.rank == 0 and old.is_dir():
+                    shutil.rmtree(old)
+
+            agree(sim.comm, remove)  # a failure on the root stops every rank: none waits in a halo exchange
 
 
 def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = True) -> dict:
@@ -73,7 +79,11 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
     scene.check_output_paths()
     with contextlib.ExitStack() as stack:
         every: list[tuple[int, callable]] = []
-        for frames in outputs.frames:
+        root = sim.rank == 0  # where warnings are said, once
+        for i, frames in enumerate(outputs.frames):
+            if root:
+                what = f"output.frames[{i}].folder = {str(frames.folder)!r} gets no frame"
+                warn_if_never(scene, what, frames.every, sim.step_count, target)
             kind = NpzFrames if frames.format == "npz" else VtkFrames
             first = sim.step_count // frames.every  # a resumed run continues the earlier frames
             writer = _opened_on_root(sim, stack, partial(kind, frames.folder, frames.fields, first=first))
@@ -96,6 +106,9 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
             from .simulation import agree
 
             checkpoints = outputs.checkpoints
+            if root:
+                what = f"output.checkpoints.folder = {str(checkpoints.folder)!r} gets no checkpoint"
+                warn_if_never(scene, what, checkpoints.every, sim.step_count, target)
             agree(sim.comm, lambda: Path(checkpoints.folder).mkdir(parents=True, exist_ok=True))  # fails now, not later
             series = CheckpointFolders(checkpoints.folder, checkpoints.every, checkpoints.keep, since=sim.step_count)
             every.append((checkpoints.every, lambda: series.save(sim)))

@@ -17,7 +17,7 @@ from ..sim import Params
 from ..sim.emitters import Emitter
 from ..sim.params import MAX_MASS
 from ..sim.reference import cell_centres
-from ..sim.simulation import velocity_bound
+from ..sim.simulation import check_parameter_names, velocity_bound, warn_uncovered
 from ..sim.validate import array, describe, fail, grid_sides, integer
 from .decomposition import halo_rows, split
 from .devices import rank_context
@@ -62,6 +62,7 @@ def _portable(error: Exception | None) -> Exception | None:
 def _params(params, changes: dict, dims: int) -> Params:
     if isinstance(params, dict):
         params, changes = None, {**params, **changes}
+    check_parameter_names(changes)
     if params is None:
         return Params(**changes, dim=dims)
     if not isinstance(params, Params):
@@ -165,7 +166,7 @@ class DistributedSimulation:
         """Advance ``n`` steps, exchanging halos every ``steps_per_exchange`` steps."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise fail("n", n, "expected an integer number of steps >= 0")
-        left = int(n)
+        n = left = int(n)
         while left:
             chunk = min(left, self.steps_per_exchange - self._steps_since_exchange)
             self._slab.step(chunk)
@@ -211,8 +212,9 @@ class DistributedSimulation:
                 piece = piece.copy()
                 piece[..., -1] -= self.bounds.local_first  # exact: the row's own coordinate minus an integer
             local[name] = piece
+        if self._steps_since_exchange:  # the fields not written keep their halo rows: bring them up to date
+            self._refresh_halos()
         self._slab.write(**local)
-        self._steps_since_exchange = 0  # every rank wrote its halo rows too
 
     @staticmethod
     def _whole(value):
@@ -267,7 +269,10 @@ class DistributedSimulation:
         if self.rank == ROOT:
             self._root_obstacles = whole
         if self._emitters:
-            self._slab.set_fluid_cells(self._fluid_cells(self._emitters))
+            counts = self._fluid_cells(self._emitters)
+            self._slab.set_fluid_cells(counts)
+            if self.rank == ROOT:
+                warn_uncovered(self._emitters, counts)
 
     @property
     def obstacles(self) -> np.ndarray | None:

@@ -100,6 +100,9 @@ class Slab(Simulation):
         super().set_obstacles(mask)
         self._removed_by_obstacles = before + removed
 
+    def _warn_uncovered(self, fluid_cells: list[int]) -> None:
+        """The slab's emitters may cover none of its cells: the DistributedSimulation warns of the whole grid's."""
+
     def restore(self, motion: np.ndarray, matter: np.ndarray, solid: np.ndarray) -> None:
         """Raw state and obstacles of a checkpoint, as they were (see Simulation.from_snapshot)."""
         self._solid = solid.astype(bool)

@@ -82,6 +82,16 @@ def velocity_bound(params: Params) -> float:
     return reach if params.storage == "packed" else max(MAX_MAGNITUDE, reach)
 
 
+def warn_uncovered(emitters, fluid_cells: list[int]) -> None:
+    for e, cells in zip(emitters, fluid_cells):
+        if cells == 0:
+            warnings.warn(
+                f"the {e.kind} at {e.position} now covers no fluid cell: it moves no mass until the "
+                "obstacles leave it some",
+                stacklevel=4,
+            )
+
+
 def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params) -> None:
     """A snapshot's state arrays: what the shaders or :meth:`Simulation.write` wrote, or refused
     with the field that is not."""
@@ -110,6 +120,18 @@ def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims:
 
 class UnknownParameterError(TypeError, ValueError):
     """A parameter name that :class:`Params` does not have."""
+
+
+def check_parameter_names(changes: dict) -> None:
+    """Refuse names that are no parameter of :class:`Params`, suggesting the nearest."""
+    known = set(field_names())
+    unknown = sorted(set(changes) - known, key=str)
+    if unknown:
+        close = [m for name in unknown for m in difflib.get_close_matches(str(name), sorted(known), 1)]
+        hint = f"did you mean {', '.join(map(repr, close))}? " if close else ""
+        raise UnknownParameterError(
+            f"unknown parameter(s) {', '.join(map(str, unknown))}: {hint}the parameters are {', '.join(sorted(known))}"
+        )
 
 
 class Simulation:
@@ -235,14 +257,7 @@ class Simulation:
     def _make_params(self, params: Params | None, changes: dict) -> Params:
         if isinstance(params, dict):
             params, changes = None, {**params, **changes}
-        known = set(field_names())
-        unknown = sorted(set(changes) - known, key=str)
-        if unknown:
-            close = [m for name in unknown for m in difflib.get_close_matches(str(name), sorted(known), 1)]
-            hint = f"did you mean {', '.join(map(repr, close))}? " if close else ""
-            raise UnknownParameterError(
-                f"unknown parameter(s) {', '.join(map(str, unknown))}: {hint}the parameters are {', '.join(sorted(known))}"
-            )
+        check_parameter_names(changes)
         if params is not None and not isinstance(params, Params):
             raise fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
         if params is None:
@@ -643,13 +658,11 @@ class Simulation:
             self._solid_buffer.write(solid.astype(np.uint32).tobytes())
         if self._emitters:
             self._upload_emitters()
-            for e in self._emitters:
-                if not (e.covers(self.shape) & ~solid).any():
-                    warnings.warn(
-                        f"the {e.kind} at {e.position} now covers no fluid cell: it moves no mass until the "
-                        "obstacles leave it some",
-                        stacklevel=2,
-                    )
+            self._warn_uncovered([int((e.covers(self.shape) & ~solid).sum()) for e in self._emitters])
+
+    def _warn_uncovered(self, fluid_cells: list[int]) -> None:
+        """Warn of each emitter whose cells (``fluid_cells`` of them are fluid) obstacles now fill."""
+        warn_uncovered(self._emitters, fluid_cells)
 
     def set_force_field(self, field) -> None:
         """An acceleration field (H, W, 2) (3D: (D, H, W, 3)), added to gravity in every cell, or None
