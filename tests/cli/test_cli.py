@@ -73,6 +73,8 @@ def test_demo_writes_gif_and_png_folders(tmp_path, out, count):
             "argument --stir: '1e9' is not allowed: expected a number in [0, 1e+06]",
         ),
         (["animate", "x.png", "--width", "8", "--size", "8x8"], "not allowed with argument --width"),
+        (["demo", "--frames", "²"], "argument --frames: '²' is not allowed: expected an integer >= 1"),
+        (["run", "x", "--steps=--5"], "argument --steps: '--5' is not allowed: expected an integer in [1, "),
     ],
 )
 def test_demo_bad_arguments(argv, message, capsys):

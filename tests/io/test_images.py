@@ -64,7 +64,6 @@ def test_obstacle_selections(tmp_path):
     assert not dark[0, 0] and not dark[2, 2] and dark[3, 3]
     assert obstacle_mask(rgba, "colour", 0.2, colour=(1, 0, 0)).sum() == 1
     assert obstacle_mask(rgba, "alpha").sum() == 15
-    assert obstacle_mask(rgba, "dark", invert=True)[0, 0]
     with pytest.raises(ValueError, match="select = 'bright'"):
         obstacle_mask(rgba, "bright")
 

@@ -31,8 +31,8 @@ def test_step_matches_reference(rng, estimator, eos, radius, pipeline):
         gravity=(0.01, -0.02),
     )
     state = random_state(sim, rng)
-    velocity = reference.forces(state, sim.params)
-    expected = reference.reintegrate(state, velocity, sim.params)
+    velocity = reference.forces_velocity(state, sim.params)
+    expected = reference.gather(state, velocity, sim.params)
     sim.step()
     got = sim.read()
     np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=TOLERANCE * 2)
@@ -47,8 +47,8 @@ def test_clipped_pressure_matches_reference(rng, eos, pipeline):
         37, 29, equation_of_state=eos, negative_pressure="clip", stencil_radius=2, pipeline=pipeline, stiffness=0.3
     )
     state = random_state(sim, rng)
-    assert (reference.equation_of_state(reference.density(state, sim.params), sim.params) == 0).any()
-    expected = reference.reintegrate(state, reference.forces(state, sim.params), sim.params)
+    assert (reference.equation_of_state(reference.sph_density(state, sim.params), sim.params) == 0).any()
+    expected = reference.gather(state, reference.forces_velocity(state, sim.params), sim.params)
     sim.step()
     got = sim.read()
     np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=TOLERANCE * 2)
@@ -60,7 +60,7 @@ def test_density_pass_matches_reference(rng):
     state = random_state(sim, rng)
     sim.step()  # the density buffer now holds the density of the state before the step
     got = np.frombuffer(sim._density.read(), np.float32).reshape(sim.height, sim.width)
-    np.testing.assert_allclose(got, reference.density(state, sim.params), rtol=0, atol=TOLERANCE)
+    np.testing.assert_allclose(got, reference.sph_density(state, sim.params), rtol=0, atol=TOLERANCE)
 
 
 @pytest.mark.parametrize("r", [0.25, 0.4, 0.49])

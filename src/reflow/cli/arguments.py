@@ -49,7 +49,7 @@ def scene_size(text: str) -> tuple[int, ...]:
 
 
 def positive_int(text: str) -> int:
-    if not text.strip().isdigit() or int(text) < 1:
+    if not _digits(text) or int(text) < 1:
         raise argparse.ArgumentTypeError(f"{text!r} is not allowed: expected an integer >= 1")
     return int(text)
 
@@ -58,7 +58,8 @@ def int_in(low: int, high: int):
     """An argument type: an integer in [low, high] (the limits scene files put on the same keys)."""
 
     def parse(text: str) -> int:
-        if not text.strip().lstrip("-").isdigit() or not low <= int(text) <= high:
+        number = text.strip()
+        if not _digits(number.removeprefix("-")) or not low <= int(number) <= high:
             raise argparse.ArgumentTypeError(f"{text!r} is not allowed: expected an integer in [{low}, {high}]")
         return int(text)
 

@@ -127,7 +127,6 @@ def suspend_egl():
 
 
 # GL_NVX_gpu_memory_info and GL_ATI_meminfo report kilobytes.
-_GPU_MEMORY_TOTAL_NVX = 0x9048
 _GPU_MEMORY_AVAILABLE_NVX = 0x9049
 _VBO_FREE_MEMORY_ATI = 0x87FB
 

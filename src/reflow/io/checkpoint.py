@@ -178,9 +178,6 @@ class CheckpointSeries:
         self.folder, self.every, self.keep = Path(folder), every, keep
         self.kept = continued_checkpoints(self.folder, "checkpoint_*.npz", since)
 
-    def due(self, sim: Simulation) -> bool:
-        return sim.step_count % self.every == 0
-
     def save(self, sim: Simulation) -> Path:
         path = self.folder / f"checkpoint_{sim.step_count:010d}.npz"
         save(sim, path)

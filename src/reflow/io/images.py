@@ -74,9 +74,10 @@ def luminance(rgba: np.ndarray) -> np.ndarray:
     return rgba[..., :3] @ LUMA
 
 
-def obstacle_mask(rgba: np.ndarray, select: str = "dark", threshold: float = 0.5, colour=None, invert: bool = False):
-    """Solid cells from an image: ``"dark"`` pixels (luminance below ``threshold``), opaque ones
-    (``"alpha"`` above ``threshold``), or those within ``threshold`` (RGB distance) of ``colour``."""
+def obstacle_mask(rgba: np.ndarray, select: str = "dark", threshold: float = 0.5, colour=None):
+    """Solid cells from an image: ``"dark"`` pixels (opaque, alpha above one half, with a luminance
+    below ``threshold``), opaque ones (``"alpha"`` above ``threshold``), or those within
+    ``threshold`` (RGB distance) of ``colour``."""
     choice("select", select, OBSTACLE_SELECTIONS)
     threshold = in_range("threshold", threshold, 0.0, 1.0 if select != "colour" else 2.0)
     if select == "dark":
@@ -88,7 +89,7 @@ def obstacle_mask(rgba: np.ndarray, select: str = "dark", threshold: float = 0.5
             raise fail("colour", colour, 'select = "colour" needs the colour of the obstacles, as [r, g, b] in [0, 1]')
         target = np.array(vector("colour", colour, 3, 0.0, 1.0))
         solid = np.linalg.norm(rgba[..., :3] - target, axis=-1) < threshold
-    return ~solid if invert else solid
+    return solid
 
 
 def fluid_from_image(rgba: np.ndarray, mass: str = "alpha", density: float = 1.0):

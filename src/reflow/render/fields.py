@@ -31,7 +31,7 @@ def _reference_state(state: dict[str, np.ndarray]) -> reference.State:
 
 def density(state: dict[str, np.ndarray], params: Params) -> np.ndarray:
     """The density the forces pass would see: the SPH sum (``"kernel"``) or the mass (``"cell"``)."""
-    return np.where(state["mass"] > 0, reference.density(_reference_state(state), params), 0.0)
+    return np.where(state["mass"] > 0, reference.sph_density(_reference_state(state), params), 0.0)
 
 
 def pressure(state: dict[str, np.ndarray], params: Params) -> np.ndarray:

@@ -146,7 +146,7 @@ def obstacle_cells(o: Obstacle, units: _Units, centres: np.ndarray, where: str) 
     if o.picture is not None:
         height, width = grid_shape
         rgba = load_image(o.picture.file, (width, height), name=f"{where}.file")
-        solid = obstacle_mask(rgba, o.select, o.threshold, o.colour, invert=False)
+        solid = obstacle_mask(rgba, o.select, o.threshold, o.colour)
     elif o.mask is not None:
         solid = voxel_mask(o.mask, units, grid_shape, where)
     else:

@@ -62,9 +62,6 @@ class _Table:
     def name(self, key: str) -> str:
         return f"{self.path}.{key}" if self.path else key
 
-    def has(self, key: str) -> bool:
-        return key in self.data
-
     def take(self, key: str, check, default=dataclasses.MISSING):
         self.taken.add(key)
         if key not in self.data:

@@ -9,7 +9,6 @@ const int MAX_SPEED = 5;
 
 layout(std430, binding = 6) restrict writeonly buffer Partials { double partials[]; };
 
-uniform float filled_threshold;
 
 const uint THREADS = gl_WorkGroupSize.x * gl_WorkGroupSize.y * gl_WorkGroupSize.z;
 shared double group_moments[MOMENTS][THREADS];
@@ -31,7 +30,7 @@ void main() {
             sums[2 + axis] += m * v;
         }
         if (mass > 0.0) sums[MAX_SPEED] = max(sums[MAX_SPEED], double(length(c.velocity)));
-        if (mass > filled_threshold) sums[6] += 1.0;
+        if (mass > 0.0) sums[6] += 1.0;
     }
     for (int k = 0; k < MOMENTS; k++) group_moments[k][lane] = sums[k];
     barrier();

@@ -241,9 +241,9 @@ def _is_pair(vector) -> bool:
 def viscosity_limit(p: Params) -> float:
     """The largest viscosity ``p`` may have: ``h^2 / (8 dt)``, and :data:`VISCOSITY_MARGIN` of the
     von Neumann limit ``2 / (L dt)`` of Morris's operator on the lattice at rest (unit cells at the
-    rest mass), ``L`` its rate for the fastest mode, the checkerboard ``(-1)^(x+y[+z])``: in 2D
-    0.540 / dt on the 5x5 stencil (tighter than ``h^2/8 = 0.78``), 0.459 / dt on the 3x3 one
-    (looser than 0.28)."""
+    rest mass), ``L`` its rate for the fastest mode, the checkerboard ``(-1)^(x+y[+z])``. In 2D the
+    von Neumann limit is 0.540 / dt on the 5x5 stencil (tighter than ``h^2/8 = 0.78``), so 0.486 / dt
+    is allowed, and 0.459 / dt on the 3x3 one (looser than ``h^2/8``, so 0.281 / dt is allowed)."""
     from .reference import VISCOSITY_SOFTENING, kernel_dw, stencil
 
     h, dims = p.kernel_radius, p.dim

@@ -1,9 +1,11 @@
 """The numpy reference of one step: the oracle that the GLSL passes are tested against.
 
-Every function here has a twin of the same name in ``reflow/shaders/`` (kernels in
-``include/sph.glsl``, walls in ``include/walls.glsl``, boxes in
-``include/boxes.glsl``); read them side by side. The GLSL evaluates one cell per
-invocation; these evaluate whole grids at once, one stencil offset at a time.
+Read it beside ``reflow/shaders/include/``: the kernels (``sph.glsl``), walls (``walls.glsl``)
+and boxes (``boxes.glsl``) have twins of the same names here, and so have the three stages
+of a cell in ``step.glsl``, ``sph_density``, ``forces_velocity`` and ``gather``. The GLSL
+evaluates one cell an invocation, its stages over helpers such as ``density_term`` and
+``box_share``; these evaluate whole grids at once, one stencil offset at a time, with those
+helpers' sums written out in their loops.
 
 Arrays follow reflow's conventions: ``[y, x]`` indexing in 2D and ``[z, y, x]`` in 3D,
 vectors ``(x, y[, z])`` in the last axis. Positions are *offsets* from the cell centre, in
@@ -140,7 +142,7 @@ def brush_force(from_centre, velocity, radius, strength, brush_velocity):
     return (strength * w)[..., None] * (np.asarray(brush_velocity, float) - velocity)
 
 
-def density(state: State, p: Params) -> np.ndarray:
+def sph_density(state: State, p: Params) -> np.ndarray:
     """SPH density of every cell with mass (the ``"kernel"`` estimator), or its mass (``"cell"``)."""
     m = state.mass.astype(np.float64)
     if p.density_estimator == "cell":
@@ -157,7 +159,7 @@ def density(state: State, p: Params) -> np.ndarray:
     return np.where(m > 0, rho, 0.0)
 
 
-def forces(state: State, p: Params, force_field: np.ndarray | None = None, brush=None) -> np.ndarray:
+def forces_velocity(state: State, p: Params, force_field: np.ndarray | None = None, brush=None) -> np.ndarray:
     """The forces pass: returns the new velocity of every cell (after walls and clamp).
     ``force_field`` (shape of the grid, then the vector) is an acceleration added to gravity;
     ``brush`` is ``(centre, radius, strength, velocity)``, see :func:`brush_force`."""
@@ -166,7 +168,7 @@ def forces(state: State, p: Params, force_field: np.ndarray | None = None, brush
     o_i = state.offset.astype(np.float64)
     v_i = state.velocity.astype(np.float64)
     m_i = state.mass.astype(np.float64)
-    rho = density(state, p)
+    rho = sph_density(state, p)
     p_over_rho2_i, inv_rho_i = pair_factors(rho, p)
 
     o_pad, v_pad = pad(o_i, radius, 0.0, dims), pad(v_i, radius, 0.0, dims)
@@ -327,7 +329,7 @@ def box_overlap(centre, k, r):
     return np.where(touches, share, 0.0), np.where(touches, 0.5 * (lo + hi) - k, 0.0)
 
 
-def reintegrate(state: State, velocity: np.ndarray, p: Params) -> State:
+def gather(state: State, velocity: np.ndarray, p: Params) -> State:
     """The reintegration pass: move every particle by ``dt*v``, spread it over its box, gather."""
     radius, shape, dims = p.stencil_radius, state.mass.shape, state.mass.ndim
     r = p.diffusion_radius
@@ -399,4 +401,4 @@ def emit(state: State, kind: int, covered: np.ndarray, amount: float, velocity=N
 
 def step(state: State, p: Params, force_field: np.ndarray | None = None, brush=None) -> State:
     """One step without sources: forces, then reintegration."""
-    return reintegrate(state, forces(state, p, force_field, brush), p)
+    return gather(state, forces_velocity(state, p, force_field, brush), p)

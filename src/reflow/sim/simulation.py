@@ -304,8 +304,14 @@ class Simulation:
                 f"the brush's strength {strength:g} allows dt <= {1.0 / strength:g} (strength * dt <= 1): "
                 "weaken or lift it with set_brush first",
             )
-        discrete = ("stencil_radius", "density_estimator", "equation_of_state", "negative_pressure", "pipeline")
-        discrete += ("storage",)
+        discrete = (
+            "stencil_radius",
+            "density_estimator",
+            "equation_of_state",
+            "negative_pressure",
+            "pipeline",
+            "storage",
+        )
         rebuild = any(getattr(new, k) != getattr(old, k) for k in discrete)
         relayout = any(getattr(new, k) != getattr(old, k) for k in ("storage", "pipeline", "density_estimator"))
         rescale = new.storage == "packed" and self._velocity_scale(new) != self._velocity_scale(old)
@@ -386,7 +392,6 @@ class Simulation:
             "brush_centre": self._brush[0],
             "brush_shape": self._brush[1],
             "brush_velocity": self._brush[2],
-            "filled_threshold": 0.0,
             "strip_rows": self._strip_rows,
         }
 

@@ -24,7 +24,7 @@ from ..render.shading import SLICE_AXES
 # GLFW's values.
 RELEASE, PRESS, REPEAT = 0, 1, 2
 MOUSE_LEFT, MOUSE_RIGHT, MOUSE_MIDDLE = 0, 1, 2
-MOD_SHIFT, MOD_CONTROL, MOD_ALT, MOD_SUPER = 0x1, 0x2, 0x4, 0x8
+MOD_SHIFT, MOD_CONTROL = 0x1, 0x2
 KEY_ESCAPE, KEY_TAB = 256, 258
 KEY_LEFT_SHIFT, KEY_RIGHT_SHIFT = 340, 344
 
@@ -167,10 +167,6 @@ class Rect:
     y: float
     width: float
     height: float
-
-    def contains(self, point) -> bool:
-        px, py = point
-        return self.x <= px < self.x + self.width and self.y <= py < self.y + self.height
 
 
 def view_area(framebuffer_size: tuple[int, int], panel_width: float = 0.0) -> Rect:

@@ -77,9 +77,6 @@ class Window:
     def should_close(self) -> bool:
         return bool(self.glfw.window_should_close(self.handle))
 
-    def request_close(self) -> None:
-        self.glfw.set_window_should_close(self.handle, True)
-
     def close(self) -> None:
         if self.handle is None:
             return

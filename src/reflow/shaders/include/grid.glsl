@@ -98,8 +98,9 @@ uvec4 mask_with(uvec4 mask, int k) {
 // A pass of the thesis's pipeline (bench/fragment.py): a full-screen draw, one fragment a cell.
 ivec2 this_column() { return ivec2(gl_FragCoord.xy); }
 #elif !defined(FRAGMENT_STAGE) && !defined(PICTURE_PASS) && !defined(STREAMED_PASS) && !defined(FUSED_PASS)
-// The compute passes of the grid: one invocation a column of cells, in work-groups of the host's
-// shape (sim/emitters.py WORKGROUP). The viewer's fragment shader finds its cell itself, the
+// The compute passes of the grid, in work-groups of the host's shape (sim/emitters.py WORKGROUP):
+// one invocation a column of cells for density, forces and reintegrate (this_column), one a cell
+// for emit and reduce. The viewer's fragment shader finds its cell itself, the
 // picture passes (render.glsl, raymarch.glsl) run one invocation a pixel, streamed.glsl one a
 // column of a strip and fused.glsl one a cell of a square tile.
 layout(local_size_x = WORKGROUP_X, local_size_y = WORKGROUP_Y, local_size_z = WORKGROUP_Z) in;
