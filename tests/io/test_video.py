@@ -8,6 +8,7 @@ import pytest
 from PIL import Image
 
 from reflow.io import FrameWriter, video
+from reflow.io.video import letterbox
 
 
 def frames(rng, count=6, size=(24, 16)):
@@ -101,3 +102,11 @@ def test_a_video_without_frames_keeps_the_previous_file(tmp_path):
     with FrameWriter(path) as writer:
         pass
     assert writer.frames == 0 and path.read_bytes() == b"previous"
+
+
+def test_letterboxed_recording_frames():
+    frame = np.full((50, 100, 3), 200, np.uint8)
+    assert letterbox(frame, (100, 50)) is frame
+    boxed = letterbox(frame, (100, 100))
+    assert boxed.shape == (100, 100, 3)
+    assert (boxed[:25] == 0).all() and (boxed[25:75] == 200).all() and (boxed[75:] == 0).all()

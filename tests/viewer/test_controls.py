@@ -1,5 +1,5 @@
 """The viewer's pure parts, without a window: the input mapping, the panel's change handlers,
-the letterboxing of recorded frames and what ``reflow view SOURCE`` shows."""
+and what ``reflow view SOURCE`` shows."""
 
 import types
 
@@ -176,16 +176,6 @@ def test_strokes_leave_no_gaps():
     assert mask.shape == (10, 20)
     disc = controls.stroke_mask((20, 10), None, (10.0, 5.0), 2.0)
     assert disc.sum() == 12 and disc[5, 10] and not disc[5, 13]
-
-
-def test_letterboxed_recording_frames():
-    from reflow.viewer.app import letterbox
-
-    frame = np.full((50, 100, 3), 200, np.uint8)
-    assert letterbox(frame, (100, 50)) is frame
-    boxed = letterbox(frame, (100, 100))
-    assert boxed.shape == (100, 100, 3)
-    assert (boxed[:25] == 0).all() and (boxed[25:75] == 200).all() and (boxed[75:] == 0).all()
 
 
 def test_scene_for_images_scene_files_and_names(tmp_path):

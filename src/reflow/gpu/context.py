@@ -23,7 +23,7 @@ class GLUnavailableError(RuntimeError):
     """No OpenGL 4.3 context could be created."""
 
 
-def _help() -> str:
+def setup_help() -> str:
     if sys.platform == "darwin":
         return (
             "macOS stops at OpenGL 4.1 and has no EGL, and reflow's physics needs compute shaders "
@@ -84,7 +84,9 @@ def create_context(device: int | None = None) -> moderngl.Context:
         return fallback
     except Exception as error:  # moderngl raises plain Exceptions for every EGL/GL failure
         where = f"EGL device {device}" if device is not None else "any EGL device"
-        raise GLUnavailableError(f"could not create an OpenGL 4.3 context on {where}: {error}. {_help()}") from error
+        raise GLUnavailableError(
+            f"could not create an OpenGL 4.3 context on {where}: {error}. {setup_help()}"
+        ) from error
 
 
 def get_context() -> moderngl.Context:

@@ -57,7 +57,8 @@ def save(sim: Simulation, path) -> None:
         np.savez(file, meta=np.array(json.dumps(meta)), **arrays)
 
 
-def _corrupt(path, why: str) -> ValueError:
+def corrupt(path, why: str) -> ValueError:
+    """The error of a checkpoint that cannot be used, and why."""
     return ValueError(f"checkpoint = {str(path)!r} is not allowed: {why}")
 
 
@@ -68,56 +69,56 @@ def read(path) -> tuple[dict, dict]:
         with open(path, "rb") as file:
             magic = file.read(4)
     except FileNotFoundError:
-        raise _corrupt(path, "no such file") from None
+        raise corrupt(path, "no such file") from None
     except OSError as error:
-        raise _corrupt(path, f"cannot be read ({error})") from None
+        raise corrupt(path, f"cannot be read ({error})") from None
     if magic != b"PK\x03\x04":
         if magic[:1] == b"\x80":
-            raise _corrupt(path, "it is a pickle, which reflow never loads")
-        raise _corrupt(path, "truncated or corrupted (not an .npz archive)")
+            raise corrupt(path, "it is a pickle, which reflow never loads")
+        raise corrupt(path, "truncated or corrupted (not an .npz archive)")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
     except FileNotFoundError:
-        raise _corrupt(path, "no such file") from None
+        raise corrupt(path, "no such file") from None
     except ValueError as error:
         if "pickle" in str(error):
-            raise _corrupt(path, "it holds pickled objects, which reflow never loads") from None
-        raise _corrupt(path, f"truncated or corrupted ({error})") from None
+            raise corrupt(path, "it holds pickled objects, which reflow never loads") from None
+        raise corrupt(path, f"truncated or corrupted ({error})") from None
     except DAMAGED_FILE_ERRORS as error:
-        raise _corrupt(path, f"truncated or corrupted ({type(error).__name__}: {error})") from None
+        raise corrupt(path, f"truncated or corrupted ({type(error).__name__}: {error})") from None
     if not all(isinstance(value, np.ndarray) for value in arrays.values()):  # a member whose name lost its .npy
-        raise _corrupt(path, "truncated or corrupted (a member is not a numpy array)")
+        raise corrupt(path, "truncated or corrupted (a member is not a numpy array)")
     if "meta" not in arrays or any(key not in arrays for key in ARRAYS):
-        raise _corrupt(path, "not a reflow checkpoint (fields missing)")
+        raise corrupt(path, "not a reflow checkpoint (fields missing)")
     try:
         meta = json.loads(str(arrays.pop("meta")))
     except json.JSONDecodeError:
-        raise _corrupt(path, "its metadata is corrupted") from None
+        raise corrupt(path, "its metadata is corrupted") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise _corrupt(path, "not a reflow checkpoint")
+        raise corrupt(path, "not a reflow checkpoint")
     if meta.get("format_version") != FORMAT_VERSION:
-        raise _corrupt(
+        raise corrupt(
             path,
             f"format version {meta.get('format_version')!r} (written by reflow {meta.get('reflow_version')}); "
             f"this reflow {__version__} reads version {FORMAT_VERSION}",
         )
     missing = [key for key in (*RECORDS, "scene") if key not in meta]
     if missing:
-        raise _corrupt(path, f"not a reflow checkpoint (fields missing: {', '.join(missing)})")
+        raise corrupt(path, f"not a reflow checkpoint (fields missing: {', '.join(missing)})")
     scene = meta["scene"]
     if scene is not None and not (
         isinstance(scene, dict) and all(isinstance(scene.get(key), str) for key in ("text", "name", "base"))
     ):
-        raise _corrupt(path, "its metadata is corrupted (scene)")
+        raise corrupt(path, "its metadata is corrupted (scene)")
     sides = grid_size(meta)
     if not all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in sides):
-        raise _corrupt(path, f"its metadata is corrupted (grid {sides!r})")
+        raise corrupt(path, f"its metadata is corrupted (grid {sides!r})")
     shape, dims = sides[::-1], len(sides)
     expected = {"motion": (*shape, 2 * dims), "matter": (*shape, 4), "solid": shape, "force_field": (*shape, dims)}
     for key, want in expected.items():
         if key in arrays and arrays[key].shape != want:
-            raise _corrupt(
+            raise corrupt(
                 path,
                 f"{key} has shape {arrays[key].shape}, expected {want} for its {describe_grid(sides)} grid",
             )
@@ -147,7 +148,7 @@ def load(path, *, ctx=None) -> Simulation:
     try:
         sim = Simulation.from_snapshot(snapshot, ctx=ctx)
     except (TypeError, KeyError, ValueError) as error:
-        raise _corrupt(path, f"its contents are inconsistent ({error})") from None
+        raise corrupt(path, f"its contents are inconsistent ({error})") from None
     if meta["scene"] is not None:
         try:
             sim.scene = parse_scene(meta["scene"]["text"], meta["scene"]["name"], Path(meta["scene"]["base"]))

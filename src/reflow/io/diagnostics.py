@@ -15,7 +15,7 @@ from typing import Self
 
 import numpy as np
 
-from ..sim.validate import fail, integer, number
+from ..sim.checks import fail, integer, number
 from .atomic import commit, named_as, temporary_beside
 
 COLUMNS = (

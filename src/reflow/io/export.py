@@ -21,7 +21,7 @@ from pyevtk.hl import imageToVTK
 from pyevtk.vtk import VtkGroup
 
 from ..render.fields import compute, field_names
-from ..sim.validate import fail, integer
+from ..sim.checks import fail, integer
 from .atomic import atomic_path
 from .video import MAX_FRAME
 

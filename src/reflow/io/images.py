@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageOps, UnidentifiedImageError
 
-from ..sim.validate import choice, fail, in_range, vector
+from ..sim.checks import choice, fail, in_range, vector
 
 OBSTACLE_SELECTIONS = ("dark", "alpha", "colour")
 MASS_SOURCES = ("alpha", "brightness", "uniform")

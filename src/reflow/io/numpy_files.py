@@ -7,7 +7,7 @@ import zlib
 
 import numpy as np
 
-from ..sim.validate import fail
+from ..sim.checks import fail
 
 #: The errors of ``np.load`` on a truncated or damaged ``.npy``/``.npz``: besides I/O and format
 #: errors, a damaged header fails numpy's parser (``ast.literal_eval``) with a SyntaxError or a

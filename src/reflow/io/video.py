@@ -19,7 +19,7 @@ import imageio_ffmpeg
 import numpy as np
 from PIL import Image
 
-from ..sim.validate import fail, in_range, integer
+from ..sim.checks import fail, in_range, integer
 from .atomic import atomic_path, atomic_write
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
@@ -82,6 +82,21 @@ def resumed_video_path(path: str | os.PathLike, step: int) -> Path:
     continued, and the earlier part stays as it is): ``run-from-step-1000.mp4``."""
     path = Path(path)
     return path.with_name(f"{path.stem}-from-step-{step}{path.suffix}")
+
+
+def letterbox(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """``frame`` (H, W, 3) fitted into ``size = (width, height)`` with black bars, for a video whose
+    frames must all have the first one's size."""
+    width, height = size
+    if frame.shape[1] == width and frame.shape[0] == height:
+        return frame
+    scale = min(width / frame.shape[1], height / frame.shape[0])
+    w, h = max(1, round(frame.shape[1] * scale)), max(1, round(frame.shape[0] * scale))
+    resized = np.asarray(Image.fromarray(frame).resize((w, h), Image.Resampling.BILINEAR))
+    out = np.zeros((height, width, 3), np.uint8)
+    y, x = (height - h) // 2, (width - w) // 2
+    out[y : y + h, x : x + w] = resized
+    return out
 
 
 MAX_GIF_FPS = 50

@@ -24,12 +24,13 @@ import numpy as np
 
 from .. import __version__
 from ..io.atomic import atomic_write
+from ..io.checkpoint import corrupt
 from ..io.numpy_files import DAMAGED_FILE_ERRORS
 from ..sim import Params
+from ..sim.checks import array
 from ..sim.emitters import KINDS, Emitter
 from ..sim.params import MAX_MAGNITUDE
 from ..sim.simulation import check_state
-from ..sim.validate import array
 from .simulation import ROOT, DistributedSimulation, agree
 
 FORMAT = "reflow-distributed-checkpoint"
@@ -49,10 +50,6 @@ MANIFEST_KEYS = (
 )
 SCENE_KEYS = ("text", "name", "base")
 SLAB_ARRAYS = ("motion", "matter", "solid")
-
-
-def _corrupt(path, why: str) -> ValueError:
-    return ValueError(f"checkpoint = {str(path)!r} is not allowed: {why}")
 
 
 def save(sim: DistributedSimulation, path) -> None:
@@ -109,25 +106,25 @@ def save(sim: DistributedSimulation, path) -> None:
 def read_manifest(path) -> dict:
     """The manifest of the checkpoint folder ``path``, checked."""
     if Path(path).is_file():
-        raise _corrupt(path, "it is a file, a checkpoint of one GPU: resume it without mpiexec")
+        raise corrupt(path, "it is a file, a checkpoint of one GPU: resume it without mpiexec")
     file = Path(path) / MANIFEST
     try:
         manifest = json.loads(file.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise _corrupt(path, f"no {MANIFEST} in it (not a distributed checkpoint, or one whose save did not end)")
+        raise corrupt(path, f"no {MANIFEST} in it (not a distributed checkpoint, or one whose save did not end)")
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise _corrupt(path, f"its {MANIFEST} cannot be read ({error})") from None
+        raise corrupt(path, f"its {MANIFEST} cannot be read ({error})") from None
     if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
-        raise _corrupt(path, "not a reflow distributed checkpoint")
+        raise corrupt(path, "not a reflow distributed checkpoint")
     if manifest.get("format_version") != FORMAT_VERSION:
-        raise _corrupt(
+        raise corrupt(
             path,
             f"format version {manifest.get('format_version')!r} (written by reflow {manifest.get('reflow_version')}); "
             f"this reflow {__version__} reads version {FORMAT_VERSION}",
         )
     problem = _manifest_problem(manifest)
     if problem:
-        raise _corrupt(path, f"its {MANIFEST} is corrupted ({problem})")
+        raise corrupt(path, f"its {MANIFEST} is corrupted ({problem})")
     return manifest
 
 
@@ -207,41 +204,39 @@ def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str,
             with np.load(Path(path) / slab["file"], allow_pickle=False) as data:
                 saved = {key: data[key] for key in data.files}
         except DAMAGED_FILE_ERRORS as error:
-            raise _corrupt(path, f"its slab {slab['file']} cannot be read ({type(error).__name__}: {error})") from None
+            raise corrupt(path, f"its slab {slab['file']} cannot be read ({type(error).__name__}: {error})") from None
         if not all(isinstance(value, np.ndarray) for value in saved.values()):
-            raise _corrupt(path, f"its slab {slab['file']} is damaged (a member is not a numpy array)")
+            raise corrupt(path, f"its slab {slab['file']} is damaged (a member is not a numpy array)")
         if int(saved.pop("step_count", -1)) != manifest["step_count"]:
-            raise _corrupt(path, f"its slab {slab['file']} is not of the manifest's step {manifest['step_count']}")
+            raise corrupt(path, f"its slab {slab['file']} is not of the manifest's step {manifest['step_count']}")
         for key, rows in saved.items():
             if rows.ndim == 0 or len(rows) != slab["end"] - slab["first"]:
                 count = "no" if rows.ndim == 0 else len(rows)
-                raise _corrupt(
+                raise corrupt(
                     path,
                     f"its slab {slab['file']} holds {count} rows of {key}, not its rows {slab['first']} to {slab['end']}",
                 )
             if key not in found:
                 found[key] = np.zeros((end - first, *rows.shape[1:]), rows.dtype)
             elif found[key].shape[1:] != rows.shape[1:]:
-                raise _corrupt(path, f"its slabs' rows of {key} differ in shape")
+                raise corrupt(path, f"its slabs' rows of {key} differ in shape")
             found[key][low - first : high - first] = rows[low - slab["first"] : high - slab["first"]]
             filled[key] = filled.get(key, 0) + high - low
     partial = [key for key, count in filled.items() if count != end - first]
     if partial:
-        raise _corrupt(path, f"its slabs differ: {', '.join(partial)} in some, not in the others")
+        raise corrupt(path, f"its slabs differ: {', '.join(partial)} in some, not in the others")
     missing = [key for key in SLAB_ARRAYS if key not in found]
     if missing:
-        raise _corrupt(path, f"its slabs lack {', '.join(missing)}")
+        raise corrupt(path, f"its slabs lack {', '.join(missing)}")
     slab = sim._slab
     if found["solid"].shape != slab.shape:
-        raise _corrupt(
-            path, f"its slabs hold rows of shape {found['solid'].shape[1:]}, the grid's are {slab.shape[1:]}"
-        )
+        raise corrupt(path, f"its slabs hold rows of shape {found['solid'].shape[1:]}, the grid's are {slab.shape[1:]}")
     try:
         check_state(found["solid"], found["motion"], found["matter"], slab.dimensions, slab.params)
         if "force_field" in found:
             array("force_field", found["force_field"], slab.shape + (slab.dimensions,), -MAX_MAGNITUDE, MAX_MAGNITUDE)
     except ValueError as error:
-        raise _corrupt(path, f"its slabs are inconsistent ({error})") from None
+        raise corrupt(path, f"its slabs are inconsistent ({error})") from None
     return found
 
 
@@ -255,7 +250,7 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
         params = Params(**{**manifest["params"], "dim": dims})
         emitters = [Emitter.make(**e, dims=dims) for e in manifest["emitters"]]
     except (TypeError, ValueError) as error:
-        raise _corrupt(path, f"its {MANIFEST} is corrupted ({error})") from None
+        raise corrupt(path, f"its {MANIFEST} is corrupted ({error})") from None
     sim = DistributedSimulation(*manifest["grid_size"], params, comm=comm, steps_per_exchange=steps_per_exchange)
     arrays = agree(sim.comm, lambda: _local_arrays(path, manifest, sim))
     slab = sim._slab

@@ -14,11 +14,11 @@ import numpy as np
 from mpi4py import MPI
 
 from ..sim import Params
+from ..sim.checks import array, describe, fail, grid_sides, integer
 from ..sim.emitters import Emitter
 from ..sim.params import MAX_MASS
 from ..sim.reference import cell_centres
 from ..sim.simulation import check_parameter_names, velocity_bound, warn_uncovered
-from ..sim.validate import array, describe, fail, grid_sides, integer
 from .decomposition import halo_rows, split
 from .devices import rank_context
 from .slab import Slab

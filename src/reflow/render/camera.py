@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ..sim.validate import in_range, vector
+from ..sim.checks import in_range, vector
 
 MAX_ELEVATION = 89.0  # degrees: straight above or below, the camera's up direction is undefined
 MAX_ZOOM = 100.0

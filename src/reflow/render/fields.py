@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..sim import reference
+from ..sim.checks import fail, integer
 from ..sim.params import Params
-from ..sim.validate import fail, integer
 from .shading import SLICE_AXES
 
 #: What :meth:`Simulation.read` gives.

@@ -7,8 +7,8 @@ which plane of a 3D grid (slices) and from where (``shaders/include/volume.glsl`
 from __future__ import annotations
 
 from ..sim import reference, storage
+from ..sim.checks import choice, fail, in_range, integer, vector
 from ..sim.params import Params
-from ..sim.validate import choice, fail, in_range, integer, vector
 from .camera import Camera
 from .colormap import COLORMAP_NAMES
 

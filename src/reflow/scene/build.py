@@ -7,7 +7,7 @@ import numpy as np
 from ..io.images import fluid_from_image, load_image, obstacle_mask
 from ..io.numpy_files import load_npy
 from ..sim import Simulation
-from ..sim.validate import describe, fail
+from ..sim.checks import describe, fail
 from . import sdf
 from .schema import Force, Obstacle, Primitive, Scene, SceneError, VoxelMask
 

@@ -16,12 +16,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
+from ..io.images import MASS_SOURCES, OBSTACLE_SELECTIONS
 from ..io.video import video_kind
 from ..render.fields import FIELDS
 from ..render.shading import RENDER_MODES, VOLUME_MODES
+from ..sim.checks import choice, fail, in_range, integer, vector
 from ..sim.emitters import ROUND, SQUARE
 from ..sim.params import Params, field_names
-from ..sim.validate import choice, fail, in_range, integer, vector
 
 UNITS = ("cells", "fraction")
 #: The keys each shape of :mod:`reflow.scene.sdf` takes; rectangle and circle are box and sphere.
@@ -311,7 +312,7 @@ class FluidRegion:
             t.take("density", _POSITIVE, None),
             t.take("velocity", _point(dims), (0.0,) * dims),
             t.take("colour", _vec(3, 0.0, 1.0), (1.0, 1.0, 1.0)),
-            t.take("mass", _choice(("alpha", "brightness", "uniform")), "alpha") if shape == "image" else "alpha",
+            t.take("mass", _choice(MASS_SOURCES), "alpha") if shape == "image" else "alpha",
         )
         t.done()
         return region
@@ -371,7 +372,7 @@ class Obstacle:
                 t.take("position", _point(dims), None),
                 t.take("scale", _int(1, MAX_SIDE), 1),
             )
-        select = t.take("select", _choice(("dark", "alpha", "colour")), "dark") if picture else "dark"
+        select = t.take("select", _choice(OBSTACLE_SELECTIONS), "dark") if picture else "dark"
         if picture and select != "colour" and "colour" in t.data:
             raise fail(t.name("colour"), t.data["colour"], f'only select = "colour" uses it (select = {select!r} here)')
         obstacle = Obstacle(

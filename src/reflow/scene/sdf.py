@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from ..sim import reference
-from ..sim.validate import describe, fail, in_range, vector
+from ..sim.checks import describe, fail, in_range, vector
 
 #: The axes that cylinders and tori may be aligned with, by name.
 AXES = {"x": 0, "y": 1, "z": 2}

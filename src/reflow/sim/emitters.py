@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import reference
-from .validate import fail, in_range, vector
+from .checks import fail, in_range, vector
 
 KINDS = ("source", "sink")
 

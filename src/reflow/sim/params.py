@@ -10,7 +10,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from .validate import choice, fail, in_range, number, vector
+from .checks import choice, fail, in_range, number, vector
 
 #: Distance, in cells, that every moved box keeps from a wall and from the edge
 #: of the stencil, so that float rounding of ``offset + dt * velocity`` can never

@@ -23,9 +23,9 @@ from ..render import shading
 from ..render.camera import Camera
 from ..render.colormap import glsl_samples
 from . import reference, storage
+from .checks import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
 from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names
-from .validate import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 
 #: Steps a dispatch of the pipelines that run whole steps in one (shaders/fused.glsl, its BLOCK_STEPS;
 #: shaders/streamed.glsl).

@@ -23,16 +23,17 @@ from typing import Self
 import moderngl
 import numpy as np
 
-from ..gpu.shaders import draw_program, forget
+from ..gpu.shaders import draw_program, forget, set_uniforms
 from ..io.images import fluid_from_image, load_image, obstacle_mask
+from ..io.video import letterbox
 from ..render import shading
 from ..render.camera import Camera
 from ..render.shading import RENDER_MODES, SLICE_AXES, VOLUME_MODES
 from ..scene import Scene, build, resolve
 from ..scene.build import grid_size_of
 from ..scene.schema import Outputs, SceneError, VideoOutput
+from ..sim.checks import fail, integer
 from ..sim.simulation import Simulation
-from ..sim.validate import fail, integer
 from . import controls
 from .controls import Rect
 from .panel import HEIGHT as PANEL_HEIGHT
@@ -81,23 +82,6 @@ def scene_for(source, *, size=None, width: int | None = None, obstacles: bool = 
     if width is not None:
         raise ValueError(f"width = {width!r} is not allowed with {str(source)!r}: --width is for an image; use --size")
     return resolve(source)
-
-
-def letterbox(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """``frame`` (H, W, 3) fitted into ``size = (width, height)`` with black bars, for a video whose
-    frames must all have the first one's size."""
-    width, height = size
-    if frame.shape[1] == width and frame.shape[0] == height:
-        return frame
-    from PIL import Image
-
-    scale = min(width / frame.shape[1], height / frame.shape[0])
-    w, h = max(1, round(frame.shape[1] * scale)), max(1, round(frame.shape[0] * scale))
-    resized = np.asarray(Image.fromarray(frame).resize((w, h), Image.Resampling.BILINEAR))
-    out = np.zeros((height, width, 3), np.uint8)
-    y, x = (height - h) // 2, (width - w) // 2
-    out[y : y + h, x : x + w] = resized
-    return out
 
 
 class Viewer:
@@ -688,9 +672,7 @@ class Viewer:
         uniforms["viewport"] = (viewport.x, viewport.y, viewport.width, viewport.height)
         uniforms["background"] = BACKGROUND
         uniforms["cursor"] = self._cursor_ring()
-        for name, value in uniforms.items():
-            if name in program:
-                program[name].value = value
+        set_uniforms([program], uniforms)
         vao = self._vaos.get(id(program))
         if vao is None:
             vao = self._vaos[id(program)] = ctx.vertex_array(program, [])

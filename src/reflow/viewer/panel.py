@@ -18,8 +18,8 @@ import dataclasses
 from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
 from ..render.colormap import COLORMAP_NAMES
 from ..render.shading import SLICE_AXES
+from ..sim.checks import in_range
 from ..sim.params import DENSITY_ESTIMATORS, EQUATIONS_OF_STATE, MAX_MAGNITUDE
-from ..sim.validate import in_range
 from .controls import KEY_HELP, MIN_ZOOM, MOUSE_HELP
 
 WIDTH = 340  # screen units, times the window's ui_scale

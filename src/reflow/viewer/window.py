@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import moderngl
 
-from ..gpu.context import REQUIRED_GL, GLUnavailableError, _help, suspend_egl
+from ..gpu.context import REQUIRED_GL, GLUnavailableError, setup_help, suspend_egl
 
 HEADLESS = (
     "Without a display, `reflow run SCENE` runs a scene headless with its outputs (video, frames, "
@@ -118,7 +118,7 @@ def open_window(size: tuple[int, int], title: str, *, vsync: bool = False, visib
         reason = errors[-1] if errors else "unknown reason"
         glfw.terminate()
         restore()
-        raise ViewerUnavailableError(f"could not open an OpenGL 4.3 core window ({reason}). {_help()}")
+        raise ViewerUnavailableError(f"could not open an OpenGL 4.3 core window ({reason}). {setup_help()}")
     glfw.make_context_current(handle)
     glfw.swap_interval(1 if vsync else 0)
     egl = glfw.get_window_attrib(handle, glfw.CONTEXT_CREATION_API) == glfw.EGL_CONTEXT_API or (
@@ -130,5 +130,5 @@ def open_window(size: tuple[int, int], title: str, *, vsync: bool = False, visib
         glfw.destroy_window(handle)
         glfw.terminate()
         restore()
-        raise ViewerUnavailableError(f"could not use the window's OpenGL context: {error}. {_help()}") from error
+        raise ViewerUnavailableError(f"could not use the window's OpenGL context: {error}. {setup_help()}") from error
     return Window(glfw, handle, ctx, egl, errors, restore)
