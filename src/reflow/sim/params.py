@@ -196,6 +196,12 @@ class Params:
         return (self.stencil_radius - self.diffusion_radius) / self.dt
 
     @property
+    def max_reach(self) -> float:
+        """The farthest a particle moves a step along an axis: ``dt * max_speed``, and never so far
+        that its box could leave the stencil (``R - r``, less :data:`SAFETY_MARGIN`)."""
+        return min(self.dt * self.max_speed, self.stencil_radius - self.diffusion_radius - SAFETY_MARGIN)
+
+    @property
     def lattice_density(self) -> float:
         """The density the estimator gives a full lattice of unit masses at the cell centres:
         ``sum_j W(|d_j|, h)`` over the stencil for ``"kernel"`` (in 2D 1.170 on the 3x3 stencil,

@@ -204,8 +204,7 @@ def forces_velocity(state: State, p: Params, force_field: np.ndarray | None = No
 
 def clamp_displacement(displacement, p: Params):
     """Per-component clamp of ``dt*v``: the speed limit and the stencil invariant."""
-    reach = min(p.dt * p.max_speed, p.stencil_radius - p.diffusion_radius - SAFETY_MARGIN)
-    return np.clip(displacement, -reach, reach)
+    return np.clip(displacement, -p.max_reach, p.max_reach)
 
 
 def box_overlaps_cell(lo, hi, n):
@@ -356,7 +355,7 @@ def gather(state: State, velocity: np.ndarray, p: Params) -> State:
         weighted_colour += share[..., None] * c_j
     filled = mass > 0
     inv = np.where(filled, 1.0 / np.where(filled, mass, 1.0), 0.0)[..., None]
-    speed = clamp_displacement(np.inf, p) / p.dt  # the means, clamped against rounding only
+    speed = p.max_reach / p.dt  # the means, clamped against rounding only
     return State(
         offset=np.clip(weighted_offset * inv, -0.5, 0.5),
         velocity=np.clip(weighted_velocity * inv, -speed, speed),

@@ -387,7 +387,7 @@ class Simulation:
             "exponent": p.exponent,
             "viscosity": p.viscosity,
             "gravity": p.gravity,
-            "max_reach": min(p.dt * p.max_speed, p.stencil_radius - p.diffusion_radius - SAFETY_MARGIN),
+            "max_reach": p.max_reach,
             "velocity_scale": self._velocity_scale(p),
             "brush_centre": self._brush[0],
             "brush_shape": self._brush[1],

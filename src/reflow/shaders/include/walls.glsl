@@ -4,7 +4,7 @@
 // gather conserve mass exactly.
 
 uniform float diffusion_radius;
-uniform float max_reach;  // min(dt * max_speed, R - r - SAFETY_MARGIN)
+uniform float max_reach;  // Params.max_reach: min(dt * max_speed, R - r - SAFETY_MARGIN)
 
 vecD clamp_displacement(vecD displacement) {
     return clamp(displacement, -max_reach, max_reach);
