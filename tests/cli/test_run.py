@@ -1,5 +1,7 @@
 """reflow run, reflow scenes and reflow animate."""
 
+import shutil
+
 import imageio.v3 as iio
 import numpy as np
 import pytest
@@ -126,6 +128,9 @@ def test_resume_takes_the_scene_of_its_grid_from_any_folder(tmp_path, monkeypatc
     (tmp_path / "sub/longer.toml").write_text(masked.replace("steps = 120", "steps = 70"))
     # by a relative path: its mask's path is not the saved scene's, the file is
     assert main(["run", "../sub/longer.toml", "--resume", checkpoint, "--quiet"]) == 0
+    # a copy of the scene's folder holds the same files
+    shutil.copytree(tmp_path / "sub", tmp_path / "copy")
+    assert main(["run", "../copy/s.toml", "--resume", checkpoint, "--quiet"]) == 0
 
 
 def test_run_errors(tmp_path, monkeypatch, capsys):

@@ -103,3 +103,23 @@ def test_a_damaged_checkpoint_folder_is_refused_naming_what_is_wrong(tmp_path):
     assert len(lines) == len(cases), done.stdout + done.stderr
     for (path, message), line in zip(cases, lines):
         assert line.startswith(f"checkpoint = {str(path)!r} is not allowed: ") and message in line, line
+
+
+def test_a_folder_saved_before_slab_files_named_their_save_still_loads(tmp_path):
+    import subprocess
+    import sys
+
+    from tests.parallel.conftest import environment
+
+    folder = tmp_path / "checkpoint"
+    save = f"from reflow.parallel import DistributedSimulation as D; d = D(16, 12); d.step(2); d.save({str(folder)!r})"
+    subprocess.run([sys.executable, "-c", save], check=True, env=environment(), timeout=120)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    (slab,) = manifest["slabs"]
+    old_name = "rows_0000000_0000012.npz"
+    (folder / slab["file"]).rename(folder / old_name)
+    slab["file"] = old_name
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    load = f"from reflow.parallel import checkpoint; print(checkpoint.load({str(folder)!r}).step_count)"
+    done = subprocess.run([sys.executable, "-c", load], check=True, capture_output=True, text=True, env=environment())
+    assert done.stdout.strip() == "2"

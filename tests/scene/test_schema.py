@@ -90,6 +90,10 @@ BAD_SCENES = [
         "output.frames[0].fields = ['mass', 'mass'] is not allowed: name each one once",
     ),
     (
+        MINIMAL + "[output.video]\nfile = 'v.gif'\nfps = 60\n",
+        "output.video.fps = 60 is not allowed: a GIF's frame times are whole hundredths of a second: at most 50",
+    ),
+    (
         MINIMAL + "[output.diagnostics]\nfile = 'd.csv'\ntolerance = 0\n",
         "output.diagnostics.tolerance = 0 is not allowed: must lie in (0, 1]",
     ),

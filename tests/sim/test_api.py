@@ -69,6 +69,9 @@ def test_velocities_are_bounded_by_what_the_storage_and_the_step_reach():
     with pytest.raises(ValueError, match=r"velocity = .* must lie in \[-1, 1\]"):
         packed.write(velocity=np.full((3, 4, 2), 3.0))
     assert packed.read()["velocity"].min() == -1.0
+    # a longer step clips the stored velocities to its R / dt, as float32 holds it: they write back
+    packed.set_params(dt=1.3)
+    packed.write(**packed.read())
 
 
 def test_a_cell_may_gather_more_than_is_written_and_still_restart():

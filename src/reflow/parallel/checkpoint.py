@@ -184,7 +184,7 @@ def _slab_entry(slab, rows: int) -> bool:
     return (
         isinstance(slab, dict)
         and isinstance(slab.get("file"), str)
-        and re.fullmatch(r"rows_\d+_\d+_[0-9a-f]+\.npz", slab["file"]) is not None
+        and re.fullmatch(r"rows_\d+_\d+(_[0-9a-f]+)?\.npz", slab["file"])  # (earlier saves had no id) is not None
         and _whole(slab.get("first"), 0, rows)
         and _whole(slab.get("end"), 0, rows)
         and slab["first"] < slab["end"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import hashlib
 import warnings
 from pathlib import Path
 
@@ -89,14 +90,15 @@ PHYSICS = ("units", "params", "fluid", "sources", "sinks", "obstacles", "force")
 
 
 def _same(value):
-    """``value`` (a part of a scene) in a form equal for equal physics: its files' paths resolved, so
-    that a scene read by a relative path and the same scene saved in a checkpoint compare equal."""
+    """``value`` (a part of a scene) in a form equal for equal physics: its files by their contents, so
+    that a scene read by a relative path, or a copy of its folder, and the scene saved in a checkpoint
+    compare equal."""
     if dataclasses.is_dataclass(value):
         return tuple((f.name, _same(getattr(value, f.name))) for f in dataclasses.fields(value))
     if isinstance(value, (tuple, list)):
         return tuple(_same(item) for item in value)
-    if isinstance(value, Path):
-        return value.resolve()
+    if isinstance(value, Path):  # a picture or mask: the same contents, wherever the file is
+        return hashlib.sha256(value.read_bytes()).hexdigest() if value.is_file() else value.resolve()
     return value
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
 from ..io.images import MASS_SOURCES, OBSTACLE_SELECTIONS
-from ..io.video import video_kind
+from ..io.video import MAX_GIF_FPS, video_kind
 from ..render.fields import FIELDS
 from ..render.shading import RENDER_MODES, VOLUME_MODES
 from ..sim.checks import choice, fail, in_range, integer, vector
@@ -499,6 +499,12 @@ class Outputs:
                 v.take("scale", _int(1, 64), 1),
                 v.take("fps", _int(1, 240), 30),
             )
+            if video_kind(v.name("file"), video.file) == "gif" and video.fps > MAX_GIF_FPS:
+                raise fail(
+                    v.name("fps"),
+                    video.fps,
+                    f"a GIF's frame times are whole hundredths of a second: at most {MAX_GIF_FPS}",
+                )
             v.done()
         frames = []
         for f in t.tables("frames"):

@@ -79,6 +79,7 @@ def velocity_bound(params: Params) -> float:
     """The largest velocity component a state may hold: what the packed storage can store
     (``R / dt``), else :data:`MAX_MAGNITUDE` or, at a small ``dt``, the step's reach ``R / dt``."""
     reach = params.stencil_radius / params.dt
+    reach = max(reach, float(np.float32(reach)))  # a velocity stored at the bound reads back in float32
     return reach if params.storage == "packed" else max(MAX_MAGNITUDE, reach)
 
 
