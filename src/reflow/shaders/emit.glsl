@@ -41,10 +41,8 @@ bool covers(Emitter e, ivecD cell) {
     return all(lessThanEqual(abs(rel), vecD(e.extent)));
 }
 
-// Applies the emitter to one cell; returns the change of its mass.
-double emit(Emitter e, ivecD cell) {
-    Cell c = load_cell(cell);
-    float before = c.mass;
+// The cell ``c`` once the emitter has acted on it (reflow/sim/reference.py emit).
+Cell emit(Emitter e, Cell c) {
     int kind = int(e.motion.w);
     float amount = e.extent.w;
     if (kind == SOURCE_RATE || kind == SOURCE_FILL) {
@@ -62,8 +60,7 @@ double emit(Emitter e, ivecD cell) {
         c.mass = 0.0;
     }
     if (c.mass <= 0.0) c = Cell(vecD(0.0), vecD(0.0), 0.0, vec3(0.0));
-    store_cell(cell, c);
-    return double(c.mass) - double(before);
+    return c;
 }
 
 void main() {
@@ -76,7 +73,12 @@ void main() {
     // In unsigned arithmetic: NVIDIA's compiler (580) crashes on ivec3(gl_WorkGroupSize) in this product.
     ivecD cell = ivecD(e.tiles) + ivecD(ivec3(tile_cell * gl_WorkGroupSize + gl_LocalInvocationID));
     double change = 0.0;
-    if (in_domain(cell) && !is_solid(cell) && covers(e, cell)) change = emit(e, cell);
+    if (in_domain(cell) && !is_solid(cell) && covers(e, cell)) {
+        Cell before = load_cell(cell);
+        Cell after = emit(e, before);
+        store_cell(cell, after);
+        change = double(after.mass) - double(before.mass);
+    }
 
     uint lane = gl_LocalInvocationIndex;
     group_change[lane] = is_owned(cell) ? change : 0.0;  // a halo cell's change is its owner's to count
