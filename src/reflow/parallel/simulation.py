@@ -18,7 +18,7 @@ from ..sim.checks import array, describe, fail, grid_sides, integer
 from ..sim.emitters import Emitter
 from ..sim.params import MAX_MASS
 from ..sim.reference import cell_centres
-from ..sim.simulation import check_parameter_names, velocity_bound, warn_uncovered
+from ..sim.simulation import FILLED, MAX_SPEED, check_parameter_names, velocity_bound, warn_uncovered
 from .decomposition import halo_rows, split
 from .devices import rank_context
 from .slab import Slab
@@ -346,7 +346,7 @@ class DistributedSimulation:
         moments = self._slab.moments()
         ledgers = [self._slab.injected_mass(), self._slab.removed_mass()]
         sums = self._sum(np.concatenate([moments, ledgers]))
-        max_speed = self.comm.allreduce(float(moments[5]), op=MPI.MAX)
+        max_speed = self.comm.allreduce(float(moments[MAX_SPEED]), op=MPI.MAX)
         return {
             "step": self.step_count,
             "time": self.time,
@@ -354,7 +354,7 @@ class DistributedSimulation:
             "kinetic_energy": float(sums[1]),
             "momentum": tuple(float(m) for m in sums[2 : 2 + self.dimensions]),
             "max_speed": max_speed,
-            "filled_fraction": float(sums[6]) / self.cells,
+            "filled_fraction": float(sums[FILLED]) / self.cells,
             "injected": float(sums[-2]),
             "removed": float(sums[-1]),
         }

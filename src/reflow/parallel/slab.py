@@ -110,18 +110,6 @@ class Slab(Simulation):
             self._solid_buffer.write(self._solid.astype(np.uint32).tobytes())
         self._write_raw(motion, matter)
 
-    def moments(self) -> np.ndarray:
-        """The reduce pass's moments of the owned cells (mass, kinetic energy, momentum x, y, z,
-        max speed, filled cells): sums, but the max speed a maximum."""
-        self._bind_state()
-        self._partials.bind_to_storage_buffer(6)
-        self._programs["reduce"].run(self._reduce_groups, 1, 1)
-        self._barrier()
-        rows = np.frombuffer(self._partials.read(), np.float64).reshape(self._reduce_groups, -1)
-        moments = rows.sum(axis=0)
-        moments[5] = rows[:, 5].max()
-        return moments
-
     def release(self) -> None:
         super().release()
         if self._halo_staging is not None:

@@ -4,8 +4,9 @@
 #include "include/layout.glsl"
 #include "include/slab.glsl"
 
+// The row, as sim/simulation.py reads it (MOMENTS, MAX_SPEED, FILLED there):
 const int MOMENTS = 7;  // mass, kinetic energy, momentum x, y, z, max speed, filled cells
-const int MAX_SPEED = 5;
+const int MAX_SPEED = 5, FILLED = 6;
 
 layout(std430, binding = 6) restrict writeonly buffer Partials { double partials[]; };
 
@@ -30,7 +31,7 @@ void main() {
             sums[2 + axis] += m * v;
         }
         if (mass > 0.0) sums[MAX_SPEED] = max(sums[MAX_SPEED], double(length(c.velocity)));
-        if (mass > 0.0) sums[6] += 1.0;
+        if (mass > 0.0) sums[FILLED] += 1.0;
     }
     for (int k = 0; k < MOMENTS; k++) group_moments[k][lane] = sums[k];
     barrier();

@@ -44,7 +44,8 @@ STRIP_ROWS, MIN_STRIP_ROWS, STREAM_GROUPS = 64, 8, 2048
 #: 3D column of 8 did not get through its first steps in 130 s (BENCHMARKS.md).
 COLUMN_CELLS = {"software": 16, "gpu": 1}
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
-MOMENTS = 7  # the diagnostics reduction's row: mass, kinetic energy, momentum x, y, z, max speed, filled cells
+MOMENTS = 7  # shaders/reduce.glsl's row: mass, kinetic energy, momentum x, y, z, max speed, filled cells
+MAX_SPEED, FILLED = 5, 6  # where the row holds the largest speed (a maximum, not a sum) and the filled cells
 PICTURE_WORKGROUP = 16  # the picture passes' work-groups are 16 x 16 pixels
 
 
@@ -833,22 +834,29 @@ class Simulation:
         """Mass removed by all sinks, and by obstacles placed over fluid."""
         return -(self._ledger_total("sink") + self._retired["sink"]) + self._removed_by_obstacles
 
-    def diagnostics(self) -> dict[str, float]:
-        """Total mass, kinetic energy, momentum, max speed and filled fraction, reduced on the GPU."""
+    def moments(self) -> np.ndarray:
+        """The reduce pass's row of :data:`MOMENTS` over the cells (a slab's: its owned cells): sums,
+        but the largest speed a maximum."""
         self._bind_state()
         self._partials.bind_to_storage_buffer(6)
         self._programs["reduce"].run(self._reduce_groups, 1, 1)
         self._barrier()
         rows = np.frombuffer(self._partials.read(), np.float64).reshape(self._reduce_groups, MOMENTS)
-        sums = rows.sum(axis=0)
+        moments = rows.sum(axis=0)
+        moments[MAX_SPEED] = rows[:, MAX_SPEED].max()
+        return moments
+
+    def diagnostics(self) -> dict[str, float]:
+        """Total mass, kinetic energy, momentum, max speed and filled fraction, reduced on the GPU."""
+        moments = self.moments()
         return {
             "step": self.step_count,
             "time": self.time,
-            "mass": float(sums[0]),
-            "kinetic_energy": float(sums[1]),
-            "momentum": tuple(float(m) for m in sums[2 : 2 + self.dimensions]),
-            "max_speed": float(rows[:, 5].max()),
-            "filled_fraction": float(sums[6]) / self.cells,
+            "mass": float(moments[0]),
+            "kinetic_energy": float(moments[1]),
+            "momentum": tuple(float(m) for m in moments[2 : 2 + self.dimensions]),
+            "max_speed": float(moments[MAX_SPEED]),
+            "filled_fraction": float(moments[FILLED]) / self.cells,
             "injected": self.injected_mass(),
             "removed": self.removed_mass(),
         }
