@@ -64,6 +64,8 @@ def test_obstacle_selections(tmp_path):
     assert not dark[0, 0] and not dark[2, 2] and dark[3, 3]
     assert obstacle_mask(rgba, "colour", 0.2, colour=(1, 0, 0)).sum() == 1
     assert obstacle_mask(rgba, "alpha").sum() == 15
+    # a transparent pixel is not seen, whatever colour it stores (black, here)
+    assert not obstacle_mask(rgba, "colour", 0.2, colour=(0, 0, 0))[2, 2]
     with pytest.raises(ValueError, match="select = 'bright'"):
         obstacle_mask(rgba, "bright")
 

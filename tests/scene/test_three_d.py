@@ -62,7 +62,9 @@ def test_shapes_refuse_bad_sizes_and_positions(shape, message):
 
 
 def test_2d_rectangles_and_circles_keep_their_cells(tmp_path):
-    """The 2D shapes go through the same primitives and cover exactly the cells they did."""
+    """The 2D shapes go through the same primitives: a circle covers the cells whose centre it holds,
+    edge included; a rectangle its sides' half-open spans, here 5 x 4 cells for sides 5 x 4 whose
+    edges fall on cell centres."""
     grid = "[grid]\nwidth = 30\nheight = 20\n"
     solid = solid_of(
         "[[obstacles]]\nposition = [8, 6]\nsize = [5, 4]\n"
@@ -71,7 +73,7 @@ def test_2d_rectangles_and_circles_keep_their_cells(tmp_path):
         grid,
     )
     ys, xs = np.mgrid[0:20, 0:30] + 0.5
-    rectangle = (np.abs(xs - 8) <= 2.5) & (np.abs(ys - 6) <= 2)
+    rectangle = (xs >= 5.5) & (xs < 10.5) & (ys >= 4) & (ys < 8)
     circle = (xs - 20.5) ** 2 + (ys - 12) ** 2 <= 4.5**2
     np.testing.assert_array_equal(solid, rectangle | circle)
 
@@ -323,3 +325,24 @@ def test_3d_stir_is_divergence_free():
     partials = [np.gradient(field[..., axis], axis=2 - axis)[1:-1, 1:-1, 1:-1] for axis in range(3)]
     # central differences (inside, where they are central) of a wave of 12 cells err by ~5%
     assert np.abs(sum(partials)).max() < 0.1 * max(np.abs(p).max() for p in partials)
+
+
+@pytest.mark.parametrize("size", [(48, 32), (49, 33), (31, 31)])
+def test_regions_that_tile_the_grid_fill_each_cell_once(size):
+    """The built-in mixing scene's four quadrants, in fractions: at odd sides their edges fall on
+    cell centres, which one quadrant alone takes."""
+    from reflow.scene import build, resolve
+
+    sim = build(resolve("mixing"), size=size)
+    mass = sim.read()["mass"]
+    np.testing.assert_array_equal(mass, np.full(mass.shape, sim.params.rest_density, np.float32))
+
+
+def test_a_fluid_velocity_the_storage_cannot_hold_is_named():
+    from reflow.scene import SceneError, build, parse_scene
+
+    text = (
+        '[grid]\nwidth = 16\nheight = 12\n[params]\nstorage = "packed"\n[[fluid]]\nshape = "all"\nvelocity = [5, 0]\n'
+    )
+    with pytest.raises(SceneError, match=r"s.toml: fluid\[0\].velocity = \[5.0, 0.0\] is not allowed: .* \[-1, 1\]"):
+        build(parse_scene(text, "s.toml"))

@@ -75,9 +75,9 @@ def luminance(rgba: np.ndarray) -> np.ndarray:
 
 
 def obstacle_mask(rgba: np.ndarray, select: str = "dark", threshold: float = 0.5, colour=None):
-    """Solid cells from an image: ``"dark"`` pixels (opaque, alpha above one half, with a luminance
-    below ``threshold``), opaque ones (``"alpha"`` above ``threshold``), or those within
-    ``threshold`` (RGB distance) of ``colour``."""
+    """Solid cells from an image: ``"dark"`` pixels (luminance below ``threshold``), opaque ones
+    (``"alpha"`` above ``threshold``), or those within ``threshold`` (RGB distance) of ``colour``;
+    "dark" and "colour" look only at the pixels that show (alpha above one half)."""
     choice("select", select, OBSTACLE_SELECTIONS)
     threshold = in_range("threshold", threshold, 0.0, 1.0 if select != "colour" else 2.0)
     if select == "dark":
@@ -88,7 +88,7 @@ def obstacle_mask(rgba: np.ndarray, select: str = "dark", threshold: float = 0.5
         if colour is None:
             raise fail("colour", colour, 'select = "colour" needs the colour of the obstacles, as [r, g, b] in [0, 1]')
         target = np.array(vector("colour", colour, 3, 0.0, 1.0))
-        solid = np.linalg.norm(rgba[..., :3] - target, axis=-1) < threshold
+        solid = (np.linalg.norm(rgba[..., :3] - target, axis=-1) < threshold) & (rgba[..., 3] > 0.5)
     return solid
 
 

@@ -8,6 +8,7 @@ from ..io.images import fluid_from_image, load_image, obstacle_mask
 from ..io.numpy_files import load_npy
 from ..sim import Simulation
 from ..sim.checks import describe, fail
+from ..sim.simulation import velocity_bound
 from . import sdf
 from .schema import Force, Obstacle, Primitive, Scene, SceneError, VoxelMask
 
@@ -60,7 +61,13 @@ def distance(shape: Primitive, units: _Units, points: np.ndarray) -> np.ndarray:
 
 
 def shape_mask(shape: Primitive, units: _Units, centres: np.ndarray) -> np.ndarray:
-    """Cells whose centre (``centres``: :func:`sdf.cell_centres` of the grid) lies in the shape."""
+    """Cells whose centre (``centres``: :func:`sdf.cell_centres` of the grid) lies in the shape. A
+    rectangle or box spans ``[low, high)`` along each axis, so that ones that tile the grid meet
+    without sharing cells (in fractions of an odd side their edges fall on cell centres)."""
+    if shape.kind in ("rectangle", "box"):
+        distance(shape, units, centres)  # its checks of the position and sides
+        centre, half = np.array(units.position(shape.position)), np.array(units.size(shape.size)) / 2.0
+        return ((centres >= centre - half) & (centres < centre + half)).all(axis=-1)
     return sdf.inside(distance(shape, units, centres))
 
 
@@ -186,7 +193,13 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
         mass = np.zeros(shape)
         momentum = np.zeros(shape + (dims,))
         dye = np.zeros(shape + (3,))
+        fastest = velocity_bound(sim.params)
         for i, f in enumerate(scene.fluid):
+            if max(abs(v) for v in f.velocity) > fastest:
+                raise SceneError(
+                    f"{scene.name}: fluid[{i}].velocity = {list(f.velocity)} is not allowed: its components must "
+                    f"lie in [-{fastest:g}, {fastest:g}] (what the {sim.params.storage} storage holds at this dt)"
+                )
             density = f.density or rest
             if f.picture is not None:
                 try:
