@@ -133,6 +133,13 @@ def test_a_picture_that_gives_no_fluid_is_refused(tmp_path):
         build(parse_scene(text, "my.toml", tmp_path))
 
 
+def test_a_picture_s_fluid_takes_no_colour(tmp_path):
+    Image.fromarray(np.full((6, 8, 4), 255, np.uint8)).save(tmp_path / "white.png")
+    text = MINIMAL + "[[fluid]]\nshape = 'image'\nfile = 'white.png'\ncolour = [1, 0, 0]\n"
+    with pytest.raises(SceneError, match=r"fluid\[0\]\.colour = \[1, 0, 0\] is not allowed: an image's fluid takes"):
+        parse_scene(text, "my.toml", tmp_path)
+
+
 def test_fluid_outside_the_grid_is_refused(tmp_path):
     text = MINIMAL + "[[fluid]]\nshape = 'circle'\nposition = [500, 500]\nradius = 3\n"
     with pytest.raises(SceneError, match=r"my.toml: fluid\[0\]\.shape = 'circle' .*covers no cell of the 32 x 24 grid"):

@@ -346,3 +346,14 @@ def test_a_fluid_velocity_the_storage_cannot_hold_is_named():
     )
     with pytest.raises(SceneError, match=r"s.toml: fluid\[0\].velocity = \[5.0, 0.0\] is not allowed: .* \[-1, 1\]"):
         build(parse_scene(text, "s.toml"))
+
+
+def test_a_stir_is_smooth_in_any_units_and_a_too_fine_one_is_warned_of():
+    from reflow.scene import build, parse_scene
+
+    grid = "[grid]\nwidth = 64\nheight = 48\n[force]\nkind = 'stir'\n"
+    field = build(parse_scene(grid, "s.toml")).force_field  # cells; the default: half of 48 cells
+    along_x = np.corrcoef(field[:, :-1, 0].ravel(), field[:, 1:, 0].ravel())[0, 1]
+    assert along_x > 0.9
+    with pytest.warns(UserWarning, match=r"s.toml: force.wavelength = 2.0 is 2 cells: a stir of fewer than 4"):
+        build(parse_scene(grid + "wavelength = 2.0\n", "s.toml"))

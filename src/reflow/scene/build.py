@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ..io.images import fluid_from_image, load_image, obstacle_mask
@@ -109,15 +111,24 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
     return placed
 
 
+MIN_STIR_CELLS = 4  # a shorter wave is noise on the lattice, not a smooth stir
+
+
+def stir_cells(force: Force, grid_shape: tuple[int, ...], length_scale: float) -> float:
+    return 0.5 * min(grid_shape) if force.wavelength is None else force.wavelength * length_scale
+
+
 def stir_field(force: Force, grid_shape: tuple[int, ...], length_scale: float) -> np.ndarray:
     """A smooth, divergence-free acceleration field: the curl of a sum of a few random sinusoidal
     vector potentials ``a sin(k.x + phase)`` of about ``wavelength`` (each curl is
-    ``(k x a) cos(k.x + phase)``; in 2D ``a`` is z, a stream function), scaled to peak at ``strength``."""
+    ``(k x a) cos(k.x + phase)``; in 2D ``a`` is z, a stream function), scaled to peak at ``strength``.
+    The wavelength is in cells ``wavelength * length_scale``, by default half the smallest side."""
+    cells = stir_cells(force, grid_shape, length_scale)
     rng = np.random.default_rng(force.seed)
     points = sdf.cell_centres(grid_shape)
     dims = points.shape[-1]
     field = np.zeros(points.shape)
-    k0 = 2 * np.pi / (force.wavelength * length_scale)
+    k0 = 2 * np.pi / cells
     for _ in range(4):
         if dims == 2:
             angle, phase = rng.uniform(0, 2 * np.pi, 2)
@@ -251,6 +262,13 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
                     raise SceneError(f"{scene.name}: {group}[{i}].{error}{units.note}") from None
 
         if scene.force.kind == "stir" and scene.force.strength > 0:
+            cells = stir_cells(scene.force, shape, units.length_scale)
+            if cells < MIN_STIR_CELLS:
+                warnings.warn(
+                    f"{scene.name}: force.wavelength = {scene.force.wavelength} is {cells:g} cells: a stir of "
+                    f"fewer than {MIN_STIR_CELLS} cells a wave is noise on the lattice, not a smooth field",
+                    stacklevel=2,
+                )
             sim.set_force_field(stir_field(scene.force, shape, units.length_scale))
     except BaseException:
         sim.release()

@@ -63,6 +63,9 @@ class _Table:
     def name(self, key: str) -> str:
         return f"{self.path}.{key}" if self.path else key
 
+    def has(self, key: str) -> bool:
+        return key in self.data
+
     def take(self, key: str, check, default=dataclasses.MISSING):
         self.taken.add(key)
         if key not in self.data:
@@ -305,6 +308,8 @@ class FluidRegion:
         shape = t.take("shape", _shape(REGION_SHAPES, dims), "rectangle")
         area = Primitive.read(t, shape, dims) if shape in PRIMITIVES else None
         picture = _picture(t, base, dims) if shape == "image" else None
+        if picture is not None and t.has("colour"):
+            raise fail(t.name("colour"), t.data["colour"], "an image's fluid takes its colours from the picture")
         region = FluidRegion(
             shape,
             area,
@@ -396,7 +401,7 @@ class Obstacle:
 class Force:
     kind: str = "none"
     strength: float = 0.0  # peak acceleration, cells per unit time^2
-    wavelength: float = 0.5  # in the scene's units
+    wavelength: float | None = None  # in the scene's units; None: half the grid's smallest side
     seed: int = 0
 
     @staticmethod
@@ -413,7 +418,7 @@ class Force:
         force = Force(
             kind,
             t.take("strength", _range(0.0, 1e6), 0.002),
-            t.take("wavelength", _POSITIVE, 0.5),
+            t.take("wavelength", _POSITIVE, None),
             t.take("seed", _int(0, 2**32 - 1), 0),
         )
         t.done()
