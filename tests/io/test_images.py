@@ -32,6 +32,11 @@ def test_wide_greys_are_scaled_not_clipped(tmp_path):
     floats = tmp_path / "ramp.tiff"
     Image.fromarray(np.tile(np.linspace(0, 1, 8, dtype=np.float32), (2, 1))).save(floats)
     np.testing.assert_allclose(load_image(floats, (8, 2))[0, :, 0], np.linspace(0, 1, 8), atol=1 / 255)
+    # its tRNS grey stays transparent
+    see_through = tmp_path / "ramp16t.png"
+    Image.fromarray(ramp).save(see_through, transparency=int(ramp[0, 3]))
+    alpha = load_image(see_through, (8, 2))[0, :, 3]
+    np.testing.assert_array_equal(alpha, np.where(np.arange(8) == 3, 0.0, 1.0))
 
 
 def test_exif_orientation_is_applied(tmp_path):

@@ -47,8 +47,14 @@ def _open(path: Path, name: str = "image") -> Image.Image:
 def _as_rgba(image: Image.Image) -> Image.Image:
     """8-bit RGBA; Pillow's own conversion clips 16-bit and float greys to 255 instead of scaling them."""
     if image.mode in WIDE_GREYS:
-        grey = np.asarray(image, dtype=np.float64) / WIDE_GREYS[image.mode]
-        image = Image.fromarray(np.round(np.clip(grey, 0.0, 1.0) * 255.0).astype(np.uint8))
+        values = np.asarray(image)
+        grey = values.astype(np.float64) / WIDE_GREYS[image.mode]
+        rebuilt = Image.fromarray(np.round(np.clip(grey, 0.0, 1.0) * 255.0).astype(np.uint8)).convert("RGBA")
+        transparent = image.info.get("transparency")  # a PNG's tRNS: the one grey that is see-through
+        if isinstance(transparent, int):
+            alpha = np.where(values == transparent, 0, 255).astype(np.uint8)
+            rebuilt.putalpha(Image.fromarray(alpha))
+        return rebuilt
     return image.convert("RGBA")
 
 
