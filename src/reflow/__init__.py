@@ -1,7 +1,8 @@
 """reflow: a real-time, mass-conserving fluid simulator on the GPU.
 
-An SPH-inspired fluid on a grid of cells, one particle a cell, advanced by two
-GLSL compute passes: forces, then reintegration tracking.
+An SPH-inspired fluid on a grid of cells, one particle a cell, advanced by GLSL compute
+passes: the forces (SPH density, pressure, viscosity, gravity), then reintegration tracking;
+fused into one pass, or two steps a pass, where Params.pipeline says so.
 """
 
 from .gpu import GLUnavailableError

@@ -63,4 +63,4 @@ def test_every_example_is_listed_and_tested():
     ).stdout
     names = [m.name for m in pkgutil.iter_modules(reflow.examples.__path__) if not m.name.startswith("_")]
     assert set(names) == {m.__name__.rsplit(".", 1)[-1] for m in [*VIDEO_EXAMPLES, against_reference]}  # all tested
-    assert all(f"``{name}``" in listing for name in names)
+    assert all(f"- {name}: " in listing for name in names)

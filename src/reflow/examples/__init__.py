@@ -1,15 +1,15 @@
-"""Examples: short programs written against the public API, each a ``make(ctx)`` that builds a
-:class:`~reflow.Simulation` and a line that runs it.
+"""Examples: short programs written against the public API, each a make(ctx) that builds a
+reflow.Simulation and a line that runs it.
 
     python -m reflow.examples.two_sources               # in a window (the viewer extra)
     python -m reflow.examples.two_sources --headless    # to two_sources.mp4
 
-- ``two_sources``: the thesis's experiment (two jets into a closed box) around an obstacle.
-- ``whirlpool``: coloured sectors wound into a spiral by a force field of one's own and a drain.
-- ``droplet_3d``: a drop falls into a pool, in 3D, ray-marched.
-- ``against_reference``: one GPU step beside the numpy reference, cell by cell.
+- two_sources: the thesis's experiment (two jets into a closed box) around an obstacle.
+- whirlpool: coloured sectors wound into a spiral by a force field of one's own and a drain.
+- droplet_3d: a drop falls into a pool, in 3D, ray-marched.
+- against_reference: one GPU step beside the numpy reference, cell by cell.
 
-Every example runs as a test (``tests/examples``).
+Every example runs as a test of the repository (tests/examples).
 """
 
 from __future__ import annotations
@@ -33,7 +33,9 @@ def main(
     from ..cli.arguments import positive_int
 
     parser = argparse.ArgumentParser(
-        prog=f"python -m reflow.examples.{name}", description=sys.modules[make.__module__].__doc__
+        prog=f"python -m reflow.examples.{name}",
+        description=sys.modules[make.__module__].__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--headless", action="store_true", help="write a video instead of opening a window")
     parser.add_argument(

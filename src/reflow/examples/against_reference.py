@@ -1,4 +1,4 @@
-"""One GPU step beside the numpy reference (``reflow.sim.reference``, the shaders' functions under
+"""One GPU step beside the numpy reference (reflow.sim.reference, the shaders' functions under
 the same names), cell by cell: the check that every test of the shaders makes, as a program.
 
     python -m reflow.examples.against_reference [--stencil-radius 2] [--steps 1]
@@ -46,8 +46,14 @@ def compare(sim: reflow.Simulation, steps: int) -> dict[str, float]:
 def main(argv=None) -> int:
     from ..cli.arguments import int_in, positive_int
 
-    parser = argparse.ArgumentParser(prog="python -m reflow.examples.against_reference", description=__doc__)
-    parser.add_argument("--stencil-radius", type=int, choices=(1, 2), default=1)
+    parser = argparse.ArgumentParser(
+        prog="python -m reflow.examples.against_reference",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--stencil-radius", type=int, choices=(1, 2), default=1, help="1: the 3x3 stencil (default); 2: 5x5"
+    )
     parser.add_argument("--steps", type=positive_int, default=1, help="steps compared (default 1)")
     parser.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the random state")
     args = parser.parse_args(argv)

@@ -1,5 +1,5 @@
 """A whirlpool: a box full of fluid in coloured sectors and a swirling force field of one's own
-(``set_force_field``). The sectors wind into a spiral around the eye that the swirl flings open,
+(set_force_field). The sectors wind into a spiral around the eye that the swirl flings open,
 and a drain at the centre (a sink) takes what reaches it; the mass ledger counts it."""
 
 import numpy as np

@@ -145,6 +145,11 @@ class Simulation:
     :class:`Params`. Arrays are indexed ``[y, x]`` (3D: ``[z, y, x]``) with row 0 at the
     bottom; vectors are ``(x, y)`` (``(x, y, z)``), y up; positions are absolute grid
     coordinates (cell ``(i, j)`` spans ``[i, i+1] x [j, j+1]``).
+
+    Attributes: ``grid_size`` ((w, h) or (w, h, d)), ``width``, ``height``, ``depth`` (None in 2D),
+    ``dimensions``, ``shape`` (the arrays' shape, ``grid_size`` reversed), ``cells``,
+    ``step_count`` and ``time`` (advanced by :meth:`step`), ``ctx`` (the moderngl context) and
+    ``scene`` (the scene it was built from, or None).
     """
 
     def __init__(
@@ -783,6 +788,7 @@ class Simulation:
 
     @property
     def emitters(self) -> tuple[Emitter, ...]:
+        """The sources and sinks, in the order they were added."""
         return tuple(self._emitters)
 
     def _read_ledger(self) -> np.ndarray:
@@ -862,6 +868,7 @@ class Simulation:
         }
 
     def total_mass(self) -> float:
+        """``sum m``, as :meth:`diagnostics` gives it."""
         return self.diagnostics()["mass"]
 
     def kinetic_energy(self) -> float:
