@@ -9,14 +9,14 @@ from reflow.sim.reference import cell_centres
 
 #: name: (sides (x first), parameters, steps)
 CASES = {
-    "2d": ((20, 30), {"stiffness": 0.3, "viscosity": 0.05, "gravity": (0.003, -0.01)}, 40),
+    "2d": ((20, 30), {"stiffness": 0.2, "viscosity": 0.05, "gravity": (0.003, -0.01)}, 40),
     "2d-radius-2-packed-fused": (
         (20, 36),
         {"stencil_radius": 2, "storage": "packed", "pipeline": "fused", "gravity": (0.0, -0.01)},
         30,
     ),
     "2d-cell-density": ((16, 24), {"density_estimator": "cell", "equation_of_state": "moroz"}, 30),
-    "3d": ((8, 6, 18), {"stiffness": 0.3, "viscosity": 0.05, "gravity": (0.002, -0.004, -0.01)}, 20),
+    "3d": ((8, 6, 18), {"stiffness": 0.2, "viscosity": 0.05, "gravity": (0.002, -0.004, -0.01)}, 20),
     "3d-packed": ((8, 6, 18), {"storage": "packed", "gravity": (0.0, 0.0, -0.01)}, 15),
 }
 

@@ -70,7 +70,8 @@ def test_velocities_are_bounded_by_what_the_storage_and_the_step_reach():
         packed.write(velocity=np.full((3, 4, 2), 3.0))
     assert packed.read()["velocity"].min() == -1.0
     # a longer step clips the stored velocities to its R / dt, as float32 holds it: they write back
-    packed.set_params(dt=1.3)
+    with pytest.warns(UserWarning, match="speed of sound"):
+        packed.set_params(dt=1.3)
     packed.write(**packed.read())
 
 
@@ -352,8 +353,9 @@ def test_a_step_too_long_for_the_brush_is_refused():
         sim.set_params(dt=4.0, viscosity=0.05)
     assert sim.params.dt == 1.0 and sim.brush["strength"] == 1.0
     sim.set_brush(None)
-    sim.set_params(dt=4.0, viscosity=0.05)
-    reflow.Simulation.from_snapshot(sim.snapshot())
+    with pytest.warns(UserWarning, match="speed of sound"):
+        sim.set_params(dt=4.0, viscosity=0.05)
+        reflow.Simulation.from_snapshot(sim.snapshot())
     # at a small dt the step's own speeds pass 1e6, and so may the brush's
     tiny = reflow.Simulation(16, 12, dt=1e-6, stencil_radius=2, viscosity=0.0)
     tiny.set_brush((8.0, 6.0), velocity=(0.9 * tiny.params.max_speed, 0.0), strength=1.0)

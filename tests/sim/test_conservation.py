@@ -118,6 +118,7 @@ EXTREMES = [
 ]
 
 
+@pytest.mark.filterwarnings("ignore:the speed of sound")
 @pytest.mark.parametrize("params", EXTREMES, ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()))
 def test_extreme_parameters_stay_finite(rng, params):
     sim = reflow.Simulation(32, 32, **params)

@@ -2,6 +2,7 @@
 the value and what is allowed."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -96,9 +97,9 @@ def test_grid_too_large_for_the_device():
 
 
 def test_params_object_and_keywords():
-    base = Params(stiffness=0.5)
+    base = Params(stiffness=0.2)
     sim = reflow.Simulation(8, 8, base, viscosity=0.05)
-    assert sim.params.stiffness == 0.5 and sim.params.viscosity == 0.05
+    assert sim.params.stiffness == 0.2 and sim.params.viscosity == 0.05
     sim.set_params(stencil_radius=2)
     assert sim.params.stencil_radius == 2 and sim.params.max_speed == pytest.approx(2 - sim.params.diffusion_radius)
     with pytest.raises(ValueError, match="dt"):
@@ -152,3 +153,38 @@ def test_dimensions_are_whole():
 def test_an_integer_beyond_any_float_is_named_by_its_size():
     with pytest.raises(ValueError, match=r"^viscosity = an integer of 1329 bits is not allowed: expected a finite"):
         Params(viscosity=10**400)
+
+
+def test_speed_of_sound():
+    assert Params(stiffness=0.5, exponent=7.0, rest_density=2.0).speed_of_sound == pytest.approx(math.sqrt(0.5 * 7 / 2))
+    assert Params(stiffness=0.5, exponent=7.0, equation_of_state="moroz").speed_of_sound == pytest.approx(math.sqrt(0.5))
+
+
+def test_sound_beyond_the_step_s_reach_is_warned_of():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim = reflow.Simulation(16, 12)  # the defaults keep sound within reach: c dt = 0.5 <= R - r = 0.51
+        sim.set_params(stiffness=0.2601)  # the largest stiffness the warning below names
+        sim.set_params(stiffness=0.25, dt=1.02)  # the largest dt it names at the default stiffness
+    with pytest.warns(UserWarning, match=r"c = 1 cells per unit time \(stiffness = 1\) gives c \* dt = 1, beyond the 0\.51 "):
+        reflow.Simulation(16, 12, stiffness=1.0)
+    with pytest.warns(UserWarning, match=r"stiffness <= 0\.2601 or dt <= 0\.9311"):
+        sim.set_params(stiffness=0.3, dt=1.0)
+    with pytest.warns(UserWarning, match=r"c \* dt = 1\.02, beyond .* dt <= 1\.02 "):
+        sim.set_params(stiffness=0.25, dt=2.04)
+    with pytest.warns(UserWarning, match=r"stiffness <= 0\.64 "):  # Moroz's: c^2 = k; reach 1 - 0.2
+        reflow.Simulation(16, 12, equation_of_state="moroz", stiffness=1.0, diffusion_radius=0.2)
+
+
+@pytest.mark.parametrize("stiffness, settles", [(0.2601, True), (1.0, False)])
+def test_sound_beyond_the_step_s_reach_keeps_fluid_from_settling(stiffness, settles):
+    """The measurement behind the warning: a block of fluid settling in a box under gravity."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = reflow.Simulation(64, 48, stiffness=stiffness)
+    mass = np.zeros(sim.shape, np.float32)
+    mass[:30, :20] = sim.params.rest_mass
+    sim.write(mass=mass)
+    sim.step(3000)
+    fastest = np.abs(sim.read()["velocity"]).max()
+    assert (fastest < 0.7 * sim.params.max_speed) == settles, fastest

@@ -1,6 +1,7 @@
 """The SPH kernels of ``shaders/include/sph.glsl``, evaluated alone on the GPU against their numpy
 twins in ``reflow.sim.reference``."""
 
+import warnings
 from importlib import resources
 
 import numpy as np
@@ -23,7 +24,9 @@ void main() {
 
 def gpu_equation_of_state(rho: np.ndarray, params: reflow.Params) -> np.ndarray:
     """``equation_of_state`` of sph.glsl on every value of ``rho`` (float32, a multiple of 64)."""
-    sim = reflow.Simulation(8, 8, params)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a stiff equation of state is warned of; only its values matter here
+        sim = reflow.Simulation(8, 8, params)
     defines = {**sim.shader_defines(), "PICTURE_PASS": 1}  # grid.glsl without the passes' work-group
     shaders = resources.files("reflow").joinpath("shaders", "include")
     source = "\n".join(

@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from reflow.sim.params import Params
-from reflow.validate import common, martin_moyce
+from reflow.validate import martin_moyce
 from reflow.validate.common import Figure, Result, Units
 from reflow.validate.setup import COLLAPSE, gravity
 
@@ -49,16 +48,9 @@ def test_units_map_gravity_to_standard_gravity():
     assert units.viscosity(1.0) == pytest.approx(units.cell_metres**2 / units.time_seconds)
 
 
-def test_speed_of_sound():
-    p = Params()
-    assert common.speed_of_sound(p.replace(stiffness=0.5, exponent=7.0, rest_density=2.0)) == pytest.approx(
-        math.sqrt(0.5 * 7.0 / 2.0)
-    )
-
-
 def test_gravity_follows_the_mach_number():
     p = COLLAPSE.params(32)
-    c = common.speed_of_sound(p)
+    c = p.speed_of_sound
     g = -p.gravity[1]
     assert 2 * math.sqrt(g * 32) == pytest.approx(COLLAPSE.mach * c)  # Ritter's front speed is Ma c
     assert gravity(p, 0.2, 32) == pytest.approx(4 * g)

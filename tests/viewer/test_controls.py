@@ -208,6 +208,9 @@ def test_panel_handlers_without_a_window():
     assert "diffusion_radius" in panel.error and sim.params.diffusion_radius == before
     assert not panel.apply(viscosty=0.1)  # a typo is refused, not raised
     assert "viscosty" in panel.error
+    assert panel.apply(dt=1.0, stiffness=1.0)  # taken, with the warning shown in the panel
+    assert sim.params.stiffness == 1.0 and "speed of sound" in panel.warning and panel.error is None
+    assert panel.apply(stiffness=0.25) and panel.warning is None
 
     first = sim.add_source((8.0, 12.0), 3.0, velocity=(0.2, 0.0), rate=1.0)
     sim.add_sink((28.0, 12.0), size=(4.0, 24.0))

@@ -274,14 +274,14 @@ def test_reset_rebuilds_the_scene_and_keeps_the_panel_parameters(still_scene, tm
 
     def script(v):
         yield 3
-        v.panel.apply(stiffness=0.5)
+        v.panel.apply(stiffness=0.2)
         typed(v, "r")
         result["after"] = (v.sim.step_count, v.sim.params.stiffness, v.sim.total_mass())
         yield
 
     open_viewer(still_scene, tmp_path, script).run()
     steps, stiffness, mass = result["after"]
-    assert steps == 0 and stiffness == 0.5 and mass == pytest.approx(40 * 28)
+    assert steps == 0 and stiffness == 0.2 and mass == pytest.approx(40 * 28)
 
 
 def test_a_checkpoint_taken_while_pushing_holds_no_brush(still_scene, tmp_path):

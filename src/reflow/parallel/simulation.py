@@ -9,6 +9,7 @@ must be given alike on every rank, as a scene file gives them.
 from __future__ import annotations
 
 import pickle
+import warnings
 
 import numpy as np
 from mpi4py import MPI
@@ -16,9 +17,9 @@ from mpi4py import MPI
 from ..sim import Params
 from ..sim.checks import array, describe, fail, grid_sides, integer
 from ..sim.emitters import Emitter
-from ..sim.params import MAX_MASS
+from ..sim.params import MAX_MASS, sound_warning
 from ..sim.reference import cell_centres
-from ..sim.simulation import FILLED, MAX_SPEED, check_parameter_names, velocity_bound, warn_uncovered
+from ..sim.simulation import FILLED, MAX_SPEED, make_params, uncovered, velocity_bound
 from .decomposition import halo_rows, split
 from .devices import rank_context
 from .slab import Slab
@@ -59,17 +60,6 @@ def _portable(error: Exception | None) -> Exception | None:
     return error
 
 
-def _params(params, changes: dict, dims: int) -> Params:
-    if isinstance(params, dict):
-        params, changes = None, {**params, **changes}
-    check_parameter_names(changes)
-    if params is None:
-        return Params(**changes, dim=dims)
-    if not isinstance(params, Params):
-        raise fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
-    return params.replace(**changes, dim=dims)
-
-
 class DistributedSimulation:
     """A :class:`~reflow.sim.Simulation` of a ``width`` x ``height`` (x ``depth``) grid whose rows
     along the slowest axis (y in 2D, z in 3D) are split into slabs, one an MPI rank of ``comm``
@@ -98,7 +88,9 @@ class DistributedSimulation:
         self.depth = None if depth is None else self.grid_size[2]
         self.shape = self.grid_size[::-1]
         self.cells = int(np.prod(self.grid_size))
-        self._params = _params(params, kwargs, self.dimensions)
+        self._params = make_params(params, kwargs, self.dimensions)
+        if self.rank == ROOT and (message := sound_warning(self._params)):
+            warnings.warn(message, stacklevel=2)
         self.steps_per_exchange = integer("steps_per_exchange", steps_per_exchange, 1, 1000)
         self.halo = halo_rows(self._params.stencil_radius, self.steps_per_exchange)
         self.slabs = split(self.grid_size[-1], self.ranks, self.halo)
@@ -272,7 +264,8 @@ class DistributedSimulation:
             counts = self._fluid_cells(self._emitters)
             self._slab.set_fluid_cells(counts)
             if self.rank == ROOT:
-                warn_uncovered(self._emitters, counts)
+                for message in uncovered(self._emitters, counts):
+                    warnings.warn(message, stacklevel=2)
 
     @property
     def obstacles(self) -> np.ndarray | None:

@@ -100,8 +100,8 @@ class Slab(Simulation):
         super().set_obstacles(mask)
         self._removed_by_obstacles = before + removed
 
-    def _warn_uncovered(self, fluid_cells: list[int]) -> None:
-        """The slab's emitters may cover none of its cells: the DistributedSimulation warns of the whole grid's."""
+    def _warn(self, message: str, stacklevel: int) -> None:
+        """Said by the DistributedSimulation, once for the whole grid (a slab's emitters may cover none of its cells)."""
 
     def restore(self, motion: np.ndarray, matter: np.ndarray, solid: np.ndarray) -> None:
         """Raw state and obstacles of a checkpoint, as they were (see Simulation.from_snapshot)."""

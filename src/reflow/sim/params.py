@@ -59,7 +59,9 @@ class Params:
         ``rho0``: the density at which pressure vanishes; a full lattice of cells holding
         :attr:`rest_mass` each is at it (``rho0`` itself with the ``"cell"`` estimator).
     stiffness:
-        ``k`` of the equation of state.
+        ``k`` of the equation of state. A speed of sound (:attr:`speed_of_sound`) that carries
+        pressure farther a step than the step carries mass, ``c dt > R - r``, is warned of when a
+        simulation takes the parameters (:func:`sound_warning`).
     exponent:
         ``lambda`` of the Tait equation (unused by ``"moroz"``).
     viscosity:
@@ -202,6 +204,14 @@ class Params:
         return min(self.dt * self.max_speed, self.stencil_radius - self.diffusion_radius - SAFETY_MARGIN)
 
     @property
+    def speed_of_sound(self) -> float:
+        """``c = sqrt(dp/drho)`` at the rest density, in cells per unit time: ``sqrt(k lambda / rho0)``
+        for Tait, ``sqrt(k)`` for Moroz's."""
+        if self.equation_of_state == "tait":
+            return math.sqrt(self.stiffness * self.exponent / self.rest_density)
+        return math.sqrt(self.stiffness)
+
+    @property
     def lattice_density(self) -> float:
         """The density the estimator gives a full lattice of unit masses at the cell centres:
         ``sum_j W(|d_j|, h)`` over the stencil for ``"kernel"`` (in 2D 1.170 on the 3x3 stencil,
@@ -266,6 +276,24 @@ def viscosity_limit(p: Params) -> float:
     if rate == 0.0:  # no neighbour within the kernel's reach: the viscosity has no pair to act on
         return h * h / 8.0 / p.dt
     return min(h * h / 8.0, VISCOSITY_MARGIN * 2.0 / rate) / p.dt
+
+
+def sound_warning(p: Params) -> str | None:
+    """Why ``p``'s pressure outruns its step, or None. A step moves mass at most ``R - r`` cells, and
+    a speed of sound beyond that reach is more than the step can carry: in a box settling under the
+    default gravity (dt 1) the fluid was noisier from there on, and from ``c dt`` about 0.9 ``R`` on it
+    never settled, its fastest cells at the speed clamp."""
+    reach = p.stencil_radius - p.diffusion_radius
+    c = p.speed_of_sound
+    if c * p.dt <= reach * (1 + 1e-5):  # the remedies the warning names, as printed, are within reach
+        return None
+    stiffness = (reach / p.dt) ** 2 * (p.rest_density / p.exponent if p.equation_of_state == "tait" else 1.0)
+    return (
+        f"the speed of sound c = {c:.6g} cells per unit time (stiffness = {p.stiffness:g}) gives c * dt = "
+        f"{c * p.dt:.4g}, beyond the {reach:g} cells a step carries mass (stencil_radius - diffusion_radius): "
+        f"the fluid is noisy and, from c * dt of about 0.9 stencil_radius, never settles; stiffness <= "
+        f"{stiffness:.6g} or dt <= {reach / c:.6g} keeps sound within the step's reach"
+    )
 
 
 def field_names() -> list[str]:

@@ -25,7 +25,7 @@ from ..render.colormap import glsl_samples
 from . import reference, storage
 from .checks import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
-from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names
+from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names, sound_warning
 
 #: Steps a dispatch of the pipelines that run whole steps in one (shaders/fused.glsl, its BLOCK_STEPS;
 #: shaders/streamed.glsl).
@@ -84,14 +84,13 @@ def velocity_bound(params: Params) -> float:
     return reach if params.storage == "packed" else max(MAX_MAGNITUDE, reach)
 
 
-def warn_uncovered(emitters, fluid_cells: list[int]) -> None:
-    for e, cells in zip(emitters, fluid_cells):
-        if cells == 0:
-            warnings.warn(
-                f"the {e.kind} at {e.position} now covers no fluid cell: it moves no mass until the "
-                "obstacles leave it some",
-                stacklevel=4,
-            )
+def uncovered(emitters, fluid_cells: list[int]) -> list[str]:
+    """A warning for each emitter whose cells (``fluid_cells`` of them are fluid) obstacles now fill."""
+    return [
+        f"the {e.kind} at {e.position} now covers no fluid cell: it moves no mass until the obstacles leave it some"
+        for e, cells in zip(emitters, fluid_cells)
+        if cells == 0
+    ]
 
 
 def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params) -> None:
@@ -136,11 +135,25 @@ def check_parameter_names(changes: dict) -> None:
         )
 
 
+def make_params(params: Params | dict | None, changes: dict, dims: int) -> Params:
+    """The parameters of ``Simulation(..., params, **changes)`` on a grid of ``dims`` dimensions."""
+    if isinstance(params, dict):
+        params, changes = None, {**params, **changes}
+    check_parameter_names(changes)
+    if params is not None and not isinstance(params, Params):
+        raise fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
+    if params is None:
+        return Params(**changes, dim=dims)
+    if changes or params.dim != dims:
+        return params.replace(**changes, dim=dims)
+    return params
+
+
 class Simulation:
     """A reintegration-tracking SPH fluid on a ``width`` x ``height`` grid, or in 3D on a
     ``width`` x ``height`` x ``depth`` grid of voxels.
 
-    ``Simulation(w, h, stiffness=0.3)``, ``Simulation(w, h, Params(...))`` or
+    ``Simulation(w, h, stiffness=0.2)``, ``Simulation(w, h, Params(...))`` or
     ``Simulation(w, h, d, ...)``; keyword parameters override those of a given
     :class:`Params`. Arrays are indexed ``[y, x]`` (3D: ``[z, y, x]``) with row 0 at the
     bottom; vectors are ``(x, y)`` (``(x, y, z)``), y up; positions are absolute grid
@@ -215,6 +228,8 @@ class Simulation:
         self._partials = self.ctx.buffer(reserve=self._reduce_groups * MOMENTS * 8)
         self._pixels: moderngl.Buffer | None = None
         self._build_programs()
+        if message := sound_warning(self._params):
+            self._warn(message, 2)
 
     # --- storage ------------------------------------------------------------------
 
@@ -261,16 +276,8 @@ class Simulation:
 
     # --- parameters ---------------------------------------------------------------
 
-    def _make_params(self, params: Params | None, changes: dict) -> Params:
-        if isinstance(params, dict):
-            params, changes = None, {**params, **changes}
-        check_parameter_names(changes)
-        if params is not None and not isinstance(params, Params):
-            raise fail("params", params, "expected a reflow.Params, a dict of parameters, or keyword parameters")
-        if params is None:
-            params = Params(**changes, dim=self.dimensions)
-        elif changes or params.dim != self.dimensions:
-            params = params.replace(**changes, dim=self.dimensions)
+    def _make_params(self, params: Params | dict | None, changes: dict) -> Params:
+        params = make_params(params, changes, self.dimensions)
         self._check_groups(f"pipeline = {params.pipeline!r}", self._dispatch_groups(params), "choose 'separate'")
         return params
 
@@ -330,6 +337,8 @@ class Simulation:
             self._build_programs()
         else:
             self._upload_uniforms()
+        if message := sound_warning(new):
+            self._warn(message, 2)
         return new
 
     @staticmethod
@@ -670,11 +679,14 @@ class Simulation:
             self._solid_buffer.write(solid.astype(np.uint32).tobytes())
         if self._emitters:
             self._upload_emitters()
-            self._warn_uncovered([int((e.covers(self.shape) & ~solid).sum()) for e in self._emitters])
+            for message in uncovered(
+                self._emitters, [int((e.covers(self.shape) & ~solid).sum()) for e in self._emitters]
+            ):
+                self._warn(message, 2)
 
-    def _warn_uncovered(self, fluid_cells: list[int]) -> None:
-        """Warn of each emitter whose cells (``fluid_cells`` of them are fluid) obstacles now fill."""
-        warn_uncovered(self._emitters, fluid_cells)
+    def _warn(self, message: str, stacklevel: int) -> None:
+        """Say ``message`` as ``warnings.warn(message, stacklevel)`` in the caller would."""
+        warnings.warn(message, stacklevel=stacklevel + 1)
 
     def set_force_field(self, field) -> None:
         """An acceleration field (H, W, 2) (3D: (D, H, W, 3)), added to gravity in every cell, or None

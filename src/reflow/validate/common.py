@@ -144,13 +144,6 @@ def device(sim) -> str:
     return f"{info['GL_RENDERER']} ({info['GL_VENDOR']}, OpenGL {info['GL_VERSION']})"
 
 
-def speed_of_sound(params: Params) -> float:
-    """``c = sqrt(dp/drho)`` at the rest density: ``sqrt(k lambda / rho0)`` for Tait, ``sqrt(k)`` for Moroz's."""
-    if params.equation_of_state == "tait":
-        return math.sqrt(params.stiffness * params.exponent / params.rest_density)
-    return math.sqrt(params.stiffness)
-
-
 def flow_speed(state: dict, params: Params) -> float:
     """The fluid's top speed: the largest speed of a cell holding at least :data:`FLUID_SHARE` of
     the rest mass (near-empty cells, spray, are left out)."""

@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .common import Figure, Result, Timer, Units, check_size, device, flow_speed, params_text
-from .common import speed_of_sound as sound
 from .martin_moyce import COLUMN_METRES, digitised, front
 from .setup import COLLAPSE, Physics
 
@@ -86,7 +85,7 @@ class Collapse:
 
     @property
     def c(self) -> float:
-        return sound(self.params)
+        return self.params.speed_of_sound
 
     def front_speed(self) -> tuple[np.ndarray, np.ndarray]:
         """The front's speed in cells per unit time, fitted over windows of :data:`SPEED_WINDOW` in T,

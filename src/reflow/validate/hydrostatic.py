@@ -35,7 +35,6 @@ import numpy as np
 from ..render import fields
 from ..sim.params import Params
 from .common import Figure, Result, Timer, Units, check_size, device, mean_speed, params_text
-from .common import speed_of_sound as sound
 from .setup import AT_REST, Physics
 
 NAME = "hydrostatic"
@@ -109,7 +108,7 @@ def run(size: str = "full", physics: Physics = AT_REST) -> Result:
         grid=f"{s.width}x{height}",
         steps=sim.step_count,
         units=Units.from_gravity(g, s.depth, DEPTH_METRES).describe(params.dt),
-        compression=f"g D / c² = {g * s.depth / sound(params) ** 2:.3g}",
+        compression=f"g D / c² = {g * s.depth / params.speed_of_sound**2:.3g}",
     )
     d = result.details
     result.footer = f"{d['params']} | {d['grid']} | {d['compression']} | depth = 2¼ in: {d['units']}"
@@ -139,7 +138,7 @@ def measure(state: dict, pressure: np.ndarray, density: np.ndarray, params: Para
         Figure("slope error", slope_error, s.slope_tolerance, format=".2%"),
         Figure("G/(ρ0 g)", -slope / expected, format=".3f"),
         Figure("residual speed/sqrt(gD)", residual, s.speed_tolerance, format=".2%"),
-        Figure("top-cell Mach", top / sound(params), format=".3f"),
+        Figure("top-cell Mach", top / params.speed_of_sound, format=".3f"),
         Figure("surface", surface, format=".1f", unit="rows"),
     ]
     series = {

@@ -42,7 +42,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..sim.params import Params
-from .common import speed_of_sound
 
 
 @dataclass(frozen=True)
@@ -76,7 +75,7 @@ class Physics:
 
 def gravity(params: Params, mach: float, column: float) -> float:
     """``g`` such that Ritter's front speed ``2 sqrt(g a)`` is ``mach`` times the speed of sound."""
-    return (mach * speed_of_sound(params) / 2.0) ** 2 / column
+    return (mach * params.speed_of_sound / 2.0) ** 2 / column
 
 
 #: The choices for the column at rest (the hydrostatic case; see the module's docstring).

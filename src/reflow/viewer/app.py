@@ -531,7 +531,7 @@ class Viewer:
     def _say(self, text: str) -> None:
         """Show ``text`` as the latest news: in place of an earlier refusal too."""
         self.status = text
-        self.panel.error = None
+        self.panel.error = self.panel.warning = None
         if not self.quiet:
             print(f"reflow view: {text}")
 

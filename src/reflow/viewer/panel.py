@@ -8,12 +8,14 @@ Dear ImGui 1.92 removed.
 
 The change handlers (:meth:`Panel.apply`, :meth:`Panel.apply_emitter`) are plain methods: a
 widget that changes calls them, and so can a test. An invalid value never raises: the
-simulation keeps its previous value and :attr:`Panel.error` says why.
+simulation keeps its previous value and :attr:`Panel.error` says why; a value that is taken
+with a warning (a stiffness whose sound outruns the step) shows it in :attr:`Panel.warning`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
 from ..render.colormap import COLORMAP_NAMES
@@ -45,6 +47,7 @@ class Panel:
     def __init__(self, host):
         self.host = host
         self.error: str | None = None  # the last refused change
+        self.warning: str | None = None  # what the last parameter change was warned of
         self.visible = True
         self.help_visible = False
         self._slots: list = []  # the simulation's emitters in a stable order: an edited one keeps its place
@@ -54,11 +57,14 @@ class Panel:
     def apply(self, **changes) -> bool:
         """``sim.set_params(**changes)``; False (and :attr:`error` set) if refused."""
         try:
-            self.host.sim.set_params(**changes)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                self.host.sim.set_params(**changes)
         except (ValueError, TypeError) as error:
             self.error = str(error)
             return False
         self.error = None
+        self.warning = str(caught[-1].message) if caught else None
         return True
 
     def emitters(self) -> list:
@@ -160,6 +166,9 @@ class Panel:
         if self.error:
             imgui.text_colored((1.0, 0.45, 0.35, 1.0), "refused:")
             imgui.text_wrapped(self.error)
+        elif self.warning:
+            imgui.text_colored((1.0, 0.8, 0.3, 1.0), "warning:")
+            imgui.text_wrapped(self.warning)
         elif host.status:
             imgui.text_wrapped(host.status)
 
