@@ -5,7 +5,7 @@ import pytest
 from PIL import Image
 
 import reflow
-from reflow.io.images import fluid_from_image, load_image, obstacle_mask
+from reflow.io.images import load_fluid, load_image, obstacle_mask, pixel_mass
 from reflow.scene import build, parse_scene
 
 
@@ -53,10 +53,32 @@ def test_exif_orientation_is_applied(tmp_path):
 def test_resampled_alpha_does_not_ring_beside_an_edge(tmp_path):
     pixels = np.zeros((48, 64, 4), np.uint8)
     pixels[:, 16:48] = (200, 50, 50, 128)  # a half-transparent band between two clear ones
-    rgba = load_image(save(tmp_path, "band.png", pixels), (32, 24))
-    mass, _ = fluid_from_image(rgba, "uniform")
+    path = save(tmp_path, "band.png", pixels)
+    rgba = load_image(path, (32, 24))
+    mass, _ = load_fluid(path, (32, 24), "uniform")
     assert mass.sum() == 16 * 24  # its 16 columns, not a column of ringing either side
     np.testing.assert_allclose(rgba[..., 3][:, 8:24], 128 / 255)
+
+
+@pytest.mark.parametrize("mass_source", ["uniform", "alpha", "brightness"])
+def test_an_enlarged_picture_puts_no_mass_beyond_its_edge(tmp_path, mass_source):
+    """A white square, transparent around it or on opaque black, enlarged 8 times: mass only within
+    half a pixel (4 cells) of the square's edge, and exactly in it with "uniform" (Lanczos' ringing,
+    or any alpha above 0, had put mass all around)."""
+    pixels = np.zeros((16, 16, 4), np.uint8)
+    pixels[..., 3] = 255 if mass_source == "brightness" else 0
+    pixels[4:12, 4:12] = 255
+    mass, colour = load_fluid(save(tmp_path, "square.png", pixels), (128, 128), mass_source, 2.0)
+    square = np.zeros((128, 128), bool)
+    square[32:96, 32:96] = True
+    if mass_source == "uniform":
+        np.testing.assert_array_equal(mass, 2.0 * square)
+    else:
+        near = np.zeros((128, 128), bool)
+        near[28:100, 28:100] = True
+        assert not mass[~near].any() and mass.max() <= 2.0 and (mass[36:92, 36:92] == 2.0).all()
+        assert mass.sum() == pytest.approx(2.0 * square.sum(), rel=1e-3)  # the ramp moves mass, keeps its total
+    np.testing.assert_allclose(colour[56:72, 56:72], 1.0, atol=1 / 255)
 
 
 def test_obstacle_selections(tmp_path):
@@ -137,18 +159,22 @@ def test_animated_image_conserves_mass_and_dye(tmp_path):
     assert s["colour"].min() >= 0.0 and s["colour"].max() <= 1.0
 
 
-def test_fluid_from_image_mass_sources():
+def test_pixel_mass_sources():
     rgba = np.zeros((2, 2, 4))
     rgba[0, 0] = (1, 1, 1, 1)
     rgba[0, 1] = (1, 1, 1, 0.5)
     rgba[1, 0] = (0, 0, 0, 1)
-    mass, colour = fluid_from_image(rgba, "alpha", 2.0)
-    np.testing.assert_allclose(mass, [[2.0, 1.0], [2.0, 0.0]])
-    mass, _ = fluid_from_image(rgba, "brightness")
-    np.testing.assert_allclose(mass, [[1.0, 0.5], [0.0, 0.0]])
-    mass, _ = fluid_from_image(rgba, "uniform")
-    np.testing.assert_allclose(mass, [[1.0, 1.0], [1.0, 0.0]])
-    assert colour.shape == (2, 2, 3)
+    np.testing.assert_allclose(pixel_mass(rgba, "alpha"), [[1.0, 0.5], [1.0, 0.0]])
+    np.testing.assert_allclose(pixel_mass(rgba, "brightness"), [[1.0, 0.5], [0.0, 0.0]])
+    np.testing.assert_allclose(pixel_mass(rgba, "uniform"), [[1.0, 1.0], [1.0, 0.0]])
+
+
+def test_load_fluid_refuses_a_bad_mass_source_and_density(tmp_path):
+    path = save(tmp_path, "white.png", np.full((4, 4, 4), 255, np.uint8))
+    with pytest.raises(ValueError, match=r"mass = 'bright'"):
+        load_fluid(path, (4, 4), "bright")
+    with pytest.raises(ValueError, match=r"density = 0"):
+        load_fluid(path, (4, 4), "alpha", 0.0)
 
 
 def test_unusable_images_give_clear_errors(tmp_path, monkeypatch):

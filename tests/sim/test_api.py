@@ -355,6 +355,7 @@ def test_a_step_too_long_for_the_brush_is_refused():
     sim.set_brush(None)
     with pytest.warns(UserWarning, match="speed of sound"):
         sim.set_params(dt=4.0, viscosity=0.05)
+    with pytest.warns(UserWarning, match="speed of sound"):
         reflow.Simulation.from_snapshot(sim.snapshot())
     # at a small dt the step's own speeds pass 1e6, and so may the brush's
     tiny = reflow.Simulation(16, 12, dt=1e-6, stencil_radius=2, viscosity=0.0)

@@ -157,7 +157,9 @@ def test_an_integer_beyond_any_float_is_named_by_its_size():
 
 def test_speed_of_sound():
     assert Params(stiffness=0.5, exponent=7.0, rest_density=2.0).speed_of_sound == pytest.approx(math.sqrt(0.5 * 7 / 2))
-    assert Params(stiffness=0.5, exponent=7.0, equation_of_state="moroz").speed_of_sound == pytest.approx(math.sqrt(0.5))
+    assert Params(stiffness=0.5, exponent=7.0, equation_of_state="moroz").speed_of_sound == pytest.approx(
+        math.sqrt(0.5)
+    )
 
 
 def test_sound_beyond_the_step_s_reach_is_warned_of():
@@ -166,7 +168,9 @@ def test_sound_beyond_the_step_s_reach_is_warned_of():
         sim = reflow.Simulation(16, 12)  # the defaults keep sound within reach: c dt = 0.5 <= R - r = 0.51
         sim.set_params(stiffness=0.2601)  # the largest stiffness the warning below names
         sim.set_params(stiffness=0.25, dt=1.02)  # the largest dt it names at the default stiffness
-    with pytest.warns(UserWarning, match=r"c = 1 cells per unit time \(stiffness = 1\) gives c \* dt = 1, beyond the 0\.51 "):
+    with pytest.warns(
+        UserWarning, match=r"c = 1 cells per unit time \(stiffness = 1\) gives c \* dt = 1, beyond the 0\.51 "
+    ):
         reflow.Simulation(16, 12, stiffness=1.0)
     with pytest.warns(UserWarning, match=r"stiffness <= 0\.2601 or dt <= 0\.9311"):
         sim.set_params(stiffness=0.3, dt=1.0)

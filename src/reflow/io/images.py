@@ -65,15 +65,42 @@ def image_size(path: str | os.PathLike) -> tuple[int, int]:
 
 def load_image(path: str | os.PathLike, size: tuple[int, int], *, name: str = "image") -> np.ndarray:
     """RGBA in [0, 1] as (H, W, 4) float64, resampled to ``size = (width, height)``, row 0 at the bottom.
-    Colour is resampled with Lanczos' filter; alpha, which becomes mass, with one that does not ring
-    (area averages when shrinking, bilinear when enlarging), so that no mass appears beside an edge."""
+    Colour is resampled with Lanczos' filter; alpha with one that does not ring (:func:`_smooth`)."""
+    image = _open(Path(path), name)
+    resized = image.resize(tuple(size), Image.Resampling.LANCZOS)
+    resized.putalpha(image.getchannel("A").resize(tuple(size), _smooth(image, size)))
+    return np.asarray(resized, dtype=np.float64)[::-1] / 255.0
+
+
+def _smooth(image: Image.Image, size: tuple[int, int]) -> Image.Resampling:
+    """The filter for what becomes mass: area averages when shrinking, bilinear when enlarging. Neither
+    rings, so no mass appears beside an edge, and neither takes a value outside its neighbours'."""
+    shrinking = size[0] <= image.width and size[1] <= image.height
+    return Image.Resampling.BOX if shrinking else Image.Resampling.BILINEAR
+
+
+def load_fluid(
+    path: str | os.PathLike, size: tuple[int, int], mass: str = "alpha", density: float = 1.0, *, name: str = "image"
+) -> tuple[np.ndarray, np.ndarray]:
+    """(mass (H, W), colour (H, W, 3)): the picture as coloured fluid, resampled to ``size = (width,
+    height)``, row 0 at the bottom. Each pixel's amount (:func:`pixel_mass`) is taken on the picture's
+    own pixels and then resampled without ringing (:func:`_smooth`), so that neither a transparent nor
+    a black pixel beside an edge gets mass; ``"uniform"`` fills the cells that lie on pixels that show
+    (enlarging: the pixel under the cell's centre; shrinking: at least half the cell's area). Colour is
+    resampled with Lanczos' filter."""
+    choice("mass", mass, MASS_SOURCES)
+    density = in_range("density", density, 0.0, 1e6, low_open=True)
     image = _open(Path(path), name)
     size = tuple(size)
-    resized = image.resize(size, Image.Resampling.LANCZOS)
-    shrinking = size[0] <= image.width and size[1] <= image.height
-    alpha_filter = Image.Resampling.BOX if shrinking else Image.Resampling.BILINEAR
-    resized.putalpha(image.getchannel("A").resize(size, alpha_filter))
-    return np.asarray(resized, dtype=np.float64)[::-1] / 255.0
+    amount = pixel_mass(np.asarray(image, dtype=np.float64) / 255.0, mass)
+    resample = _smooth(image, size)
+    if mass == "uniform" and resample == Image.Resampling.BILINEAR:
+        resample = Image.Resampling.NEAREST  # each cell takes the pixel it lies on, sharp at corners too
+    resampled = np.asarray(Image.fromarray(amount.astype(np.float32), "F").resize(size, resample))
+    if mass == "uniform":
+        resampled = resampled >= 0.5
+    colour = np.asarray(image.resize(size, Image.Resampling.LANCZOS).convert("RGB"), dtype=np.float64) / 255.0
+    return density * np.clip(resampled[::-1], 0.0, 1.0).astype(np.float64), colour[::-1]
 
 
 def luminance(rgba: np.ndarray) -> np.ndarray:
@@ -98,16 +125,12 @@ def obstacle_mask(rgba: np.ndarray, select: str = "dark", threshold: float = 0.5
     return solid
 
 
-def fluid_from_image(rgba: np.ndarray, mass: str = "alpha", density: float = 1.0):
-    """(mass (H, W), colour (H, W, 3)): the picture as coloured fluid. Mass is ``density`` times the
-    pixel's alpha, its brightness, or 1 wherever it is not transparent (``"uniform"``)."""
-    choice("mass", mass, MASS_SOURCES)
-    density = in_range("density", density, 0.0, 1e6, low_open=True)
+def pixel_mass(rgba: np.ndarray, mass: str = "alpha") -> np.ndarray:
+    """The amount of fluid of each pixel of ``rgba``, in [0, 1]: its alpha, its brightness times its alpha,
+    or 1 wherever it is not transparent (``"uniform"``)."""
     alpha = rgba[..., 3]
     if mass == "alpha":
-        amount = alpha
-    elif mass == "brightness":
-        amount = luminance(rgba) * alpha
-    else:
-        amount = (alpha > 0).astype(np.float64)
-    return density * amount, np.clip(rgba[..., :3], 0.0, 1.0)
+        return alpha
+    if mass == "brightness":
+        return luminance(rgba) * alpha
+    return (alpha > 0).astype(np.float64)

@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 
-from ..io.images import fluid_from_image, load_image, obstacle_mask
+from ..io.images import load_fluid, load_image, obstacle_mask
 from ..io.numpy_files import load_npy
 from ..sim import Simulation
 from ..sim.checks import describe, fail
@@ -214,10 +214,9 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
             density = f.density or rest
             if f.picture is not None:
                 try:
-                    rgba = load_image(f.picture.file, sides[:2], name=f"fluid[{i}].file")
+                    m, colour = load_fluid(f.picture.file, sides[:2], f.mass, density, name=f"fluid[{i}].file")
                 except ValueError as error:
                     raise SceneError(f"{scene.name}: {error}") from None
-                m, colour = fluid_from_image(rgba, f.mass, density)
                 if not (m > 0).any():
                     empty = "transparent or black" if f.mass == "brightness" else "transparent"
                     raise SceneError(

@@ -24,7 +24,7 @@ import moderngl
 import numpy as np
 
 from ..gpu.shaders import draw_program, forget, set_uniforms
-from ..io.images import fluid_from_image, load_image, obstacle_mask
+from ..io.images import load_fluid, load_image, obstacle_mask
 from ..io.video import letterbox
 from ..render import shading
 from ..render.camera import Camera
@@ -436,11 +436,11 @@ class Viewer:
             return
         as_obstacles = self._shift or self.drop_as == "obstacles"
         try:
-            rgba = load_image(paths[0], (self.sim.width, self.sim.height))
+            size = (self.sim.width, self.sim.height)
             if as_obstacles:
-                self.sim.set_obstacles(obstacle_mask(rgba))
+                self.sim.set_obstacles(obstacle_mask(load_image(paths[0], size)))
             else:
-                mass, colour = fluid_from_image(rgba, "uniform", self.sim.params.rest_density)
+                mass, colour = load_fluid(paths[0], size, "uniform", self.sim.params.rest_density)
                 mass[self.sim.obstacles] = 0.0
                 self.sim.write(mass=mass, colour=colour, velocity=np.zeros((self.sim.height, self.sim.width, 2)))
         except ValueError as error:
