@@ -201,9 +201,11 @@ def test_periodic_checkpoints_keep_the_newest(rng, tmp_path):
     ]
 
 
-def test_a_second_run_keeps_its_own_checkpoints_and_leaves_another_runs_later_ones(tmp_path):
+def test_a_second_run_keeps_its_own_checkpoints_and_replaces_another_runs_later_ones(tmp_path):
     """Rotation goes by the series, not by the step numbers in the folder: a shorter run after a
-    longer one had deleted each checkpoint it wrote as older than the first run's."""
+    longer one had deleted each checkpoint it wrote as older than the first run's. The earlier
+    run's later checkpoints go when the new run has saved its first: left, they were the newest in
+    the folder, and resuming from the newest resumed the other run."""
     folder = tmp_path / "ckpt"
 
     def run(steps, sim=None):
@@ -219,11 +221,15 @@ def test_a_second_run_keeps_its_own_checkpoints_and_leaves_another_runs_later_on
 
     run(12)
     assert steps_in_folder() == [8, 10, 12]
+    CheckpointSeries(folder, every=2, keep=3)
+    assert steps_in_folder() == [8, 10, 12]  # nothing goes before a new run has saved
     run(6)
-    assert steps_in_folder() == [2, 4, 6, 8, 10, 12]  # its own three, and the first run's
-    resumed = reflow.Simulation.load(folder / "checkpoint_0000000004.npz")
-    run(8, resumed)  # continues the series of steps <= 4, rewrites 6 and 8, and 2 goes
-    assert steps_in_folder() == [4, 6, 8, 10, 12]
+    assert steps_in_folder() == [2, 4, 6]  # its own three
+    resumed = reflow.Simulation.load(folder / "checkpoint_0000000002.npz")
+    run(4, resumed)  # continues the series of steps <= 2, rewrites 4, and 6, its abandoned future, goes
+    assert steps_in_folder() == [2, 4]
+    run(12, reflow.Simulation.load(folder / "checkpoint_0000000002.npz"))
+    assert steps_in_folder() == [8, 10, 12]
 
 
 def busy_simulation_3d(rng, **params):

@@ -163,8 +163,7 @@ def test_failed_npz_write_keeps_the_previous_file(sim, tmp_path, monkeypatch):
         file.write(b"PK half a zip")
         raise OSError("no space left on device")
 
-    with NpzFrames(tmp_path) as frames:
-        frames.write(sim)
+    with NpzFrames(tmp_path, first=1) as frames:
         monkeypatch.setattr(np, "savez_compressed", half_then_fail)
         with pytest.raises(OSError, match="no space"):
             frames.write(sim)
@@ -275,3 +274,28 @@ def test_upscale_takes_a_whole_factor(scale):
 def test_the_first_frame_number_is_a_whole_number(tmp_path, first):
     with pytest.raises(ValueError, match=f"first = {first!r} is not allowed"):
         NpzFrames(tmp_path / "f", ("mass",), first=first)
+
+
+@pytest.mark.parametrize("writer", [NpzFrames, VtkFrames])
+def test_a_new_series_replaces_an_earlier_runs_later_frames(sim, tmp_path, writer):
+    """Once a run has written its first frame into a folder, the earlier run's later frames go: a
+    sequence that mixed them played another run's ending. Before it, nothing goes."""
+    suffix = writer.suffix
+    with writer(tmp_path, ("mass",)) as frames:
+        for _ in range(6):
+            frames.write(sim)
+    (tmp_path / "frame_00009.npy").write_bytes(b"not a frame of this series")
+    with writer(tmp_path, ("mass",)) as frames:
+        assert len(list(tmp_path.glob(f"frame_*{suffix}"))) == 6
+        frames.write(sim)
+        frames.write(sim)
+    assert sorted(p.name for p in tmp_path.glob("frame_*")) == [
+        f"frame_00000{suffix}",
+        f"frame_00001{suffix}",
+        "frame_00009.npy",
+    ]
+    with writer(tmp_path, ("mass",), first=1) as frames:  # a resumed run continues after frame 0
+        frames.write(sim)
+    assert sorted(p.name for p in tmp_path.glob(f"frame_*{suffix}")) == [f"frame_00000{suffix}", f"frame_00001{suffix}"]
+    if writer is VtkFrames:
+        assert [name for name, _ in read_pvd(tmp_path)] == ["frame_00000.vti", "frame_00001.vti"]

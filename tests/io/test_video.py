@@ -110,3 +110,14 @@ def test_letterboxed_recording_frames():
     boxed = letterbox(frame, (100, 100))
     assert boxed.shape == (100, 100, 3)
     assert (boxed[:25] == 0).all() and (boxed[25:75] == 200).all() and (boxed[75:] == 0).all()
+
+
+def test_a_folder_of_png_frames_replaces_an_earlier_runs_later_frames(tmp_path):
+    frame = np.zeros((4, 6, 3), np.uint8)
+    with FrameWriter(tmp_path / "frames") as writer:
+        for _ in range(5):
+            writer.append(frame)
+    with FrameWriter(tmp_path / "frames", first=1) as writer:
+        assert len(list((tmp_path / "frames").glob("*.png"))) == 5  # nothing goes before the first frame
+        writer.append(frame)
+    assert sorted(p.name for p in (tmp_path / "frames").iterdir()) == ["frame_00000.png", "frame_00001.png"]

@@ -158,30 +158,37 @@ def load(path, *, ctx=None) -> Simulation:
     return sim
 
 
-def continued_checkpoints(folder: Path, pattern: str, since: int) -> list[Path]:
-    """The checkpoints ``checkpoint_<step>...`` matching ``pattern`` in ``folder`` that a series
-    starting at step ``since`` continues (those of steps at or before it), oldest first."""
+def continued_checkpoints(folder: Path, pattern: str, since: int) -> tuple[list[Path], list[Path]]:
+    """The checkpoints ``checkpoint_<step>...`` matching ``pattern`` in ``folder``, oldest first:
+    those that a series starting at step ``since`` continues (of steps at or before it), and the
+    later ones, an earlier run's (or an abandoned future of a resumed one), which its first save
+    replaces: a folder that mixed them would resume another run."""
     found = []
     for path in folder.glob(pattern):
         step = path.name.removeprefix("checkpoint_").split(".")[0]
-        if step.isdigit() and int(step) <= since:
+        if step.isdigit():
             found.append((int(step), path))
-    return [path for _, path in sorted(found)]
+    found.sort()
+    return [path for step, path in found if step <= since], [path for step, path in found if step > since]
 
 
 class CheckpointSeries:
     """Periodic checkpoints ``checkpoint_<step>.npz`` in ``folder``, keeping the newest ``keep`` of
     the series: the ones it writes, after those already there of steps at or before ``since``
-    (the step it starts from: a resumed run continues its series). Checkpoints of later steps,
-    another run's, are left as they are."""
+    (the step it starts from: a resumed run continues its series). Checkpoints of later steps
+    are removed when it has saved its first (:func:`continued_checkpoints`)."""
 
     def __init__(self, folder, every: int, keep: int = 3, *, since: int = 0):
         self.folder, self.every, self.keep = Path(folder), every, keep
-        self.kept = continued_checkpoints(self.folder, "checkpoint_*.npz", since)
+        self.kept, self._later = continued_checkpoints(self.folder, "checkpoint_*.npz", since)
 
     def save(self, sim: Simulation) -> Path:
         path = self.folder / f"checkpoint_{sim.step_count:010d}.npz"
         save(sim, path)
+        for later in self._later:
+            if later != path and later.is_file():
+                later.unlink(missing_ok=True)
+        self._later = []
         self.kept = [kept for kept in self.kept if kept != path] + [path]
         while len(self.kept) > self.keep:
             self.kept.pop(0).unlink(missing_ok=True)

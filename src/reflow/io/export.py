@@ -11,7 +11,6 @@ replaced.
 from __future__ import annotations
 
 import os
-import re
 from pathlib import Path
 from typing import Self
 from xml.etree import ElementTree
@@ -23,7 +22,7 @@ from pyevtk.vtk import VtkGroup
 from ..render.fields import compute, field_names
 from ..sim.checks import fail, integer
 from .atomic import atomic_path
-from .video import MAX_FRAME
+from .video import MAX_FRAME, frame_number, remove_later_frames
 
 DEFAULT_FIELDS = ("mass", "velocity", "colour")
 #: The fields that :mod:`reflow.render.fields` gives on 3D grids (the vorticity is 2D only).
@@ -40,6 +39,7 @@ class _Frames:
         self.folder = Path(folder)
         self.fields = field_names(fields)
         self.frames = integer("first", first, 0, MAX_FRAME)  # the next frame's number: a resumed run continues
+        self._written = False
 
     def __enter__(self) -> Self:
         try:
@@ -55,7 +55,8 @@ class _Frames:
 
     def write(self, sim) -> Path:
         """Write the next frame of ``sim`` (a :class:`reflow.Simulation`) and return its path.
-        A frame whose write fails is written again by the next call."""
+        A frame whose write fails is written again by the next call. The first frame written
+        replaces the folder's later ones, an earlier run's (:func:`remove_later_frames`)."""
         if sim.dimensions == 3:
             for name in self.fields:
                 if name not in FIELDS_3D:
@@ -63,6 +64,9 @@ class _Frames:
         data = compute(sim.read(), self.fields, sim.params, sim.obstacles)
         path = self.folder / f"frame_{self.frames:05d}{self.suffix}"
         self._write(path, data, sim.step_count, sim.time, sim.dimensions)
+        if not self._written:
+            remove_later_frames(self.folder, self.suffix, self.frames)
+            self._written = True
         self.frames += 1
         return path
 
@@ -80,12 +84,6 @@ class NpzFrames(_Frames):
     def _write(self, path, data, step, time, dims):
         with atomic_path(path) as temporary, open(temporary, "wb") as file:
             np.savez_compressed(file, step=np.int64(step), time=np.float64(time), **data)
-
-
-def frame_number(name: str, suffix: str) -> int:
-    """The number of a frame's file name (``frame_00012.vti``: 12, ``frame_123456.vti``: 123456), or -1."""
-    found = re.fullmatch(r"frame_(\d+)" + re.escape(suffix), name)
-    return int(found[1]) if found else -1
 
 
 def _vtk_cells(field: np.ndarray, dims: int):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import re
 import shutil
 from pathlib import Path
 from typing import Self
@@ -102,10 +103,25 @@ def letterbox(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 MAX_GIF_FPS = 50
 
 
+def frame_number(name: str, suffix: str) -> int:
+    """The number of a frame's file name (``frame_00012.vti``: 12, ``frame_123456.vti``: 123456), or -1."""
+    found = re.fullmatch(r"frame_(\d+)" + re.escape(suffix), name)
+    return int(found[1]) if found else -1
+
+
+def remove_later_frames(folder: Path, suffix: str, number: int) -> None:
+    """Remove the frames ``frame_<n><suffix>`` of ``folder`` after frame ``number``: once a run has
+    written its first frame there, the later ones are an earlier run's (or an abandoned future of a
+    resumed one), and a sequence that mixed them would play another run's ending."""
+    for path in folder.glob(f"frame_*{suffix}"):
+        if frame_number(path.name, suffix) > number and path.is_file():
+            path.unlink(missing_ok=True)
+
+
 class FrameWriter:
     """Writes (H, W, 3) uint8 frames in image order to ``path``: ``.mp4``, ``.gif``, or a folder
     (a path with no suffix, or ending in ``/``) that receives ``frame_00000.png``, ... (each frame
-    written atomically).
+    written atomically; the first replaces the folder's later frames, :func:`remove_later_frames`).
 
     Use as a context manager; the file appears when the block exits without error."""
 
@@ -155,6 +171,8 @@ class FrameWriter:
         if self.kind == "png":
             with atomic_write(self.path / f"frame_{self.first + self.frames:05d}.png") as file:
                 Image.fromarray(frame).save(file, format="PNG")
+            if self.frames == 0:
+                remove_later_frames(self.path, ".png", self.first)
         elif self.kind == "mp4":
             frame = _even(frame)
             if self.frames == 0:

@@ -49,22 +49,30 @@ class CheckpointFolders:
 
     def __init__(self, folder, every: int, keep: int = 3, *, since: int = 0):
         self.folder, self.every, self.keep = Path(folder), every, keep
-        self.kept = [path for path in continued_checkpoints(self.folder, "checkpoint_*", since) if path.is_dir()]
+        kept, later = continued_checkpoints(self.folder, "checkpoint_*", since)
+        self.kept = [path for path in kept if path.is_dir()]
+        self._later = [path for path in later if path.is_dir()]
 
     def save(self, sim) -> None:
-        from .simulation import agree
-
         path = self.folder / f"checkpoint_{sim.step_count:010d}"
         sim.save(path)
         self.kept = [kept for kept in self.kept if kept != path] + [path]
+        old = [later for later in self._later if later != path]
+        self._later = []
         while len(self.kept) > self.keep:
-            old = self.kept.pop(0)
+            old.append(self.kept.pop(0))
+        for folder in old:
+            self._remove(sim, folder)
 
-            def remove(old=old):
-                if sim.rank == 0 and old.is_dir():
-                    shutil.rmtree(old)
+    @staticmethod
+    def _remove(sim, folder: Path) -> None:
+        from .simulation import agree
 
-            agree(sim.comm, remove)  # a failure on the root stops every rank: none waits in a halo exchange
+        def remove():
+            if sim.rank == 0 and folder.is_dir():
+                shutil.rmtree(folder)
+
+        agree(sim.comm, remove)  # a failure on the root stops every rank: none waits in a halo exchange
 
 
 def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = True) -> dict:
