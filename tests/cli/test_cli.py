@@ -114,12 +114,16 @@ def test_options_that_would_be_ignored_or_fail_later_are_refused(argv, message, 
     assert message.replace("{tmp}", str(tmp_path)) in error and error.count("\n") == 1
 
 
-def test_an_output_that_cannot_be_written_is_one_line(capsys, tmp_path):
+def test_an_output_that_cannot_be_written_is_refused_before_the_run_in_one_line(capsys, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
-    assert main(["demo", "--frames", "2", "--size", "16x12", "--out", str(blocker / "demo.mp4"), "--quiet"]) == 1
-    error = capsys.readouterr().err
-    assert error.startswith("reflow demo: error: ") and error.count("\n") == 1 and "Traceback" not in error
+    for command in (["demo", "--frames", "2", "--size", "16x12"], ["bench", "--sizes", "16x16", "--steps", "1"]):
+        out = ["--out", str(blocker / "demo.mp4")] if command[0] == "demo" else ["--markdown", str(blocker / "b.md")]
+        assert main([*command, *out, "--quiet"]) == 2  # a bad argument: nothing ran
+        error = capsys.readouterr().err
+        assert error.startswith(f"reflow {command[0]}: error: ") and error.count("\n") == 1
+        assert f"{str(blocker)!r} is a file" in error
+    assert [p.name for p in tmp_path.iterdir()] == ["file"]
 
 
 def test_an_mp4_too_large_to_encode_is_refused_and_the_previous_file_kept(capsys, tmp_path):

@@ -29,6 +29,22 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     return handle, Path(name)
 
 
+def unwritable(target: Path) -> str | None:
+    """Why a file could not be made at ``target`` (its folders made as needed), or None: a file in
+    the way, or a first existing folder on the way that takes no new file (found by making one
+    there, and removing it at once). Nothing is left behind."""
+    existing = next((p for p in (target, *target.parents) if p.exists()), None)
+    if existing is None:
+        return None
+    if not existing.is_dir():
+        return f"{str(existing)!r} is a file"
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            return None
+    except OSError as error:
+        return f"{str(existing)!r} cannot be written ({error.strerror or error})"
+
+
 def _umask() -> int:
     mask = os.umask(0)  # the only way to read it is to set it
     os.umask(mask)
