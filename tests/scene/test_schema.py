@@ -206,3 +206,26 @@ def test_fraction_units_scale_with_the_grid(tmp_path):
         sim = build(scene, size=size)
         mass = sim.read()["mass"]
         assert mass[:, : size[0] // 2].min() == 1.0 and mass[:, size[0] // 2 :].max() == 0.0
+
+
+def test_a_whole_grid_mask_scales_with_size_in_fraction_units(tmp_path):
+    mask = np.zeros((12, 16), bool)
+    mask[2:4, 4:12] = True  # a wall: rows 2-3, columns 4-11
+    np.save(tmp_path / "walls.npy", mask)
+    text = """
+        [grid]
+        width = 16
+        height = 12
+        units = "{units}"
+        [[obstacles]]
+        shape = "mask"
+        file = "walls.npy"
+    """
+    text = textwrap.dedent(text)
+    fraction = parse_scene(text.format(units="fraction"), "s", tmp_path)
+    np.testing.assert_array_equal(build(fraction).obstacles, mask)
+    np.testing.assert_array_equal(build(fraction, size=(32, 24)).obstacles, np.repeat(np.repeat(mask, 2, 0), 2, 1))
+    with pytest.raises(
+        SceneError, match=r"resized to \(24, 32\), and a mask scales with it only in units = \"fraction\""
+    ):
+        build(parse_scene(text.format(units="cells"), "s", tmp_path), size=(32, 24))

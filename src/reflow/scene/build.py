@@ -21,7 +21,8 @@ class _Units:
     smallest side."""
 
     def __init__(self, scene: Scene, sides: tuple[int, ...]):
-        fraction = scene.units == "fraction"
+        self.fraction = fraction = scene.units == "fraction"
+        self.scene_shape = scene.grid_size[::-1]  # the arrays' shape of the scene's own grid, before --size
         self.scale = tuple(float(n) for n in sides) if fraction else (1.0,) * len(sides)
         self.length_scale = float(min(sides)) if fraction else 1.0
         grid = " x ".join(map(str, sides))
@@ -92,11 +93,20 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
     for axis in range(solid.ndim):
         solid = np.repeat(solid, mask.scale, axis=axis)
     if mask.position is None:
+        if solid.shape == units.scene_shape != grid_shape and units.fraction:
+            return resample_nearest(solid, grid_shape)  # a whole-grid mask scales with the grid, as fractions do
         if solid.shape != grid_shape:
+            resized = (
+                f"; the scene's grid is {units.scene_shape}, resized to {grid_shape}, and a mask scales with it "
+                'only in units = "fraction"'
+                if units.scene_shape != grid_shape
+                else ""
+            )
             raise fail(
                 f"{where}.file",
                 file,
-                f"{holds}{scaled}; expected the grid's shape {grid_shape} (indexed {index}), or a position to place it",
+                f"{holds}{scaled}; expected the grid's shape {grid_shape} (indexed {index}), or a position to place "
+                f"it{resized}",
             )
         return solid
     corner = tuple(round(v) for v in units.position(mask.position))[::-1]  # [z, y, x] like the arrays
@@ -109,6 +119,12 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
     placed = np.zeros(grid_shape, bool)
     placed[tuple(slice(c, c + n) for c, n in zip(corner, solid.shape))] = solid
     return placed
+
+
+def resample_nearest(mask: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """``mask`` on a grid of ``shape``: each cell takes the value of the mask's cell its centre lies in."""
+    picks = [np.minimum(((np.arange(n) + 0.5) * m / n).astype(int), m - 1) for n, m in zip(shape, mask.shape)]
+    return mask[np.ix_(*picks)]
 
 
 MIN_STIR_CELLS = 4  # a shorter wave is noise on the lattice, not a smooth stir
