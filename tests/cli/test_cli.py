@@ -180,3 +180,16 @@ def test_no_command_is_a_usage_error(capsys):
     assert main([]) == 2
     err = capsys.readouterr().err
     assert err.startswith("usage: reflow") and "give a COMMAND" in err
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["animate", "x.png", "--force", "f.npy", "--stir", "0.01"], "stir = 0.01 is not allowed with --force"),
+        (["animate", "x.png", "--force", "f.npy", "--seed", "3"], "seed = 3 is not allowed with --force"),
+        (["view", "--pixels-per-cell", "4"], "pixels-per-cell = 4 is not allowed with --grid fixed"),
+    ],
+)
+def test_an_option_that_would_be_ignored_is_refused(capsys, argv, message):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err

@@ -32,7 +32,7 @@ def register(commands) -> None:
     parser.add_argument(
         "--stir",
         type=float_in(0.0, MAX_MAGNITUDE),
-        default=0.002,
+        default=None,
         help="peak acceleration of the stir (default 0.002; 0: none)",
     )
     parser.add_argument(
@@ -47,7 +47,7 @@ def register(commands) -> None:
         default="uniform",
         help="where each cell's mass comes from (default uniform)",
     )
-    parser.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the stir pattern (default 0)")
+    parser.add_argument("--seed", type=int_in(0, 2**32 - 1), default=None, help="seed of the stir pattern (default 0)")
     parser.add_argument(
         "--fps", type=int_in(1, 240), default=30, help="frames per second (default 30; a GIF at most 50)"
     )
@@ -63,6 +63,12 @@ def run(args) -> int:
     from ..scene.run import run as run_scene
     from ..scene.schema import Outputs, VideoOutput
 
+    if args.force is not None:
+        for option, value in (("stir", args.stir), ("seed", args.seed)):
+            if value is not None:
+                raise ValueError(
+                    f"{option} = {value} is not allowed with --force: the force field takes the stir's place"
+                )
     image = Path(args.image)
     width, height = args.size or picture_grid(image, args.width)
     out = str(image.with_suffix(".mp4").name) if args.out is None else args.out
@@ -79,10 +85,10 @@ def run(args) -> int:
         image,
         width,
         height,
-        stir=0.0 if args.force else args.stir,
+        stir=0.0 if args.force else 0.002 if args.stir is None else args.stir,
         gravity=args.gravity,
         mass=args.mass,
-        seed=args.seed,
+        seed=args.seed or 0,
         steps=args.frames * args.steps_per_frame,
         outputs=Outputs(video=VideoOutput(out, every=args.steps_per_frame, fps=args.fps)),
     )

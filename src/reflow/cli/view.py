@@ -34,7 +34,7 @@ def register(commands) -> None:
         "the window's size (rebuilt when it changes)",
     )
     parser.add_argument(
-        "--pixels-per-cell", type=positive_int, default=3, help="with --grid window: pixels a cell (default 3)"
+        "--pixels-per-cell", type=positive_int, default=None, help="with --grid window: pixels a cell (default 3)"
     )
     parser.add_argument("--window", type=grid_size, metavar="WxH", help="window size (default: fits the screen)")
     parser.add_argument("--steps-per-frame", type=positive_int, default=4, help="steps each frame (default 4; + / -)")
@@ -54,13 +54,19 @@ def register(commands) -> None:
 def run(args) -> int:
     from ..viewer.app import Viewer
 
+    if args.pixels_per_cell is not None and args.grid != "window":
+        raise ValueError(
+            f"pixels-per-cell = {args.pixels_per_cell} is not allowed with --grid {args.grid}: it sets the grid "
+            "of --grid window; a fixed grid is scaled into the window"
+        )
+
     viewer = Viewer(
         args.source,
         size=args.size,
         width=args.width,
         obstacles=args.obstacles,
         grid=args.grid,
-        pixels_per_cell=args.pixels_per_cell,
+        pixels_per_cell=args.pixels_per_cell or 3,
         window_size=args.window,
         steps_per_frame=args.steps_per_frame,
         vsync=args.vsync,
