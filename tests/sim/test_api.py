@@ -117,6 +117,7 @@ def test_mass_cannot_be_written_into_obstacles():
         (lambda s: s.step(-1), "n"),
         (lambda s: s.step(2.5), "n"),
         (lambda s: s.write(mass=[[1.0, 2.0], [3.0]]), "mass"),
+        (lambda s: s.set_obstacles([[True, False], [True]]), "mask = '[[True, False], [True]]' is not allowed"),
         (lambda s: s.set_force_field(np.zeros((10, 10, 3))), "force_field"),
         (lambda s: s.render("curl"), "mode"),
         (lambda s: s.render("density", colormap="jet"), "colormap"),

@@ -55,6 +55,24 @@ def test_clipped_pressure_matches_reference(rng, eos, pipeline):
     np.testing.assert_allclose(got["velocity"], expected.velocity, rtol=0, atol=TOLERANCE)
 
 
+def test_a_huge_density_keeps_its_pressure():
+    """p / rho^2 in float32: rho^2 overflows from a density of 1.8e19, and had made the pressure vanish.
+    Moroz's pressure grows with rho (Tait's stops at MAX_DENSITY_RATIO), so it acts at any scale."""
+    sim = reflow.Simulation(16, 16, equation_of_state="moroz", stiffness=0.1, gravity=(0.0, 0.0))
+    mass = np.zeros(sim.shape, np.float32)
+    mass[6:10, 6:10] = 1e25
+    sim.write(mass=mass)
+    state = reference.State(
+        np.zeros((16, 16, 2)), np.zeros((16, 16, 2)), mass.astype(float), np.zeros((16, 16, 3)), sim.obstacles
+    )
+    expected = reference.forces_velocity(state, sim.params)
+    assert np.abs(expected).max() > 0.1
+    sim.step()
+    np.testing.assert_allclose(
+        sim.read()["velocity"], reference.gather(state, expected, sim.params).velocity, atol=1e-5
+    )
+
+
 def test_density_pass_matches_reference(rng):
     sim = reflow.Simulation(23, 17, density_estimator="kernel", stencil_radius=2)
     state = random_state(sim, rng)

@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 from mpi4py import MPI
 
-from ..sim import Params
+from ..sim import Params, checks
 from ..sim.checks import array, describe, fail, grid_sides, integer
 from ..sim.emitters import Emitter
 from ..sim.params import MAX_MASS, sound_warning
@@ -246,15 +246,9 @@ class DistributedSimulation:
         """Mark solid cells from the root's boolean array of the whole grid's shape (see
         :meth:`Simulation.set_obstacles`)."""
 
-        def check():
-            given = np.asarray(mask)
-            if given.dtype.kind not in "biu" or given.shape != self.shape:
-                raise fail("mask", describe(mask), f"expected a boolean array of shape {self.shape}")
-            if given.dtype.kind != "b" and not np.isin(given, (0, 1)).all():
-                raise fail("mask", describe(mask), "expected booleans (or 0/1)")
-
-        self._on_root(check)
-        whole = np.asarray(mask).astype(bool) if self.rank == ROOT else None
+        indexed = "[y, x]" if self.dimensions == 2 else "[z, y, x]"
+        self._on_root(lambda: checks.mask("mask", mask, self.shape, indexed=indexed))
+        whole = np.asarray(mask).astype(bool) if self.rank == ROOT else None  # checked above
         if self._steps_since_exchange:
             self._refresh_halos()
         self._slab.set_obstacles(self._scatter(whole))

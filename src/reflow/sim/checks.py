@@ -79,15 +79,31 @@ def vector(name: str, value, n: int, low: float = -math.inf, high: float = math.
     return tuple(in_range(f"{name}[{i}]", v, low, high) for i, v in enumerate(items))
 
 
+def as_array(name: str, value, expected: str) -> np.ndarray:
+    """``np.asarray(value)``, or the error that names ``name`` and what is ``expected`` (ragged lists)."""
+    try:
+        return np.asarray(value)
+    except (ValueError, TypeError):
+        raise fail(name, describe(value), expected) from None
+
+
+def mask(name: str, value, shape: tuple[int, ...], *, indexed="[y, x]") -> np.ndarray:
+    """A boolean (or 0/1) array of exactly ``shape``, as bool."""
+    expected = f"expected a boolean array of shape {shape} (indexed {indexed})"
+    result = as_array(name, value, expected)
+    if result.dtype.kind not in "biu" or result.shape != shape:
+        raise fail(name, describe(value), expected)
+    if result.dtype.kind != "b" and not np.isin(result, (0, 1)).all():
+        raise fail(name, describe(value), "expected booleans (or 0/1)")
+    return result.astype(bool)
+
+
 def array(
     name: str, value, shape: tuple[int, ...], low: float = -math.inf, high: float = math.inf, *, indexed="[y, x]"
 ) -> np.ndarray:
     """A finite real array of exactly ``shape``, as float64, every value in [low, high]; ``indexed``
     names the grid's axes for the error message."""
-    try:
-        result = np.asarray(value)
-    except ValueError:  # ragged nested lists
-        raise fail(name, describe(value), f"expected a real-valued array of shape {shape}") from None
+    result = as_array(name, value, f"expected a real-valued array of shape {shape}")
     if result.dtype.kind not in "iuf":
         raise fail(name, describe(value), f"expected a real-valued (integer or float) array of shape {shape}")
     if result.shape != shape:

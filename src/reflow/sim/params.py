@@ -56,8 +56,8 @@ class Params:
         Support ``h`` of the SPH kernel (Wendland C2), in cells.
         ``None`` means ``stencil_radius + 0.5``.
     rest_density:
-        ``rho0``: the density at which pressure vanishes; a full lattice of cells holding
-        :attr:`rest_mass` each is at it (``rho0`` itself with the ``"cell"`` estimator).
+        ``rho0``: the density at which pressure vanishes, in [1e-6, 1e6]; a full lattice of cells
+        holding :attr:`rest_mass` each is at it (``rho0`` itself with the ``"cell"`` estimator).
     stiffness:
         ``k`` of the equation of state. A speed of sound (:attr:`speed_of_sound`) that carries
         pressure farther a step than the step carries mass, ``c dt > R - r``, is warned of when a
@@ -144,7 +144,7 @@ class Params:
         if self.kernel_radius is None:
             set_("kernel_radius", radius + 0.5)
         set_("kernel_radius", in_range("kernel_radius", self.kernel_radius, 0.5, radius + 0.5))
-        set_("rest_density", in_range("rest_density", self.rest_density, 0.0, MAX_MAGNITUDE, low_open=True))
+        set_("rest_density", in_range("rest_density", self.rest_density, 1.0 / MAX_MAGNITUDE, MAX_MAGNITUDE))
         set_("stiffness", in_range("stiffness", self.stiffness, 0.0, MAX_STIFFNESS))
         set_("exponent", in_range("exponent", self.exponent, 1.0, MAX_EXPONENT))
         choice("density_estimator", self.density_estimator, DENSITY_ESTIMATORS)

@@ -22,7 +22,7 @@ from ..gpu.timing import pass_seconds
 from ..render import shading
 from ..render.camera import Camera
 from ..render.colormap import glsl_samples
-from . import reference, storage
+from . import checks, reference, storage
 from .checks import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
 from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names, sound_warning
@@ -659,16 +659,7 @@ class Simulation:
     def set_obstacles(self, mask) -> None:
         """Mark solid cells from a boolean array of the grid's shape. Fluid already there is
         removed and counted in :meth:`removed_mass`."""
-        array = np.asarray(mask)
-        if array.dtype.kind not in "biu" or array.shape != self.shape:
-            raise fail(
-                "mask",
-                describe(mask),
-                f"expected a boolean array of shape {self.shape} (indexed {self._index_name})",
-            )
-        if array.dtype.kind != "b" and not np.isin(array, (0, 1)).all():
-            raise fail("mask", describe(mask), "expected booleans (or 0/1)")
-        solid = array.astype(bool)
+        solid = checks.mask("mask", mask, self.shape, indexed=self._index_name)
         motion, matter = (a.copy() for a in self._read_raw())
         self._removed_by_obstacles += float(matter[..., 0][solid].astype(np.float64).sum())
         matter[solid] = 0.0

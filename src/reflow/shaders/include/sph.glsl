@@ -56,10 +56,10 @@ float equation_of_state(float rho) {
 }
 
 // A cell's own factors in the pair terms, once a cell: p/rho^2 and 1/rho, rho floored at
-// DENSITY_FLOOR rest densities.
+// DENSITY_FLOOR rest densities. p is divided by rho twice: rho^2 overflows float32 from 1.8e19.
 vec2 pair_factors(float rho) {
     float rho_floored = max(rho, DENSITY_FLOOR * rest_density);
-    return vec2(equation_of_state(rho) / (rho_floored * rho_floored), 1.0 / rho_floored);
+    return vec2(equation_of_state(rho) / rho_floored / rho_floored, 1.0 / rho_floored);
 }
 
 // Symmetric pressure acceleration of one pair: -m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W.
