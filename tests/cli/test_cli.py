@@ -122,7 +122,7 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_run_in_one_line(
         assert main([*command, *out, "--quiet"]) == 2  # a bad argument: nothing ran
         error = capsys.readouterr().err
         assert error.startswith(f"reflow {command[0]}: error: ") and error.count("\n") == 1
-        assert f"{str(blocker)!r} is a file" in error
+        assert "file" in error and str(blocker) in error
     assert [p.name for p in tmp_path.iterdir()] == ["file"]
 
 

@@ -232,6 +232,9 @@ def test_a_video_that_cannot_be_encoded_or_gets_no_frame_is_said_before_the_run(
         due.format("output.checkpoints.folder = 'c'", "checkpoint", 8),
     ]
     assert not (tmp_path / "v.mp4").exists()
+    assert not (tmp_path / "f").exists() and not (tmp_path / "c").exists()  # folders that get nothing are not made
+    assert main(["demo", "--size", "3x3", "--frames", "1", "--out", "frames/", "--quiet"]) == 2
+    assert not (tmp_path / "frames").exists()
 
 
 def test_scenes_lists_the_builtins(capsys):

@@ -75,11 +75,12 @@ def test_run_under_mpi_writes_what_one_grid_writes(tmp_path, monkeypatch):
     np.testing.assert_allclose(two["mass"], one["mass"], rtol=1e-12)
 
 
-def test_an_output_the_root_cannot_write_stops_every_rank(tmp_path, monkeypatch):
-    """Only the root writes; where it cannot, every rank stops (none waits in a collective call)
-    and the error is said once."""
+def test_an_output_that_cannot_be_written_stops_every_rank_before_the_run(tmp_path, monkeypatch):
+    """Only the root writes; an output it could not write is refused by every rank before the run
+    (none waits in a collective call), and the error is said once."""
     monkeypatch.chdir(tmp_path)
     (tmp_path / "s.toml").write_text(SCENE.replace('folder = "OUT/npz"', 'folder = "/proc/reflow-frames"'))
     done = mpiexec(["-n", 2, sys.executable, "-m", "reflow", "run", "s.toml", "--quiet"], check=False)
-    assert done.returncode == 1
-    assert done.stderr.count("reflow run: error: No such file or directory: /proc/reflow-frames") == 1, done.stderr
+    assert done.returncode == 2
+    message = "output.frames[0].folder = '/proc/reflow-frames' is not allowed: '/proc' cannot be written"
+    assert done.stderr.count(message) == 1, done.stderr

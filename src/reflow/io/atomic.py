@@ -37,7 +37,7 @@ def unwritable(target: Path) -> str | None:
     if existing is None:
         return None
     if not existing.is_dir():
-        return f"{str(existing)!r} is a file"
+        return f"a file is in the way: {str(existing)!r}"
     try:
         with tempfile.TemporaryFile(dir=existing):
             return None

@@ -21,7 +21,7 @@ from pyevtk.vtk import VtkGroup
 
 from ..render.fields import compute, field_names
 from ..sim.checks import fail, integer
-from .atomic import atomic_path
+from .atomic import atomic_path, unwritable
 from .video import MAX_FRAME, frame_number, remove_later_frames
 
 DEFAULT_FIELDS = ("mass", "velocity", "colour")
@@ -42,12 +42,8 @@ class _Frames:
         self._written = False
 
     def __enter__(self) -> Self:
-        try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-        except (FileExistsError, NotADirectoryError):
-            raise fail(
-                "folder", str(self.folder), "a file is in the way: expected a folder (made if missing)"
-            ) from None
+        if problem := unwritable(self.folder):  # the folder itself is made by the first frame
+            raise fail("folder", str(self.folder), f"{problem}; expected a folder (made if missing)")
         return self
 
     def __exit__(self, kind, error, traceback) -> None:

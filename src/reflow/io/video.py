@@ -149,10 +149,8 @@ class FrameWriter:
 
     def __enter__(self) -> Self:
         if self.kind == "png":
-            try:
-                self.path.mkdir(parents=True, exist_ok=True)
-            except (FileExistsError, NotADirectoryError):
-                raise fail(self.name, str(self.path), "a file is in the way of the folder of PNG frames") from None
+            if problem := unwritable(self.path):  # the folder itself is made by the first frame
+                raise fail(self.name, str(self.path), f"{problem} of the folder of PNG frames")
             return self
         self._atomic = atomic_path(self.path)
         self._temporary = self._atomic.__enter__()

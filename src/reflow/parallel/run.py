@@ -111,13 +111,10 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
             record()
             every.append((diagnostics.every, record))
         if outputs.checkpoints is not None:
-            from .simulation import agree
-
             checkpoints = outputs.checkpoints
             if root:
                 what = f"output.checkpoints.folder = {str(checkpoints.folder)!r} gets no checkpoint"
                 warn_if_never(scene, what, checkpoints.every, sim.step_count, target)
-            agree(sim.comm, lambda: Path(checkpoints.folder).mkdir(parents=True, exist_ok=True))  # fails now, not later
             series = CheckpointFolders(checkpoints.folder, checkpoints.every, checkpoints.keep, since=sim.step_count)
             every.append((checkpoints.every, lambda: series.save(sim)))
         bar = stack.enter_context(
