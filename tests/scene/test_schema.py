@@ -229,3 +229,18 @@ def test_a_whole_grid_mask_scales_with_size_in_fraction_units(tmp_path):
         SceneError, match=r"resized to \(24, 32\), and a mask scales with it only in units = \"fraction\""
     ):
         build(parse_scene(text.format(units="cells"), "s", tmp_path), size=(32, 24))
+
+
+def test_velocities_beyond_max_speed_are_warned_of_by_their_keys():
+    """The step clamps each velocity component to max_speed: a faster fluid or source is said, not silently slowed."""
+    text = MINIMAL + (
+        "[[fluid]]\nshape = 'rectangle'\nposition = [8, 12]\nsize = [8, 8]\nvelocity = [5.0, 0.0]\n"
+        "[[sources]]\nposition = [24, 12]\nradius = 2\nvelocity = [0.0, -3.0]\nrate = 1.0\n"
+    )
+    with pytest.warns(UserWarning) as said:
+        build(parse_scene(text, "s"))
+    assert [str(w.message) for w in said] == [
+        "s: fluid[0].velocity = [5.0, 0.0] is beyond max_speed = 0.51: the first step clamps each component to it",
+        "s: sources[0].velocity = [0.0, -3.0] is beyond max_speed = 0.51: the step clamps each component of the "
+        "source's fluid to it",
+    ]

@@ -451,3 +451,11 @@ def test_a_released_simulation_refuses_use(tmp_path):
         with pytest.raises(RuntimeError, match=r"Simulation\(8, 6\) was released"):
             use()
     assert not (tmp_path / "released.npz").exists()
+
+
+def test_a_source_faster_than_max_speed_is_warned_of():
+    sim = reflow.Simulation(16, 12)
+    with pytest.warns(UserWarning, match=r"velocity = \[2\.0, 0\.0\] is beyond max_speed = 0\.51: the step clamps"):
+        sim.add_source((8.0, 6.0), 2.0, velocity=(2.0, 0.0), rate=1.0)
+    sim.step(3)
+    assert np.abs(sim.read()["velocity"]).max() <= sim.params.max_speed

@@ -227,6 +227,12 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
                     f"{scene.name}: fluid[{i}].velocity = {list(f.velocity)} is not allowed: its components must "
                     f"lie in [-{fastest:g}, {fastest:g}] (what the {sim.params.storage} storage holds at this dt)"
                 )
+            if max(abs(v) for v in f.velocity) > sim.params.max_speed:
+                warnings.warn(
+                    f"{scene.name}: fluid[{i}].velocity = {list(f.velocity)} is beyond max_speed = "
+                    f"{sim.params.max_speed:g}: the first step clamps each component to it",
+                    stacklevel=2,
+                )
             density = f.density or rest
             if f.picture is not None:
                 try:
@@ -261,20 +267,20 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
                     "radius": None if e.area.radius is None else units.length(e.area.radius),
                     "size": None if e.area.size is None else units.size(e.area.size),
                 }
+                position = units.position(e.area.position)
                 try:
-                    if e.kind == "source":
-                        sim.add_source(
-                            units.position(e.area.position),
-                            velocity=e.velocity,
-                            colour=e.colour,
-                            rate=e.rate,
-                            density=e.density,
-                            **kwargs,
-                        )
-                    else:
-                        sim.add_sink(units.position(e.area.position), rate=e.rate, **kwargs)
+                    with warnings.catch_warnings(record=True) as said:  # said again below, naming the key
+                        warnings.simplefilter("always")
+                        if e.kind == "source":
+                            sim.add_source(
+                                position, velocity=e.velocity, colour=e.colour, rate=e.rate, density=e.density, **kwargs
+                            )
+                        else:
+                            sim.add_sink(position, rate=e.rate, **kwargs)
                 except ValueError as error:
                     raise SceneError(f"{scene.name}: {group}[{i}].{error}{units.note}") from None
+                for warning in said:
+                    warnings.warn(f"{scene.name}: {group}[{i}].{warning.message}", stacklevel=2)
 
         if scene.force.kind == "stir" and scene.force.strength > 0:
             cells = stir_cells(scene.force, shape, units.length_scale)

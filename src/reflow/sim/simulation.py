@@ -752,7 +752,14 @@ class Simulation:
         if rate is None and density is None:
             density = self._params.rest_density
         emitter = Emitter.make("source", position, radius, size, velocity, colour, rate, density, self.dimensions)
-        return self._add_emitter(emitter)
+        emitter = self._add_emitter(emitter)
+        if max(map(abs, emitter.velocity)) > self._params.max_speed:
+            self._warn(
+                f"velocity = {list(emitter.velocity)} is beyond max_speed = {self._params.max_speed:g}: the step "
+                "clamps each component of the source's fluid to it",
+                2,
+            )
+        return emitter
 
     def add_sink(self, position, radius=None, *, size=None, rate=None) -> Emitter:
         """Add a circular or rectangular sink: removes ``rate`` mass per step spread over its
