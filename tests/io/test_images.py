@@ -5,7 +5,7 @@ import pytest
 from PIL import Image
 
 import reflow
-from reflow.io.images import load_fluid, load_image, obstacle_mask, pixel_mass
+from reflow.io.images import load_fluid, load_image, obstacle_mask
 from reflow.scene import build, parse_scene
 
 
@@ -159,14 +159,20 @@ def test_animated_image_conserves_mass_and_dye(tmp_path):
     assert s["colour"].min() >= 0.0 and s["colour"].max() <= 1.0
 
 
-def test_pixel_mass_sources():
-    rgba = np.zeros((2, 2, 4))
-    rgba[0, 0] = (1, 1, 1, 1)
-    rgba[0, 1] = (1, 1, 1, 0.5)
-    rgba[1, 0] = (0, 0, 0, 1)
-    np.testing.assert_allclose(pixel_mass(rgba, "alpha"), [[1.0, 0.5], [1.0, 0.0]])
-    np.testing.assert_allclose(pixel_mass(rgba, "brightness"), [[1.0, 0.5], [0.0, 0.0]])
-    np.testing.assert_allclose(pixel_mass(rgba, "uniform"), [[1.0, 1.0], [1.0, 0.0]])
+def test_fluid_mass_sources(tmp_path):
+    pixels = np.zeros((2, 2, 4), np.uint8)
+    pixels[1, 0] = (255, 255, 255, 255)  # row 0 at the bottom: the image's second row
+    pixels[1, 1] = (255, 255, 255, 128)
+    pixels[0, 0] = (0, 0, 0, 255)
+    pixels[0, 1] = (255, 255, 255, 0)
+    path = save(tmp_path, "four.png", pixels)
+    mass, colour = load_fluid(path, (2, 2), "alpha", 2.0)
+    np.testing.assert_allclose(mass, [[2.0, 2 * 128 / 255], [2.0, 0.0]])
+    mass, _ = load_fluid(path, (2, 2), "brightness")
+    np.testing.assert_allclose(mass, [[1.0, 128 / 255], [0.0, 0.0]], atol=1 / 255)
+    mass, _ = load_fluid(path, (2, 2), "uniform")
+    np.testing.assert_allclose(mass, [[1.0, 1.0], [1.0, 0.0]])
+    np.testing.assert_allclose(colour[0, 0], 1.0, atol=1 / 255)
 
 
 def test_load_fluid_refuses_a_bad_mass_source_and_density(tmp_path):
@@ -191,7 +197,9 @@ def test_unusable_images_give_clear_errors(tmp_path, monkeypatch):
         load_image(tmp_path / "missing.png", (4, 4))
     with pytest.raises(ValueError, match="is a folder"):
         load_image(tmp_path, (4, 4))
-    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 1000)  # a 64x64 image is now a decompression bomb
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 2048)  # 4096 pixels: past the warning, which a big photo passes
+    assert load_image(good, (4, 4)).shape == (4, 4, 4)
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 2047)  # a 64x64 image is now a decompression bomb
     with pytest.raises(ValueError, match="too large to load safely"):
         load_image(good, (4, 4))
 

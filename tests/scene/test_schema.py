@@ -241,6 +241,8 @@ def test_velocities_beyond_max_speed_are_warned_of_by_their_keys():
         build(parse_scene(text, "s"))
     assert [str(w.message) for w in said] == [
         "s: fluid[0].velocity = [5.0, 0.0] is beyond max_speed = 0.51: the first step clamps each component to it",
-        "s: sources[0].velocity = [0.0, -3.0] is beyond max_speed = 0.51: the step clamps each component of the "
-        "source's fluid to it",
+        (
+            "s: sources[0].velocity = [0.0, -3.0] is beyond max_speed = 0.51: the step clamps each component of "
+            "the source's fluid to it"
+        ),
     ]

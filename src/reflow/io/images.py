@@ -1,7 +1,8 @@
 """Images in: pictures as obstacles or as fluid, resampled to the grid.
 
-Images load through Pillow with its decompression-bomb guard turned into an
-error; every failure is a ValueError that names the file and what is wrong.
+Images load through Pillow, which refuses a picture of more than twice its
+``MAX_IMAGE_PIXELS`` (179 million pixels by default) as a decompression bomb; every
+failure is a ValueError that names the file and what is wrong.
 Returned arrays follow reflow's convention: [y, x] with row 0 at the bottom.
 """
 
@@ -12,7 +13,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, ImageOps, UnidentifiedImageError
+from PIL import Image, ImageChops, ImageOps, UnidentifiedImageError
 
 from ..sim.checks import choice, fail, in_range, vector
 
@@ -28,7 +29,7 @@ def _open(path: Path, name: str = "image") -> Image.Image:
     """The decoded RGBA image, or a ValueError that names it ``name`` and says why not."""
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # from half the limit: a big photo
             with Image.open(path) as image:
                 image.load()
                 return _as_rgba(ImageOps.exif_transpose(image))
@@ -38,7 +39,7 @@ def _open(path: Path, name: str = "image") -> Image.Image:
         raise fail(name, str(path), "is a folder, expected an image file") from None
     except UnidentifiedImageError:
         raise fail(name, str(path), "not an image Pillow can read (PNG, JPEG, GIF, BMP, TIFF, WebP, ...)") from None
-    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as error:
+    except Image.DecompressionBombError as error:
         raise fail(name, str(path), f"too large to load safely ({error})") from None
     except (OSError, SyntaxError, ValueError) as error:  # truncated or corrupt data
         raise fail(name, str(path), f"could not be decoded ({error})") from None
@@ -83,24 +84,32 @@ def load_fluid(
     path: str | os.PathLike, size: tuple[int, int], mass: str = "alpha", density: float = 1.0, *, name: str = "image"
 ) -> tuple[np.ndarray, np.ndarray]:
     """(mass (H, W), colour (H, W, 3)): the picture as coloured fluid, resampled to ``size = (width,
-    height)``, row 0 at the bottom. Each pixel's amount (:func:`pixel_mass`) is taken on the picture's
-    own pixels and then resampled without ringing (:func:`_smooth`), so that neither a transparent nor
-    a black pixel beside an edge gets mass; ``"uniform"`` fills the cells that lie on pixels that show
-    (enlarging: the pixel under the cell's centre; shrinking: at least half the cell's area). Colour is
-    resampled with Lanczos' filter."""
+    height)``, row 0 at the bottom. Mass is ``density`` times each pixel's alpha (``"alpha"``), its
+    brightness times its alpha (``"brightness"``), or 1 wherever it is not transparent
+    (``"uniform"``), taken on the picture's own pixels and then resampled without ringing
+    (:func:`_smooth`), so that neither a transparent nor a black pixel beside an edge gets mass;
+    ``"uniform"`` fills the cells that lie on pixels that show (enlarging: the pixel under the
+    cell's centre; shrinking: at least half the cell's area). Colour is resampled with Lanczos'
+    filter."""
     choice("mass", mass, MASS_SOURCES)
     density = in_range("density", density, 0.0, 1e6, low_open=True)
     image = _open(Path(path), name)
     size = tuple(size)
-    amount = pixel_mass(np.asarray(image, dtype=np.float64) / 255.0, mass)
+    alpha = image.getchannel("A")
     resample = _smooth(image, size)
-    if mass == "uniform" and resample == Image.Resampling.BILINEAR:
-        resample = Image.Resampling.NEAREST  # each cell takes the pixel it lies on, sharp at corners too
-    resampled = np.asarray(Image.fromarray(amount.astype(np.float32), "F").resize(size, resample))
+    if mass == "alpha":
+        amount = alpha
+    elif mass == "brightness":
+        amount = ImageChops.multiply(image.convert("RGB").convert("L", (*LUMA, 0.0)), alpha)
+    else:
+        amount = alpha.point(lambda a: 255 if a else 0)
+        if resample == Image.Resampling.BILINEAR:
+            resample = Image.Resampling.NEAREST  # each cell takes the pixel it lies on, sharp at corners too
+    resampled = np.asarray(amount.resize(size, resample), dtype=np.float64) / 255.0
     if mass == "uniform":
-        resampled = resampled >= 0.5
+        resampled = (resampled >= 0.5).astype(np.float64)
     colour = np.asarray(image.resize(size, Image.Resampling.LANCZOS).convert("RGB"), dtype=np.float64) / 255.0
-    return density * np.clip(resampled[::-1], 0.0, 1.0).astype(np.float64), colour[::-1]
+    return density * resampled[::-1], colour[::-1]
 
 
 def luminance(rgba: np.ndarray) -> np.ndarray:
@@ -123,14 +132,3 @@ def obstacle_mask(rgba: np.ndarray, select: str = "dark", threshold: float = 0.5
         target = np.array(vector("colour", colour, 3, 0.0, 1.0))
         solid = (np.linalg.norm(rgba[..., :3] - target, axis=-1) < threshold) & (rgba[..., 3] > 0.5)
     return solid
-
-
-def pixel_mass(rgba: np.ndarray, mass: str = "alpha") -> np.ndarray:
-    """The amount of fluid of each pixel of ``rgba``, in [0, 1]: its alpha, its brightness times its alpha,
-    or 1 wherever it is not transparent (``"uniform"``)."""
-    alpha = rgba[..., 3]
-    if mass == "alpha":
-        return alpha
-    if mass == "brightness":
-        return luminance(rgba) * alpha
-    return (alpha > 0).astype(np.float64)
