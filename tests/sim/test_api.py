@@ -459,3 +459,14 @@ def test_a_source_faster_than_max_speed_is_warned_of():
         sim.add_source((8.0, 6.0), 2.0, velocity=(2.0, 0.0), rate=1.0)
     sim.step(3)
     assert np.abs(sim.read()["velocity"]).max() <= sim.params.max_speed
+
+
+def test_an_emitter_with_no_fluid_cell_says_why():
+    sim = reflow.Simulation(16, 12)
+    solid = np.zeros(sim.shape, bool)
+    solid[:, :4] = True
+    sim.set_obstacles(solid)
+    with pytest.raises(ValueError, match=r"covers no fluid cell of the 16 x 12 grid: obstacles fill all its cells"):
+        sim.add_source((1.5, 6.0), 1.0, rate=1.0)
+    with pytest.raises(ValueError, match=r"covers no fluid cell of the 16 x 12 grid: it covers no cell"):
+        sim.add_sink((40.0, 6.0), 1.0)

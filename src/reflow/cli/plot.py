@@ -72,11 +72,11 @@ def run(args) -> int:
     out = args.out or args.csv.with_suffix(".png")
     if out.suffix.lower() != ".png":
         raise ValueError(f"out = {str(out)!r} is not allowed: expected a .png file")
-    same_files({"csv": args.csv, "out": out})
     try:
-        columns = DiagnosticsLog.read(args.csv)
+        columns = DiagnosticsLog.read(args.csv)  # first: a file that is no log is said to be none
     except OSError as error:
         raise ValueError(f"cannot read {args.csv}: {error.strerror or error}") from None
+    same_files({"csv": args.csv, "out": out})
     figure = draw(columns, args.csv.name)
     with atomic_write(out) as file:  # a file that cannot be written: the command's exit 1
         figure.savefig(file, format="png")

@@ -41,7 +41,7 @@ def run(args) -> int:
         raise ValueError("scene = None is not allowed: give a scene file or built-in name, or --resume CHECKPOINT")
     if args.resume is not None and not args.resume.strip():
         raise ValueError(
-            "resume = '' is not allowed: give a checkpoint file (.npz), or a checkpoint folder of an MPI run"
+            f"resume = {args.resume!r} is not allowed: give a checkpoint file (.npz), or a checkpoint folder of an MPI run"
         )
     if args.resume is not None and args.size is not None:
         raise ValueError(

@@ -26,6 +26,10 @@ def builtin_scenes() -> dict[str, str]:
 def resolve(name_or_path: str | Path) -> Scene:
     """A scene file, or a built-in scene by name."""
     text = str(name_or_path)
+    if not text.strip():
+        raise SceneError(
+            f"scene = {text!r} is not allowed: give a scene file or a built-in scene ({', '.join(builtin_scenes())})"
+        )
     if text in builtin_scenes():  # named by its name in messages, not by its file inside the package
         path = Path(str(_BUILTINS.joinpath(f"{text}.toml")))
         return parse_scene(path.read_text(encoding="utf-8"), text, path.parent)

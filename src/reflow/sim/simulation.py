@@ -768,11 +768,14 @@ class Simulation:
         return self._add_emitter(emitter)
 
     def _add_emitter(self, emitter: Emitter, what: str | None = None) -> Emitter:
-        if not (emitter.covers(self.shape) & ~self._solid).any():
+        covered = emitter.covers(self.shape)
+        if not (covered & ~self._solid).any():
+            where = "obstacles fill all its cells" if covered.any() else "it covers no cell"
             raise fail(
                 "position",
                 tuple(round(c, 6) for c in emitter.position),
-                f"the {what or emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} grid",
+                f"the {what or emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} "
+                f"grid: {where}",
             )
         self._append_emitter(emitter)
         return emitter
