@@ -205,7 +205,8 @@ def test_fraction_units_scale_with_the_grid(tmp_path):
     for size in ((40, 20), (80, 40)):
         sim = build(scene, size=size)
         mass = sim.read()["mass"]
-        assert mass[:, : size[0] // 2].min() == 1.0 and mass[:, size[0] // 2 :].max() == 0.0
+        rest = np.float32(sim.params.rest_mass)
+        assert (mass[:, : size[0] // 2] == rest).all() and mass[:, size[0] // 2 :].max() == 0.0
 
 
 def test_a_whole_grid_mask_scales_with_size_in_fraction_units(tmp_path):
@@ -246,3 +247,20 @@ def test_velocities_beyond_max_speed_are_warned_of_by_their_keys():
             "the source's fluid to it"
         ),
     ]
+
+
+def test_a_scene_s_fluid_and_sources_fill_to_the_mass_at_rest():
+    """By default a region holds Params.rest_mass a cell, at zero pressure: a block of it without gravity
+    stays where it is (filled to rest_density, 17 % above it on the 3x3 stencil, it spread by 10 cells)."""
+    text = MINIMAL + (
+        "[params]\ngravity = [0.0, 0.0]\n"
+        "[[fluid]]\nshape = 'rectangle'\nposition = [8, 12]\nsize = [16, 24]\n"
+        "[[sources]]\nposition = [28, 12]\nradius = 2\n"
+    )
+    sim = build(parse_scene(text, "s"))
+    rest = np.float32(sim.params.rest_mass)
+    assert (sim.read()["mass"][:, :16] == rest).all()
+    sim.step(300)
+    state = sim.read()
+    assert np.abs(state["velocity"][:, :16]).max() == 0.0 and (state["mass"][:, :16] == rest).all()
+    assert state["mass"][12, 28] == rest  # the source's cells are filled to it too

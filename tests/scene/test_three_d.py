@@ -335,7 +335,7 @@ def test_regions_that_tile_the_grid_fill_each_cell_once(size):
 
     sim = build(resolve("mixing"), size=size)
     mass = sim.read()["mass"]
-    np.testing.assert_array_equal(mass, np.full(mass.shape, sim.params.rest_density, np.float32))
+    np.testing.assert_array_equal(mass, np.full(mass.shape, sim.params.rest_mass, np.float32))
 
 
 def test_a_fluid_velocity_the_storage_cannot_hold_is_named():

@@ -419,7 +419,7 @@ def test_an_emitter_of_more_tiles_than_a_row_of_groups_is_whole(monkeypatch):
     """The emit pass numbers its tiles in rows of work-groups (gpu/shaders.py linear_groups)."""
     whole = reflow.Simulation(300, 40)
     added = whole.paint((150, 20), 200.0)
-    assert added == pytest.approx(300 * 40 * whole.params.rest_density, rel=1e-6)
+    assert added == pytest.approx(300 * 40 * whole.params.rest_mass, rel=1e-6)
     monkeypatch.setattr(shaders, "MIN_GROUPS_PER_AXIS", 7)  # 3 x 20 tiles: 9 rows of 7, 3 spare groups
     rows = reflow.Simulation(300, 40)
     assert rows.paint((150, 20), 200.0) == added

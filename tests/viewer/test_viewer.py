@@ -257,11 +257,12 @@ def test_a_dropped_image_becomes_fluid_or_with_shift_obstacles(still_scene, tmp_
         result["solid"] = v.sim.obstacles
         v.on_drop([str(tmp_path / "missing.png")])
         result["error"] = v.panel.error
+        result["rest"] = v.sim.params.rest_mass
         yield
 
     open_viewer(still_scene, tmp_path, script).run()
     fluid = result["fluid"]
-    assert np.allclose(fluid["mass"], 1.0) and np.allclose(
+    assert np.allclose(fluid["mass"], result["rest"]) and np.allclose(
         fluid["colour"][:, :40], (1.0, 220 / 255, 120 / 255), atol=1e-5
     )
     solid = result["solid"]
@@ -276,12 +277,12 @@ def test_reset_rebuilds_the_scene_and_keeps_the_panel_parameters(still_scene, tm
         yield 3
         v.panel.apply(stiffness=0.2)
         typed(v, "r")
-        result["after"] = (v.sim.step_count, v.sim.params.stiffness, v.sim.total_mass())
+        result["after"] = (v.sim.step_count, v.sim.params.stiffness, v.sim.total_mass(), v.sim.params.rest_mass)
         yield
 
     open_viewer(still_scene, tmp_path, script).run()
-    steps, stiffness, mass = result["after"]
-    assert steps == 0 and stiffness == 0.2 and mass == pytest.approx(40 * 28)
+    steps, stiffness, mass, rest = result["after"]
+    assert steps == 0 and stiffness == 0.2 and mass == pytest.approx(40 * 28 * rest)
 
 
 def test_a_checkpoint_taken_while_pushing_holds_no_brush(still_scene, tmp_path):

@@ -287,7 +287,7 @@ class DistributedSimulation:
         if rate is not None and density is not None:
             raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
         if rate is None and density is None:
-            density = self._params.rest_density
+            density = self._params.rest_mass
         emitter = Emitter.make("source", position, radius, size, velocity, colour, rate, density, self.dimensions)
         return self._add_emitter(emitter)
 

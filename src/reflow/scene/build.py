@@ -206,7 +206,7 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
     except ValueError as error:  # a grid the device cannot hold: name the scene and its table
         raise SceneError(f"{scene.name}: grid: {error}") from None
     shape, dims = sim.shape, sim.dimensions
-    rest = scene.params.rest_density
+    rest = sim.params.rest_mass  # what a cell of fluid holds at rest at zero pressure
     centres = sdf.cell_centres(shape)  # once: every shape is evaluated there
     try:
         solid = np.zeros(shape, bool)

@@ -299,7 +299,7 @@ class FluidRegion:
     shape: str
     area: Primitive | None  # None: a picture, or "all"
     picture: Picture | None
-    density: float | None  # None: the rest density
+    density: float | None  # None: Params.rest_mass, the mass of a cell at rest at zero pressure
     velocity: tuple[float, ...]
     colour: tuple[float, float, float]
     mass: str  # images only: where the mass comes from

@@ -745,12 +745,12 @@ class Simulation:
 
         Give at most one of ``rate`` (mass per step, spread evenly over its fluid cells)
         or ``density`` (each cell is filled up to this mass every step); with neither, it
-        fills to the rest density. Its cells take the source's ``velocity``; colour mixes
-        by mass."""
+        fills to :attr:`Params.rest_mass`, the mass a cell of fluid at rest holds at zero pressure.
+        Its cells take the source's ``velocity``; colour mixes by mass."""
         if rate is not None and density is not None:
             raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
         if rate is None and density is None:
-            density = self._params.rest_density
+            density = self._params.rest_mass
         emitter = Emitter.make("source", position, radius, size, velocity, colour, rate, density, self.dimensions)
         emitter = self._add_emitter(emitter)
         if max(map(abs, emitter.velocity)) > self._params.max_speed:
@@ -827,9 +827,9 @@ class Simulation:
             self._upload_emitters()
 
     def paint(self, position, radius: float, *, colour=(1.0, 1.0, 1.0), density=None, velocity=None) -> float:
-        """Fill a disc (a ball in 3D) with fluid up to ``density`` (default: the rest density) now; returns the
-        mass added, which :meth:`injected_mass` counts."""
-        density = self._params.rest_density if density is None else density
+        """Fill a disc (a ball in 3D) with fluid up to ``density`` (default: :attr:`Params.rest_mass`, at rest
+        at zero pressure) now; returns the mass added, which :meth:`injected_mass` counts."""
+        density = self._params.rest_mass if density is None else density
         emitter = Emitter.make("source", position, radius, None, velocity, colour, None, density, self.dimensions)
         self._add_emitter(emitter, "painted disc" if self.dimensions == 2 else "painted ball")
         before = self._retired["source"]

@@ -161,7 +161,7 @@ class Viewer:
         self.brush_radius = 6.0
         self.brush_strength = 0.3
         self.paint_colour = (0.95, 0.55, 0.15)
-        self.paint_density = 1.0  # the simulation's rest density once it is built
+        self.paint_density = 1.0  # the simulation's rest mass once it is built
         self.drop_as = "fluid"
         self.camera = Camera()  # 3D: the ray-marched view's
         self.slice_view = False  # 3D: a slice rather than the ray-marched view
@@ -235,7 +235,7 @@ class Viewer:
                     ) from None
             else:
                 self.sim = self._build(grid_size)
-            self.paint_density = self.sim.params.rest_density
+            self.paint_density = self.sim.params.rest_mass
             self.slice_index = self.sim.grid_size[-1] // 2
             self._start_gui()
             self._connect_callbacks()
@@ -440,7 +440,7 @@ class Viewer:
             if as_obstacles:
                 self.sim.set_obstacles(obstacle_mask(load_image(paths[0], size)))
             else:
-                mass, colour = load_fluid(paths[0], size, "uniform", self.sim.params.rest_density)
+                mass, colour = load_fluid(paths[0], size, "uniform", self.sim.params.rest_mass)
                 mass[self.sim.obstacles] = 0.0
                 self.sim.write(mass=mass, colour=colour, velocity=np.zeros((self.sim.height, self.sim.width, 2)))
         except ValueError as error:
