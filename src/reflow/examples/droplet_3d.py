@@ -17,7 +17,7 @@ def make(ctx=None) -> reflow.Simulation:
     drop = sdf.inside(sdf.sphere(centres, (WIDTH / 2, 0.7 * HEIGHT, DEPTH / 2), radius=7))
     pool = centres[..., 1] < POOL_DEPTH
     colour = np.where(drop[..., None], (0.95, 0.45, 0.15), (0.15, 0.45, 0.95))
-    sim.write(mass=(drop | pool).astype(float), colour=colour)
+    sim.write(mass=(drop | pool) * sim.params.rest_mass, colour=colour)  # the mass a cell holds at rest
     return sim
 
 

@@ -30,7 +30,7 @@ def make(ctx=None) -> reflow.Simulation:
     offset = sdf.cell_centres(sim.shape) - SIDE / 2
     angle = np.arctan2(offset[..., 1], offset[..., 0])
     sector = ((angle + np.pi) / (2 * np.pi) * len(SECTORS)).astype(int) % len(SECTORS)
-    sim.write(mass=np.ones(sim.shape), colour=SECTORS[sector])
+    sim.write(mass=np.full(sim.shape, sim.params.rest_mass), colour=SECTORS[sector])  # full, at rest
     sim.set_force_field(swirl_field(sim.shape))
     sim.add_sink((SIDE / 2, SIDE / 2), 3, rate=DRAIN_RATE)
     return sim
