@@ -111,9 +111,9 @@ def equation_of_state(rho, p: Params):
 
 def pair_factors(rho, p: Params):
     """A cell's own factors in the pair terms: ``p/rho^2`` and ``1/rho``, ``rho`` floored at
-    ``DENSITY_FLOOR`` rest densities (``p`` divided by ``rho`` twice, as the shader's float32 needs)."""
+    ``DENSITY_FLOOR`` rest densities (float64 needs no care of the shader's ``rho^2`` overflow)."""
     rho_floored = np.maximum(rho, DENSITY_FLOOR * p.rest_density)
-    return equation_of_state(rho, p) / rho_floored / rho_floored, 1.0 / rho_floored
+    return equation_of_state(rho, p) / (rho_floored * rho_floored), 1.0 / rho_floored
 
 
 def pressure_term(p_over_rho2_i, p_over_rho2_j, m_j, grad):

@@ -56,10 +56,14 @@ float equation_of_state(float rho) {
 }
 
 // A cell's own factors in the pair terms, once a cell: p/rho^2 and 1/rho, rho floored at
-// DENSITY_FLOOR rest densities. p is divided by rho twice: rho^2 overflows float32 from 1.8e19.
+// DENSITY_FLOOR rest densities. From rho = SQRT_FLOAT_MAX on, rho^2 overflows float32 and p is
+// divided by rho twice instead.
+const float SQRT_FLOAT_MAX = 1.8e19;
 vec2 pair_factors(float rho) {
     float rho_floored = max(rho, DENSITY_FLOOR * rest_density);
-    return vec2(equation_of_state(rho) / rho_floored / rho_floored, 1.0 / rho_floored);
+    float p = equation_of_state(rho);
+    float p_over_rho2 = rho_floored < SQRT_FLOAT_MAX ? p / (rho_floored * rho_floored) : p / rho_floored / rho_floored;
+    return vec2(p_over_rho2, 1.0 / rho_floored);
 }
 
 // Symmetric pressure acceleration of one pair: -m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W.
