@@ -284,12 +284,12 @@ class DistributedSimulation:
         self, position, radius=None, *, size=None, velocity=None, colour=(1.0, 1.0, 1.0), rate=None, density=None
     ) -> Emitter:
         """As :meth:`Simulation.add_source`, in whole-grid coordinates; the same on every rank."""
-        if rate is not None and density is not None:
-            raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
-        if rate is None and density is None:
-            density = self._params.rest_mass
-        emitter = Emitter.make("source", position, radius, size, velocity, colour, rate, density, self.dimensions)
-        return self._add_emitter(emitter)
+        emitter = self._add_emitter(
+            Emitter.source(position, radius, size, velocity, colour, rate, density, self._params)
+        )
+        if self.rank == ROOT and (message := emitter.too_fast(self._params)):
+            warnings.warn(message, stacklevel=2)
+        return emitter
 
     def add_sink(self, position, radius=None, *, size=None, rate=None) -> Emitter:
         """As :meth:`Simulation.add_sink`, in whole-grid coordinates; the same on every rank."""
@@ -301,7 +301,8 @@ class DistributedSimulation:
             raise fail(
                 "position",
                 emitter.position,
-                f"the {emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} grid",
+                f"the {emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} grid "
+                "(it covers no cell, or obstacles fill all its cells)",
             )
         self._emitters.append(emitter)
         self._slab.add_emitter(emitter, cells)

@@ -74,6 +74,25 @@ class Emitter:
             density = in_range("density", density, 0.0, 1e6, low_open=True)
         return Emitter(kind, position, radius, size, velocity, colour, rate, density)
 
+    @staticmethod
+    def source(position, radius, size, velocity, colour, rate, density, params) -> Emitter:
+        """The source of ``Simulation.add_source``: ``rate`` or ``density``, not both; with neither, it fills
+        to ``params.rest_mass``."""
+        if rate is not None and density is not None:
+            raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
+        if rate is None and density is None:
+            density = params.rest_mass
+        return Emitter.make("source", position, radius, size, velocity, colour, rate, density, params.dim)
+
+    def too_fast(self, params) -> str | None:
+        """A warning if the source's velocity is beyond what the step lets its fluid keep, or None."""
+        if max(map(abs, self.velocity)) <= params.max_speed:
+            return None
+        return (
+            f"velocity = {list(self.velocity)} is beyond max_speed = {params.max_speed:g}: the step clamps each "
+            "component of the source's fluid to it"
+        )
+
     @property
     def dims(self) -> int:
         return len(self.position)

@@ -747,18 +747,11 @@ class Simulation:
         or ``density`` (each cell is filled up to this mass every step); with neither, it
         fills to :attr:`Params.rest_mass`, the mass a cell of fluid at rest holds at zero pressure.
         Its cells take the source's ``velocity``; colour mixes by mass."""
-        if rate is not None and density is not None:
-            raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
-        if rate is None and density is None:
-            density = self._params.rest_mass
-        emitter = Emitter.make("source", position, radius, size, velocity, colour, rate, density, self.dimensions)
-        emitter = self._add_emitter(emitter)
-        if max(map(abs, emitter.velocity)) > self._params.max_speed:
-            self._warn(
-                f"velocity = {list(emitter.velocity)} is beyond max_speed = {self._params.max_speed:g}: the step "
-                "clamps each component of the source's fluid to it",
-                2,
-            )
+        emitter = self._add_emitter(
+            Emitter.source(position, radius, size, velocity, colour, rate, density, self._params)
+        )
+        if message := emitter.too_fast(self._params):
+            self._warn(message, 2)
         return emitter
 
     def add_sink(self, position, radius=None, *, size=None, rate=None) -> Emitter:
