@@ -173,6 +173,9 @@ def test_fluid_mass_sources(tmp_path):
     mass, _ = load_fluid(path, (2, 2), "uniform")
     np.testing.assert_allclose(mass, [[1.0, 1.0], [1.0, 0.0]])
     np.testing.assert_allclose(colour[0, 0], 1.0, atol=1 / 255)
+    faint = save(tmp_path, "faint.png", np.full((2, 2, 4), 12, np.uint8))  # grey 12 at alpha 12
+    mass, _ = load_fluid(faint, (2, 2), "brightness")
+    np.testing.assert_allclose(mass, (12 / 255) ** 2, rtol=1e-5)  # rounded to 8 bits, it had been 0
 
 
 def test_load_fluid_refuses_a_bad_mass_source_and_density(tmp_path):

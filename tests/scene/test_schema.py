@@ -212,7 +212,9 @@ def test_fraction_units_scale_with_the_grid(tmp_path):
 def test_a_whole_grid_mask_scales_with_size_in_fraction_units(tmp_path):
     mask = np.zeros((12, 16), bool)
     mask[2:4, 4:12] = True  # a wall: rows 2-3, columns 4-11
+    mask[5:11, 9] = True  # a wall one cell thick: column 9
     np.save(tmp_path / "walls.npy", mask)
+    np.save(tmp_path / "small.npy", np.ones((10, 10), bool))
     text = """
         [grid]
         width = 16
@@ -226,8 +228,14 @@ def test_a_whole_grid_mask_scales_with_size_in_fraction_units(tmp_path):
     fraction = parse_scene(text.format(units="fraction"), "s", tmp_path)
     np.testing.assert_array_equal(build(fraction).obstacles, mask)
     np.testing.assert_array_equal(build(fraction, size=(32, 24)).obstacles, np.repeat(np.repeat(mask, 2, 0), 2, 1))
+    halved = build(fraction, size=(8, 6)).obstacles  # a cell is solid where any of the four it covers was
+    np.testing.assert_array_equal(halved, mask.reshape(6, 2, 8, 2).any(axis=(1, 3)))
+    assert halved[3:5, 4].all()  # the thin wall stays whole
+    other = parse_scene(text.format(units="fraction").replace("walls.npy", "small.npy"), "s", tmp_path)
+    with pytest.raises(SceneError, match=r"resized from the scene's \(12, 16\), a mask of that shape is resampled"):
+        build(other, size=(32, 24))
     with pytest.raises(
-        SceneError, match=r"resized to \(24, 32\), and a mask scales with it only in units = \"fraction\""
+        SceneError, match=r"the scene's grid \(12, 16\) is resized to it, and a mask scales with the grid only"
     ):
         build(parse_scene(text.format(units="cells"), "s", tmp_path), size=(32, 24))
 

@@ -13,7 +13,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, ImageChops, ImageOps, UnidentifiedImageError
+from PIL import Image, ImageOps, UnidentifiedImageError
 
 from ..sim.checks import choice, fail, in_range, vector
 
@@ -66,14 +66,14 @@ def image_size(path: str | os.PathLike) -> tuple[int, int]:
 
 def load_image(path: str | os.PathLike, size: tuple[int, int], *, name: str = "image") -> np.ndarray:
     """RGBA in [0, 1] as (H, W, 4) float64, resampled to ``size = (width, height)``, row 0 at the bottom.
-    Colour is resampled with Lanczos' filter; alpha with one that does not ring (:func:`_smooth`)."""
+    Colour is resampled with Lanczos' filter; alpha with one that does not ring (:func:`_mass_filter`)."""
     image = _open(Path(path), name)
     resized = image.resize(tuple(size), Image.Resampling.LANCZOS)
-    resized.putalpha(image.getchannel("A").resize(tuple(size), _smooth(image, size)))
+    resized.putalpha(image.getchannel("A").resize(tuple(size), _mass_filter(image, size)))
     return np.asarray(resized, dtype=np.float64)[::-1] / 255.0
 
 
-def _smooth(image: Image.Image, size: tuple[int, int]) -> Image.Resampling:
+def _mass_filter(image: Image.Image, size: tuple[int, int]) -> Image.Resampling:
     """The filter for what becomes mass: area averages when shrinking, bilinear when enlarging. Neither
     rings, so no mass appears beside an edge, and neither takes a value outside its neighbours'."""
     shrinking = size[0] <= image.width and size[1] <= image.height
@@ -84,10 +84,10 @@ def load_fluid(
     path: str | os.PathLike, size: tuple[int, int], mass: str = "alpha", density: float = 1.0, *, name: str = "image"
 ) -> tuple[np.ndarray, np.ndarray]:
     """(mass (H, W), colour (H, W, 3)): the picture as coloured fluid, resampled to ``size = (width,
-    height)``, row 0 at the bottom. Mass is ``density`` times each pixel's alpha (``"alpha"``), its
-    brightness times its alpha (``"brightness"``), or 1 wherever it is not transparent
-    (``"uniform"``), taken on the picture's own pixels and then resampled without ringing
-    (:func:`_smooth`), so that neither a transparent nor a black pixel beside an edge gets mass;
+    height)``, row 0 at the bottom. Mass is ``density`` times each pixel's alpha (``"alpha"``) or its
+    brightness times its alpha (``"brightness"``), or ``density`` wherever the pixel is not
+    transparent (``"uniform"``), taken on the picture's own pixels and then resampled without
+    ringing (:func:`_mass_filter`), so that neither a transparent nor a black pixel beside an edge gets mass;
     ``"uniform"`` fills the cells that lie on pixels that show (enlarging: the pixel under the
     cell's centre; shrinking: at least half the cell's area). Colour is resampled with Lanczos'
     filter."""
@@ -96,11 +96,12 @@ def load_fluid(
     image = _open(Path(path), name)
     size = tuple(size)
     alpha = image.getchannel("A")
-    resample = _smooth(image, size)
+    resample = _mass_filter(image, size)
     if mass == "alpha":
         amount = alpha
-    elif mass == "brightness":
-        amount = ImageChops.multiply(image.convert("RGB").convert("L", (*LUMA, 0.0)), alpha)
+    elif mass == "brightness":  # in float32: in 8 bits a faint picture's products round to nothing
+        luma = np.asarray(image.convert("RGB").convert("L", (*LUMA, 0.0)), dtype=np.float32)
+        amount = Image.fromarray(luma * np.asarray(alpha, dtype=np.float32) / np.float32(255.0), "F")
     else:
         amount = alpha.point(lambda a: 255 if a else 0)
         if resample == Image.Resampling.BILINEAR:

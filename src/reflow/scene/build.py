@@ -86,27 +86,30 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
         raise fail(f"{where}.file", file, f"{holds}; expected booleans or 0/1")
     scaled_shape = tuple(n * mask.scale for n in data.shape)
     scaled = f" ({scaled_shape} at scale {mask.scale})" if mask.scale > 1 else ""
+    resized = units.scene_shape != grid_shape  # by --size
+    if mask.position is None and units.fraction and resized and scaled_shape == units.scene_shape:
+        # a whole-grid mask scales with the grid, as fractions do
+        return resample_mask(_enlarged(data.astype(bool), mask.scale), grid_shape)
     if any(n > side for n, side in zip(scaled_shape, grid_shape)):  # before enlarging it
         key, value = (f"{where}.scale", mask.scale) if mask.scale > 1 else (f"{where}.file", file)
         raise fail(key, value, f"{holds}{scaled}, larger than the grid's shape {grid_shape} (indexed {index})")
-    solid = data.astype(bool)
-    for axis in range(solid.ndim):
-        solid = np.repeat(solid, mask.scale, axis=axis)
+    solid = _enlarged(data.astype(bool), mask.scale)
     if mask.position is None:
-        if solid.shape == units.scene_shape != grid_shape and units.fraction:
-            return resample_nearest(solid, grid_shape)  # a whole-grid mask scales with the grid, as fractions do
         if solid.shape != grid_shape:
-            resized = (
-                f"; the scene's grid is {units.scene_shape}, resized to {grid_shape}, and a mask scales with it "
-                'only in units = "fraction"'
-                if units.scene_shape != grid_shape
-                else ""
-            )
+            if not resized:
+                note = ""
+            elif units.fraction:
+                note = f"; resized from the scene's {units.scene_shape}, a mask of that shape is resampled to it"
+            else:
+                note = (
+                    f"; the scene's grid {units.scene_shape} is resized to it, and a mask scales with the grid only "
+                    'in units = "fraction"'
+                )
             raise fail(
                 f"{where}.file",
                 file,
                 f"{holds}{scaled}; expected the grid's shape {grid_shape} (indexed {index}), or a position to place "
-                f"it{resized}",
+                f"it{note}",
             )
         return solid
     corner = tuple(round(v) for v in units.position(mask.position))[::-1]  # [z, y, x] like the arrays
@@ -121,10 +124,23 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
     return placed
 
 
-def resample_nearest(mask: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    """``mask`` on a grid of ``shape``: each cell takes the value of the mask's cell its centre lies in."""
-    picks = [np.minimum(((np.arange(n) + 0.5) * m / n).astype(int), m - 1) for n, m in zip(shape, mask.shape)]
-    return mask[np.ix_(*picks)]
+def _enlarged(mask: np.ndarray, scale: int) -> np.ndarray:
+    """Each element of ``mask`` as a block of ``scale`` cells a side."""
+    for axis in range(mask.ndim):
+        mask = np.repeat(mask, scale, axis=axis)
+    return mask
+
+
+def resample_mask(mask: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """``mask`` on a grid of ``shape``. Along an axis that grows, each cell takes the mask's cell its
+    centre lies in; along one that shrinks, a cell is solid if any of the mask's cells it covers is, so
+    that a wall one cell thick stays a wall."""
+    for axis, (n, m) in enumerate(zip(shape, mask.shape)):
+        if n >= m:
+            mask = np.take(mask, np.minimum(((np.arange(n) + 0.5) * m / n).astype(int), m - 1), axis=axis)
+        else:
+            mask = np.logical_or.reduceat(mask, (np.arange(n) * m) // n, axis=axis)
+    return mask
 
 
 MIN_STIR_CELLS = 4  # a shorter wave is noise on the lattice, not a smooth stir
