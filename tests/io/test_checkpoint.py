@@ -295,3 +295,24 @@ def test_snapshots_hold_what_a_restart_needs_and_others_are_refused(rng):
     sim.step(5)
     restored.step(5)
     assert all((restored.read()[key] == sim.read()[key]).all() for key in ("mass", "velocity", "position", "colour"))
+
+
+def test_a_checkpoint_after_a_sink_is_removed_loads_and_resumes_exactly(rng, tmp_path):
+    """A removed sink's ledger is kept as the mass it took (>= 0): its negative sum had been saved, and
+    the checkpoint refused as inconsistent."""
+    sim = reflow.Simulation(24, 16)
+    random_state(sim, rng, fill=0.6)
+    source = sim.add_source((4.0, 8.0), 2.0, rate=1.0)
+    sink = sim.add_sink((20.0, 4.0), size=(4.0, 4.0))
+    sim.step(30)
+    sim.remove_emitter(sink)
+    sim.remove_emitter(source)
+    injected, removed = sim.injected_mass(), sim.removed_mass()
+    assert removed > 0
+    checkpoint.save(sim, tmp_path / "c.npz")
+    resumed = reflow.Simulation.load(tmp_path / "c.npz")
+    assert (resumed.injected_mass(), resumed.removed_mass()) == (injected, removed)
+    sim.step(10)
+    resumed.step(10)
+    for name, values in sim.read().items():
+        np.testing.assert_array_equal(resumed.read()[name], values, err_msg=name)

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..bench.measure import FILL_SECONDS, FILL_TARGET, VARIANTS
-from ..io.atomic import atomic_write, unwritable
+from ..io.atomic import atomic_write, unwritable_folder
 from .arguments import non_negative_float, positive_int, same_files, scene_size
 
 
@@ -144,5 +144,5 @@ def _check_output(name: str, path: str | None, suffix: str | None) -> None:
     if not target.parent.is_dir():
         problem = "is a file" if target.parent.exists() else "does not exist"
         raise ValueError(f"{name} = {path!r} is not allowed: its folder {str(target.parent)!r} {problem}")
-    if problem := unwritable(target.parent):
+    if problem := unwritable_folder(target.parent):
         raise ValueError(f"{name} = {path!r} is not allowed: {problem}")

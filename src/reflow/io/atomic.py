@@ -29,11 +29,11 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     return handle, Path(name)
 
 
-def unwritable(target: Path) -> str | None:
-    """Why a file could not be made at ``target`` (its folders made as needed), or None: a file in
-    the way, or a first existing folder on the way that takes no new file (found by making one
-    there, and removing it at once). Nothing is left behind."""
-    existing = next((p for p in (target, *target.parents) if p.exists()), None)
+def unwritable_folder(folder: Path) -> str | None:
+    """Why no file could be made in ``folder`` (made as needed, with the folders on its way), or
+    None: a file in the way, or a first existing folder on the way that takes no new file (found by
+    making one there, and removing it at once). Nothing is left behind."""
+    existing = next((p for p in (folder, *folder.parents) if p.exists()), None)
     if existing is None:
         return None
     if not existing.is_dir():

@@ -21,7 +21,7 @@ from pyevtk.vtk import VtkGroup
 
 from ..render.fields import compute, field_names
 from ..sim.checks import fail, integer
-from .atomic import atomic_path, unwritable
+from .atomic import atomic_path, unwritable_folder
 from .video import MAX_FRAME, frame_number, remove_later_frames
 
 DEFAULT_FIELDS = ("mass", "velocity", "colour")
@@ -42,7 +42,7 @@ class _Frames:
         self._written = False
 
     def __enter__(self) -> Self:
-        if problem := unwritable(self.folder):  # the folder itself is made by the first frame
+        if problem := unwritable_folder(self.folder):  # the folder itself is made by the first frame
             raise fail("folder", str(self.folder), f"{problem}; expected a folder (made if missing)")
         return self
 

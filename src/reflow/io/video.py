@@ -21,7 +21,7 @@ import numpy as np
 from PIL import Image
 
 from ..sim.checks import fail, in_range, integer
-from .atomic import atomic_path, atomic_write, unwritable
+from .atomic import atomic_path, atomic_write, unwritable_folder
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 MP4_LARGEST_SIDE = 16384  # libx264's
@@ -43,13 +43,13 @@ def video_kind(name: str, path: str | os.PathLike) -> str:
 
 def check_video_path(name: str, path: str | os.PathLike) -> str:
     """:func:`video_kind` of ``path``, refusing an empty path, a video file's name that is a folder,
-    and a path that cannot be written (:func:`~reflow.io.atomic.unwritable`)."""
+    and a path that cannot be written (:func:`~reflow.io.atomic.unwritable_folder`)."""
     if str(path) == "":
         raise fail(name, "", "give a .mp4 or .gif file, or a folder for PNG frames")
     kind = video_kind(name, path)
     if kind != "png" and Path(path).is_dir():
         raise fail(name, str(path), "it is a folder; give the video file's name, or end the path with / for PNG frames")
-    if problem := unwritable(Path(path) if kind == "png" else Path(path).parent):
+    if problem := unwritable_folder(Path(path) if kind == "png" else Path(path).parent):
         raise fail(name, str(path), problem)
     return kind
 
@@ -149,7 +149,7 @@ class FrameWriter:
 
     def __enter__(self) -> Self:
         if self.kind == "png":
-            if problem := unwritable(self.path):  # the folder itself is made by the first frame
+            if problem := unwritable_folder(self.path):  # the folder itself is made by the first frame
                 raise fail(self.name, str(self.path), f"{problem} of the folder of PNG frames")
             return self
         self._atomic = atomic_path(self.path)

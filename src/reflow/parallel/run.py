@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import shutil
 import sys
+import warnings
 from functools import partial
 from pathlib import Path
 
@@ -54,6 +55,8 @@ class CheckpointFolders:
         self._later = [path for path in later if path.is_dir()]
 
     def save(self, sim) -> None:
+        from .simulation import agree
+
         path = self.folder / f"checkpoint_{sim.step_count:010d}"
         sim.save(path)
         self.kept = [kept for kept in self.kept if kept != path] + [path]
@@ -61,18 +64,13 @@ class CheckpointFolders:
         self._later = []
         while len(self.kept) > self.keep:
             old.append(self.kept.pop(0))
-        for folder in old:
-            self._remove(sim, folder)
 
-    @staticmethod
-    def _remove(sim, folder: Path) -> None:
-        from .simulation import agree
+        def remove():  # the root's folders: the ranks' own lists may differ where they see other files
+            for folder in old if sim.rank == 0 else ():
+                if folder.is_dir():
+                    shutil.rmtree(folder)
 
-        def remove():
-            if sim.rank == 0 and folder.is_dir():
-                shutil.rmtree(folder)
-
-        agree(sim.comm, remove)  # a failure on the root stops every rank: none waits in a halo exchange
+        agree(sim.comm, remove)  # once a save, on every rank; a failure on the root stops them all
 
 
 def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = True) -> dict:
@@ -148,6 +146,8 @@ def run(args) -> int:
     from .simulation import DistributedSimulation, StartError
 
     root = MPI.COMM_WORLD.rank == 0
+    if not root:  # every rank builds and runs the same scene: the root says its warnings, once
+        warnings.simplefilter("ignore")
     try:
         if args.resume is not None:
             sim = DistributedSimulation.load(args.resume)

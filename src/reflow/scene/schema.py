@@ -15,7 +15,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..io.atomic import unwritable
+from ..io.atomic import unwritable_folder
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
 from ..io.images import MASS_SOURCES, OBSTACLE_SELECTIONS
 from ..io.video import MAX_GIF_FPS, video_kind
@@ -568,7 +568,7 @@ def _path_problem(target: Path, folder: bool, users: dict[Path, str], files: set
     existing = next((p for p in on_its_way if p.exists()), None)
     if existing is not None and not existing.is_dir():
         return f"{'it' if existing == target else repr(str(existing))} is a file; give a folder"
-    if problem := unwritable(target if folder else target.parent):
+    if problem := unwritable_folder(target if folder else target.parent):
         return problem
     resolved = target.resolve()
     if resolved in users and (not folder or resolved in files):

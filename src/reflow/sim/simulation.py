@@ -209,7 +209,7 @@ class Simulation:
         self._solid = np.zeros(self.shape, bool)
         self._force_field: np.ndarray | None = None
         self._brush = self._no_brush()
-        self._retired = {"source": 0.0, "sink": 0.0}  # ledger totals of removed emitters
+        self._retired = {"source": 0.0, "sink": 0.0}  # the mass removed emitters added or took away, >= 0
         self._force_buffer: moderngl.Buffer | None = None
         self.step_count = 0
         self.time = 0.0
@@ -810,7 +810,8 @@ class Simulation:
             raise fail("emitter", emitter, "not an emitter of this simulation")
         ledger = self._read_ledger()
         first, count = self._emitter_slots[index]
-        self._retired[emitter.kind] += float(ledger[first : first + count].sum())
+        moved = float(ledger[first : first + count].sum())  # a sink's ledger counts what it took as < 0
+        self._retired[emitter.kind] += moved if emitter.kind == "source" else -moved
         self._emitters.pop(index)
         self._emitter_slots = ledger_slots(self._emitters, self.shape)
         self._ledger.release()
@@ -844,7 +845,7 @@ class Simulation:
 
     def removed_mass(self) -> float:
         """Mass removed by all sinks, and by obstacles placed over fluid."""
-        return -(self._ledger_total("sink") + self._retired["sink"]) + self._removed_by_obstacles
+        return -self._ledger_total("sink") + self._retired["sink"] + self._removed_by_obstacles
 
     def moments(self) -> np.ndarray:
         """The reduce pass's row of :data:`MOMENTS` over the cells (a slab's: its owned cells): sums,
