@@ -46,7 +46,7 @@ def test_atomic_write_gives_a_file_object(tmp_path):
 def test_a_folder_is_refused_and_left_alone(tmp_path):
     (tmp_path / "kept.txt").write_text("kept")
     for writer in (atomic_write, atomic_path):
-        with pytest.raises(ValueError, match="it is a folder"), writer(tmp_path):
+        with pytest.raises(IsADirectoryError, match="where a file is to be written"), writer(tmp_path):
             pass
     assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.txt"]
     assert sorted(p.name for p in tmp_path.parent.iterdir() if p.name.startswith(f".{tmp_path.name}-")) == []

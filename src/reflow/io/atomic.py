@@ -16,7 +16,7 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     """Create a hidden temporary file in ``path``'s folder (the same file system, so the
     rename is atomic); returns its open descriptor and its path."""
     if path.is_dir():
-        raise ValueError(f"path = {str(path)!r} is not allowed: it is a folder; give the file's name")
+        raise IsADirectoryError(errno.EISDIR, "Is a directory (where a file is to be written)", str(path))
     in_the_way = next((parent for parent in path.parents if parent.exists() and not parent.is_dir()), None)
     if in_the_way is not None:  # mkdir would say "File exists" of the file being written
         raise OSError(errno.ENOTDIR, "Not a directory (a file is in the way of the folder)", str(in_the_way))
