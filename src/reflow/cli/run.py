@@ -29,14 +29,7 @@ def register(commands) -> None:
     parser.set_defaults(run=run)
 
 
-def run(args) -> int:
-    from ..io.checkpoint import describe_grid, load
-    from ..io.diagnostics import accounting_text
-    from ..parallel.devices import launched_ranks
-    from ..scene import build, resolve
-    from ..scene.run import resumed_scene
-    from ..scene.run import run as run_scene
-
+def _check(args) -> None:
     if args.scene is None and args.resume is None:
         raise ValueError("scene = None is not allowed: give a scene file or built-in name, or --resume CHECKPOINT")
     if args.resume is not None and not args.resume.strip():
@@ -47,6 +40,22 @@ def run(args) -> int:
         raise ValueError(
             f"size = {'x'.join(map(str, args.size))} is not allowed with --resume: the checkpoint holds its grid"
         )
+
+
+def run(args) -> int:
+    from ..io.checkpoint import describe_grid, load
+    from ..io.diagnostics import accounting_text
+    from ..parallel.devices import launched_rank, launched_ranks
+    from ..scene import build, resolve
+    from ..scene.run import resumed_scene
+    from ..scene.run import run as run_scene
+
+    try:
+        _check(args)
+    except ValueError:
+        if launched_rank() != 0:  # under mpiexec every rank refuses alike: the root says why, once
+            return 2
+        raise
     distributed_checkpoint = args.resume is not None and Path(args.resume).is_dir()  # saved under MPI
     if launched_ranks() > 1 or distributed_checkpoint:  # mpiexec -n K reflow run ...: one grid split between the ranks
         from ..parallel.run import run as run_distributed

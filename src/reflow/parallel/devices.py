@@ -9,16 +9,26 @@ from ..gpu.context import GLUnavailableError, chosen_devices, create_context, is
 #: Variables that the MPI launchers reflow knows set to the number of ranks: MPICH (Hydra's PMI),
 #: Open MPI, and PMIx-based launchers.
 RANK_COUNT_VARIABLES = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE")
+RANK_VARIABLES = ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK")
+
+
+def _launcher_number(names: tuple[str, ...], default: int) -> int:
+    for name in names:
+        value = os.environ.get(name, "").strip()
+        if value.isdigit():
+            return int(value)
+    return default
 
 
 def launched_ranks() -> int:
     """How many ranks the MPI launcher started (1 when not launched by one), read from the
     environment so that mpi4py is imported only when MPI is in use."""
-    for name in RANK_COUNT_VARIABLES:
-        value = os.environ.get(name, "").strip()
-        if value.isdigit():
-            return int(value)
-    return 1
+    return _launcher_number(RANK_COUNT_VARIABLES, 1)
+
+
+def launched_rank() -> int:
+    """This process's rank as the MPI launcher numbered it (0 when not launched by one)."""
+    return _launcher_number(RANK_VARIABLES, 0)
 
 
 #: The context of this process's rank, made once: every DistributedSimulation of the process
