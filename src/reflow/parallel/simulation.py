@@ -215,7 +215,7 @@ class DistributedSimulation:
     def _check_fields(self, fields: dict) -> None:
         """The checks of :meth:`Simulation.write` on the whole grid, so that no rank writes when one would fail."""
         shape, dims = self.shape, self.dimensions
-        index = "[y, x]" if dims == 2 else "[z, y, x]"
+        index = checks.index_name(dims)
         if fields["mass"] is not None:
             mass = array("mass", fields["mass"], shape, 0.0, MAX_MASS, indexed=index)
             inside = self._root_obstacles & (mass > 0)
@@ -246,8 +246,7 @@ class DistributedSimulation:
         """Mark solid cells from the root's boolean array of the whole grid's shape (see
         :meth:`Simulation.set_obstacles`)."""
 
-        indexed = "[y, x]" if self.dimensions == 2 else "[z, y, x]"
-        self._on_root(lambda: checks.mask("mask", mask, self.shape, indexed=indexed))
+        self._on_root(lambda: checks.mask("mask", mask, self.shape, indexed=checks.index_name(self.dimensions)))
         whole = np.asarray(mask).astype(bool) if self.rank == ROOT else None  # checked above
         if self._steps_since_exchange:
             self._refresh_halos()
@@ -269,7 +268,8 @@ class DistributedSimulation:
     def set_force_field(self, field) -> None:
         """An acceleration field of the whole grid from the root (see :meth:`Simulation.set_force_field`), or None."""
         shape = self.shape + (self.dimensions,)
-        self._on_root(lambda: None if field is None else array("force_field", field, shape, -1e6, 1e6))
+        indexed = checks.index_name(self.dimensions)
+        self._on_root(lambda: None if field is None else array("force_field", field, shape, -1e6, 1e6, indexed=indexed))
         none = self.comm.bcast(field is None if self.rank == ROOT else None, root=ROOT)
         self._slab.set_force_field(None if none else self._scatter(np.asarray(field) if self.rank == ROOT else None))
 

@@ -23,11 +23,15 @@ class Slab(Simulation):
 
     def __init__(self, sides: tuple[int, ...], bounds: SlabBounds, params, ctx):
         self.bounds = bounds  # before the base class uploads the uniforms
+        self._whole_sides = sides
         self._whole_emitters: list[Emitter] = []
         self._whole_fluid_cells: list[int] = []
         self._halo_staging = None  # the read-back buffer of the halo exchange, grown once
         local = (*sides[:-1], bounds.local_rows)
         super().__init__(local[0], local[1], local[2] if len(local) == 3 else None, params, ctx=ctx)
+
+    def _called(self) -> str:
+        return f"DistributedSimulation({', '.join(map(str, self._whole_sides))})"
 
     def uniform_values(self) -> dict[str, object]:
         return {

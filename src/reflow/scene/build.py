@@ -9,7 +9,7 @@ import numpy as np
 from ..io.images import load_fluid, load_image, obstacle_mask
 from ..io.numpy_files import load_npy
 from ..sim import Simulation
-from ..sim.checks import describe, fail
+from ..sim.checks import describe, fail, index_name
 from ..sim.simulation import velocity_bound
 from . import sdf
 from .schema import Force, Obstacle, Primitive, Scene, SceneError, VoxelMask
@@ -78,7 +78,7 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
     """The grid's cells that the mask file marks; errors name ``where`` (the obstacle's key path)."""
     file = str(mask.file)
     data = load_npy(mask.file, f"{where}.file")
-    index = "[y, x]" if len(grid_shape) == 2 else "[z, y, x]"
+    index = index_name(len(grid_shape))
     holds = f"it holds an {describe(data)}"
     if data.ndim != len(grid_shape) or data.dtype.kind not in "biuf":
         raise fail(f"{where}.file", file, f"{holds}; expected a {len(grid_shape)}D boolean array indexed {index}")

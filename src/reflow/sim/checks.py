@@ -79,6 +79,11 @@ def vector(name: str, value, n: int, low: float = -math.inf, high: float = math.
     return tuple(in_range(f"{name}[{i}]", v, low, high) for i, v in enumerate(items))
 
 
+def index_name(dims: int) -> str:
+    """How the arrays of a grid of ``dims`` dimensions are indexed, for messages."""
+    return "[y, x]" if dims == 2 else "[z, y, x]"
+
+
 def as_array(name: str, value, expected: str) -> np.ndarray:
     """``np.asarray(value)``, or the error that names ``name`` and what is ``expected`` (ragged lists)."""
     try:

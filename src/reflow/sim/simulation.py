@@ -654,7 +654,7 @@ class Simulation:
 
     @property
     def _index_name(self) -> str:
-        return "[y, x]" if self.dimensions == 2 else "[z, y, x]"
+        return checks.index_name(self.dimensions)
 
     def set_obstacles(self, mask) -> None:
         """Mark solid cells from a boolean array of the grid's shape. Fluid already there is
@@ -1121,8 +1121,11 @@ class Simulation:
 
     def _require_live(self):
         if self._released:
-            sides = ", ".join(map(str, self.grid_size))
-            raise RuntimeError(f"Simulation({sides}) was released: its GPU buffers are gone; make a new one")
+            raise RuntimeError(f"{self._called()} was released: its GPU buffers are gone; make a new one")
+
+    def _called(self) -> str:
+        """What the user made, for messages."""
+        return f"Simulation({', '.join(map(str, self.grid_size))})"
 
     def __repr__(self) -> str:
         sides = ", ".join(map(str, self.grid_size))
