@@ -117,12 +117,15 @@ def test_options_that_would_be_ignored_or_fail_later_are_refused(argv, message, 
 def test_an_output_that_cannot_be_written_is_refused_before_the_run_in_one_line(capsys, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
-    for command in (["demo", "--frames", "2", "--size", "16x12"], ["bench", "--sizes", "16x16", "--steps", "1"]):
-        out = ["--out", str(blocker / "demo.mp4")] if command[0] == "demo" else ["--markdown", str(blocker / "b.md")]
-        assert main([*command, *out, "--quiet"]) == 2  # a bad argument: nothing ran
+    runs = [
+        (["demo", "--frames", "2", "--size", "16x12", "--out", str(blocker / "demo.mp4")], f"{str(blocker)!r}"),
+        (["demo", "--frames", "2", "--size", "16x12", "--out", "/proc/demo.mp4"], "'/proc' cannot be written"),
+        (["bench", "--sizes", "16x16", "--steps", "1", "--markdown", "/proc/b.md"], "'/proc' cannot be written"),
+    ]
+    for argv, message in runs:
+        assert main([*argv, "--quiet"]) == 2  # a bad argument: nothing ran
         error = capsys.readouterr().err
-        assert error.startswith(f"reflow {command[0]}: error: ") and error.count("\n") == 1
-        assert "file" in error and str(blocker) in error
+        assert error.startswith(f"reflow {argv[0]}: error: ") and error.count("\n") == 1 and message in error
     assert [p.name for p in tmp_path.iterdir()] == ["file"]
 
 

@@ -279,23 +279,23 @@ def test_the_first_frame_number_is_a_whole_number(tmp_path, first):
 @pytest.mark.parametrize("writer", [NpzFrames, VtkFrames])
 def test_a_new_series_replaces_an_earlier_runs_later_frames(sim, tmp_path, writer):
     """Once a run has written its first frame into a folder, the earlier run's later frames go: a
-    sequence that mixed them played another run's ending. Before it, nothing goes."""
-    suffix = writer.suffix
+    sequence that mixed them played another run's ending. Before it, nothing goes, and the frames
+    of the other format (npz and vti may share a folder) stay."""
+    suffix, other = writer.suffix, ".vti" if writer is NpzFrames else ".npz"
+    names = lambda: sorted(p.name for p in tmp_path.glob("frame_*"))
     with writer(tmp_path, ("mass",)) as frames:
         for _ in range(6):
             frames.write(sim)
-    (tmp_path / "frame_00009.npy").write_bytes(b"not a frame of this series")
+    (tmp_path / f"frame_00009{other}").write_bytes(b"a frame of the other series")
     with writer(tmp_path, ("mass",)) as frames:
-        assert len(list(tmp_path.glob(f"frame_*{suffix}"))) == 6
+        assert len(names()) == 7
         frames.write(sim)
         frames.write(sim)
-    assert sorted(p.name for p in tmp_path.glob("frame_*")) == [
-        f"frame_00000{suffix}",
-        f"frame_00001{suffix}",
-        "frame_00009.npy",
-    ]
+        frames.write(sim)
+        frames.write(sim)
+    assert names() == [f"frame_0000{i}{suffix}" for i in range(4)] + [f"frame_00009{other}"]
     with writer(tmp_path, ("mass",), first=1) as frames:  # a resumed run continues after frame 0
         frames.write(sim)
-    assert sorted(p.name for p in tmp_path.glob(f"frame_*{suffix}")) == [f"frame_00000{suffix}", f"frame_00001{suffix}"]
+    assert names() == [f"frame_00000{suffix}", f"frame_00001{suffix}", f"frame_00009{other}"]
     if writer is VtkFrames:
         assert [name for name, _ in read_pvd(tmp_path)] == ["frame_00000.vti", "frame_00001.vti"]

@@ -272,3 +272,8 @@ def test_a_scene_s_fluid_and_sources_fill_to_the_mass_at_rest():
     state = sim.read()
     assert np.abs(state["velocity"][:, :16]).max() == 0.0 and (state["mass"][:, :16] == rest).all()
     assert state["mass"][12, 28] == rest  # the source's cells are filled to it too
+
+
+def test_a_stiffness_beyond_the_step_s_reach_is_warned_of_by_the_scene():
+    with pytest.warns(UserWarning, match=r"^s: params: the speed of sound c = 1 cells per unit time \(stiffness = 1\)"):
+        build(parse_scene(MINIMAL + "[params]\nstiffness = 1.0\n", "s"))

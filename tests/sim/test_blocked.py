@@ -10,7 +10,10 @@ from reflow.sim.simulation import STEPS_PER_DISPATCH
 from tests.conftest import random_state, sim_centres
 from tests.sim.test_reference import PACKED_TOLERANCE, TOLERANCE, decoded_state
 
-SETTINGS = {"stiffness": 0.12, "exponent": 2.0, "viscosity": 0.05, "gravity": (0.01, -0.02)}
+#: These steps use stiffer pressure than the step can carry (a warning), to test the pressure terms harder.
+pytestmark = pytest.mark.filterwarnings("ignore:the speed of sound")
+
+SETTINGS = {"stiffness": 0.3, "exponent": 2.0, "viscosity": 0.05, "gravity": (0.01, -0.02)}
 CASES = [
     ("kernel", "tait", "fp32"),
     ("cell", "moroz", "fp32"),

@@ -10,6 +10,9 @@ from reflow.sim import reference
 from tests.conftest import random_state, sim_centres
 from tests.sim.test_api import symmetric_set_up
 
+#: These steps use stiffer pressure than the step can carry (a warning), to test the pressure terms harder.
+pytestmark = pytest.mark.filterwarnings("ignore:the speed of sound")
+
 # float32 on the GPU against float64 in numpy, after one step on O(1) values.
 TOLERANCE = 1e-5
 
@@ -25,7 +28,7 @@ def test_step_matches_reference(rng, estimator, eos, radius, pipeline):
         equation_of_state=eos,
         stencil_radius=radius,
         pipeline=pipeline,
-        stiffness=0.12,
+        stiffness=0.3,
         exponent=2.0,
         viscosity=0.05,
         gravity=(0.01, -0.02),
@@ -44,7 +47,7 @@ def test_step_matches_reference(rng, estimator, eos, radius, pipeline):
 @pytest.mark.parametrize("eos,pipeline", list(itertools.product(("tait", "moroz"), ("separate", "fused"))))
 def test_clipped_pressure_matches_reference(rng, eos, pipeline):
     sim = reflow.Simulation(
-        37, 29, equation_of_state=eos, negative_pressure="clip", stencil_radius=2, pipeline=pipeline, stiffness=0.2
+        37, 29, equation_of_state=eos, negative_pressure="clip", stencil_radius=2, pipeline=pipeline, stiffness=0.3
     )
     state = random_state(sim, rng)
     assert (reference.equation_of_state(reference.sph_density(state, sim.params), sim.params) == 0).any()
@@ -111,7 +114,7 @@ def test_reference_is_mirror_symmetric(rng):
 
 
 def test_sources_and_sinks_match_reference(rng):
-    sim = reflow.Simulation(40, 32, stiffness=0.2, viscosity=0.05)
+    sim = reflow.Simulation(40, 32, stiffness=0.3, viscosity=0.05)
     state = random_state(sim, rng, fill=0.5)
     emitters = [
         (
@@ -190,7 +193,7 @@ def test_packed_storage_matches_reference(rng, pipeline, estimator, radius):
         pipeline=pipeline,
         density_estimator=estimator,
         stencil_radius=radius,
-        stiffness=0.2,
+        stiffness=0.3,
         viscosity=0.05,
     )
     state = decoded_state(sim, random_state(sim, rng).solid)

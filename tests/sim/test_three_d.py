@@ -11,6 +11,9 @@ from reflow.sim import reference
 from tests.conftest import random_state, sim_centres
 from tests.sim.test_reference import PACKED_TOLERANCE, decoded_state
 
+#: These steps use stiffer pressure than the step can carry (a warning), to test the pressure terms harder.
+pytestmark = pytest.mark.filterwarnings("ignore:the speed of sound")
+
 # float32 on the GPU against float64 in numpy after one step: up to 125 neighbours add up
 # (25 in 2D, where the tolerance is 1e-5).
 TOLERANCE = 3e-5
@@ -37,7 +40,7 @@ def test_step_matches_reference(rng, estimator, eos, radius):
         density_estimator=estimator,
         equation_of_state=eos,
         stencil_radius=radius,
-        stiffness=0.12,
+        stiffness=0.3,
         exponent=2.0,
         viscosity=0.05,
         gravity=(0.01, -0.02, 0.005),
@@ -49,7 +52,7 @@ def test_step_matches_reference(rng, estimator, eos, radius):
 
 
 def test_packed_storage_matches_reference(rng):
-    sim = reflow.Simulation(13, 11, 9, storage="packed", stiffness=0.2, viscosity=0.05)
+    sim = reflow.Simulation(13, 11, 9, storage="packed", stiffness=0.3, viscosity=0.05)
     state = decoded_state(sim, random_state(sim, rng).solid)
     expected = reference.step(state, sim.params)
     sim.step()
@@ -99,7 +102,7 @@ def test_extruded_flow_agrees_with_2d(rng):
     default), with either density estimator; this test uses the cell estimator and Moroz's equation. Two steps: this
     random state is chaotic, a difference of 1e-6 grows about 2.5 times a step, so after ten steps the two agree
     only where the renderer rounds the 2D and 3D arithmetic alike (llvmpipe does, NVIDIA's compiler does not)."""
-    params = {"density_estimator": "cell", "equation_of_state": "moroz", "stiffness": 0.2, "viscosity": 0.05}
+    params = {"density_estimator": "cell", "equation_of_state": "moroz", "stiffness": 0.3, "viscosity": 0.05}
     flat = reflow.Simulation(20, 16, **params)
     state = random_state(flat, rng, solid_fraction=0.05)
     deep = reflow.Simulation(20, 16, 1, **params)

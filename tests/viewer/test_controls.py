@@ -224,3 +224,6 @@ def test_panel_handlers_without_a_window():
     assert sim.injected_mass() == pytest.approx(injected)  # what the old one added stays counted
     assert not panel.apply_emitter(0, rate=-1.0) and "rate" in panel.error
     assert panel.emitters()[0] is replaced
+    assert panel.apply_emitter(0, velocity=(0.9, 0.0))  # taken, and what the step does to it shown
+    assert "is beyond max_speed" in panel.warning and panel.emitters()[0].velocity == (0.9, 0.0)
+    assert panel.apply_emitter(1, rate=0.5) and panel.warning is None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..scene.pictures import DEFAULT_STIR
 from ..sim.params import MAX_MAGNITUDE
 from .arguments import float_in, grid_size, int_in, positive_int
 
@@ -33,7 +34,7 @@ def register(commands) -> None:
         "--stir",
         type=float_in(0.0, MAX_MAGNITUDE),
         default=None,
-        help="peak acceleration of the stir (default 0.002; 0: none)",
+        help=f"peak acceleration of the stir (default {DEFAULT_STIR:g}; 0: none)",
     )
     parser.add_argument(
         "--force", metavar="FIELD.npy", help="a chosen force field instead of the stir: an (H, W, 2) acceleration array"
@@ -85,7 +86,7 @@ def run(args) -> int:
         image,
         width,
         height,
-        stir=0.0 if args.force else 0.002 if args.stir is None else args.stir,
+        stir=0.0 if args.force else DEFAULT_STIR if args.stir is None else args.stir,
         gravity=args.gravity,
         mass=args.mass,
         seed=args.seed or 0,

@@ -64,7 +64,7 @@ def draw(columns: dict, title: str):
 
 
 def run(args) -> int:
-    from ..io.atomic import atomic_write
+    from ..io.atomic import atomic_write, unwritable_folder
     from ..io.diagnostics import DiagnosticsLog
 
     if args.csv.is_dir():
@@ -77,8 +77,12 @@ def run(args) -> int:
     except OSError as error:
         raise ValueError(f"cannot read {args.csv}: {error.strerror or error}") from None
     same_files({"csv": args.csv, "out": out})
+    if out.is_dir():
+        raise ValueError(f"out = {str(out)!r} is not allowed: it is a folder; give the PNG's name")
+    if problem := unwritable_folder(out.parent):
+        raise ValueError(f"out = {str(out)!r} is not allowed: {problem}")
     figure = draw(columns, args.csv.name)
-    with atomic_write(out) as file:  # a file that cannot be written: the command's exit 1
+    with atomic_write(out) as file:  # a write that fails even so (a full disk): the command's exit 1
         figure.savefig(file, format="png")
     step = columns["step"]
     print(f"wrote {out}: {step.size} records, steps {step[0]} to {step[-1]}")

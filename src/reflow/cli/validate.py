@@ -34,6 +34,7 @@ def register(commands) -> None:
 
 
 def run(args) -> int:
+    from ..io.atomic import unwritable_folder
     from ..validate import CASES, case
 
     names = args.cases or list(CASES)
@@ -45,6 +46,8 @@ def run(args) -> int:
         raise ValueError(f"out = '{args.out}' is not allowed: {what}; give a folder for the plots") from None
     except OSError as error:
         raise ValueError(f"out = '{args.out}' is not allowed: the folder cannot be made ({error.strerror})") from None
+    if problem := unwritable_folder(args.out):
+        raise ValueError(f"out = '{args.out}' is not allowed: {problem}")
     missed = []
     for name, module in zip(names, modules):
         result = module.run(args.size)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from .arguments import grid_size, int_in, positive_int, scene_size
 
+DEFAULT_PIXELS_PER_CELL = 3  # --grid window's
+
 
 def register(commands) -> None:
     parser = commands.add_parser(
@@ -34,7 +36,10 @@ def register(commands) -> None:
         "the window's size (rebuilt when it changes)",
     )
     parser.add_argument(
-        "--pixels-per-cell", type=positive_int, default=None, help="with --grid window: pixels a cell (default 3)"
+        "--pixels-per-cell",
+        type=positive_int,
+        default=None,
+        help=f"with --grid window: pixels a cell (default {DEFAULT_PIXELS_PER_CELL})",
     )
     parser.add_argument("--window", type=grid_size, metavar="WxH", help="window size (default: fits the screen)")
     parser.add_argument("--steps-per-frame", type=positive_int, default=4, help="steps each frame (default 4; + / -)")
@@ -66,7 +71,7 @@ def run(args) -> int:
         width=args.width,
         obstacles=args.obstacles,
         grid=args.grid,
-        pixels_per_cell=args.pixels_per_cell or 3,
+        pixels_per_cell=args.pixels_per_cell or DEFAULT_PIXELS_PER_CELL,
         window_size=args.window,
         steps_per_frame=args.steps_per_frame,
         vsync=args.vsync,

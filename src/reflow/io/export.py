@@ -38,8 +38,8 @@ class _Frames:
     def __init__(self, folder: str | os.PathLike, fields=DEFAULT_FIELDS, *, first: int = 0):
         self.folder = Path(folder)
         self.fields = field_names(fields)
-        self.frames = integer("first", first, 0, MAX_FRAME)  # the next frame's number: a resumed run continues
-        self._written = False
+        self.first = integer("first", first, 0, MAX_FRAME)  # a resumed run continues its numbers
+        self.frames = self.first  # the next frame's number
 
     def __enter__(self) -> Self:
         if problem := unwritable_folder(self.folder):  # the folder itself is made by the first frame
@@ -60,9 +60,8 @@ class _Frames:
         data = compute(sim.read(), self.fields, sim.params, sim.obstacles)
         path = self.folder / f"frame_{self.frames:05d}{self.suffix}"
         self._write(path, data, sim.step_count, sim.time, sim.dimensions)
-        if not self._written:
+        if self.frames == self.first:
             remove_later_frames(self.folder, self.suffix, self.frames)
-            self._written = True
         self.frames += 1
         return path
 

@@ -148,9 +148,7 @@ class FrameWriter:
         self._atomic: contextlib.AbstractContextManager | None = None
 
     def __enter__(self) -> Self:
-        if self.kind == "png":
-            if problem := unwritable_folder(self.path):  # the folder itself is made by the first frame
-                raise fail(self.name, str(self.path), f"{problem} of the folder of PNG frames")
+        if self.kind == "png":  # the path was checked by check_video_path; the folder is made by the first frame
             return self
         self._atomic = atomic_path(self.path)
         self._temporary = self._atomic.__enter__()

@@ -19,7 +19,7 @@ from ..sim.checks import array, describe, fail, grid_sides, integer
 from ..sim.emitters import Emitter
 from ..sim.params import MAX_MASS, sound_warning
 from ..sim.reference import cell_centres
-from ..sim.simulation import FILLED, MAX_SPEED, make_params, uncovered, velocity_bound
+from ..sim.simulation import FILLED, MAX_SPEED, make_params, uncovered_warnings, velocity_bound
 from .decomposition import halo_rows, split
 from .devices import rank_context
 from .slab import Slab
@@ -257,7 +257,7 @@ class DistributedSimulation:
             counts = self._fluid_cells(self._emitters)
             self._slab.set_fluid_cells(counts)
             if self.rank == ROOT:
-                for message in uncovered(self._emitters, counts):
+                for message in uncovered_warnings(self._emitters, counts):
                     warnings.warn(message, stacklevel=2)
 
     @property

@@ -105,7 +105,8 @@ class Slab(Simulation):
         self._removed_by_obstacles = before + removed
 
     def _warn(self, message: str, stacklevel: int) -> None:
-        """Said by the DistributedSimulation, once for the whole grid (a slab's emitters may cover none of its cells)."""
+        """Not said: the DistributedSimulation says its warnings on the root, once for the whole grid (the
+        speed of sound, a source too fast, an emitter that obstacles cover, which a slab's own cells may not tell)."""
 
     def restore(self, motion: np.ndarray, matter: np.ndarray, solid: np.ndarray) -> None:
         """Raw state and obstacles of a checkpoint, as they were (see Simulation.from_snapshot)."""

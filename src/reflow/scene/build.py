@@ -215,12 +215,17 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
     units = _Units(scene, sides)
     depth = sides[2] if len(sides) == 3 else None
     try:
-        if simulation is None:
-            sim = Simulation(*sides[:2], depth, scene.params, ctx=ctx)
-        else:
-            sim = simulation(*sides[:2], depth, scene.params)
+        with warnings.catch_warnings(record=True) as said:  # said again below, naming the table
+            warnings.simplefilter("always")
+            if simulation is None:
+                sim = Simulation(*sides[:2], depth, scene.params, ctx=ctx)
+            else:
+                sim = simulation(*sides[:2], depth, scene.params)
     except ValueError as error:  # a grid the device cannot hold: name the scene and its table
         raise SceneError(f"{scene.name}: grid: {error}") from None
+    for warning in said:  # reflow's own of the parameters, named; any other as it came
+        named = warning.category is UserWarning
+        warnings.warn(f"{scene.name}: params: {warning.message}" if named else warning.message, stacklevel=2)
     shape, dims = sim.shape, sim.dimensions
     rest = sim.params.rest_mass  # what a cell of fluid holds at rest at zero pressure
     centres = sdf.cell_centres(shape)  # once: every shape is evaluated there
@@ -296,7 +301,9 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
                 except ValueError as error:
                     raise SceneError(f"{scene.name}: {group}[{i}].{error}{units.note}") from None
                 for warning in said:
-                    warnings.warn(f"{scene.name}: {group}[{i}].{warning.message}", stacklevel=2)
+                    named = warning.category is UserWarning
+                    message = f"{scene.name}: {group}[{i}].{warning.message}" if named else warning.message
+                    warnings.warn(message, stacklevel=2)
 
         if scene.force.kind == "stir" and scene.force.strength > 0:
             cells = stir_cells(scene.force, shape, units.length_scale)

@@ -9,6 +9,9 @@ from ..io.images import image_size
 from ..sim import Params
 from .schema import Emitter, FluidRegion, Force, Obstacle, Outputs, Picture, Scene, Shape
 
+#: The peak acceleration of the gentle stir a picture of fluid gets (``reflow animate``, ``reflow view photo.png``).
+DEFAULT_STIR = 0.002
+
 
 def picture_grid(image: str | Path, width: int) -> tuple[int, int]:
     """(width, height): a grid ``width`` cells wide whose height follows the picture's aspect."""
@@ -21,7 +24,7 @@ def fluid_picture_scene(
     width: int,
     height: int,
     *,
-    stir: float = 0.002,
+    stir: float = DEFAULT_STIR,
     gravity: float = 0.0,
     mass: str = "uniform",
     seed: int = 0,

@@ -279,10 +279,11 @@ def viscosity_limit(p: Params) -> float:
 
 
 def sound_warning(p: Params) -> str | None:
-    """Why ``p``'s pressure outruns its step, or None. A step moves mass at most ``R - r`` cells, and
-    a speed of sound beyond that reach is more than the step can carry: in a box settling under the
-    default gravity (dt 1) the fluid was noisier from there on, and from ``c dt`` about 0.9 ``R`` on it
-    never settled, its fastest cells at the speed clamp."""
+    """Why ``p``'s pressure outruns its step, or None. A step moves mass at most ``R - r`` cells, the
+    weakly compressible bound on ``c dt``. Measured on a block settling in a box under the default
+    gravity (dt 1, 3 000 steps): from ``c dt`` about 0.9 ``R`` on it never settled, its fastest cells
+    at the speed clamp, on both stencils; between ``R - r`` and that it settled, noisier than below
+    ``R - r`` on the 3x3 stencil and as quiet on the 5x5."""
     reach = p.stencil_radius - p.diffusion_radius
     c = p.speed_of_sound
     if c * p.dt <= reach * (1 + 1e-5):  # the remedies the warning names, as printed, are within reach
@@ -291,7 +292,7 @@ def sound_warning(p: Params) -> str | None:
     return (
         f"the speed of sound c = {c:.6g} cells per unit time (stiffness = {p.stiffness:g}) gives c * dt = "
         f"{c * p.dt:.4g}, beyond the {reach:g} cells a step carries mass (stencil_radius - diffusion_radius): "
-        f"the fluid is noisy and, from c * dt of about 0.9 stencil_radius, never settles; stiffness <= "
+        f"pressure outruns the step, and from c * dt of about 0.9 stencil_radius on, fluid never settles; stiffness <= "
         f"{stiffness:.6g} or dt <= {reach / c:.6g} keeps sound within the step's reach"
     )
 

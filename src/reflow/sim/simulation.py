@@ -84,7 +84,7 @@ def velocity_bound(params: Params) -> float:
     return reach if params.storage == "packed" else max(MAX_MAGNITUDE, reach)
 
 
-def uncovered(emitters, fluid_cells: list[int]) -> list[str]:
+def uncovered_warnings(emitters, fluid_cells: list[int]) -> list[str]:
     """A warning for each emitter whose cells (``fluid_cells`` of them are fluid) obstacles now fill."""
     return [
         f"the {e.kind} at {e.position} now covers no fluid cell: it moves no mass until the obstacles leave it some"
@@ -193,6 +193,8 @@ class Simulation:
         columns.append(-(-self.grid_size[-1] // (workgroup[-1] * self._column)))
         self._column_groups = tuple(columns + [1] * (3 - len(columns)))
         self._params = self._make_params(params, kwargs)
+        if message := sound_warning(self._params):  # before anything is allocated: an error filter leaks nothing
+            self._warn(message, 2)
         largest_element = storage.motion_bytes(self._params.storage, self.dimensions)
         max_block = int(info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
         if self.cells * largest_element > max_block:
@@ -228,8 +230,6 @@ class Simulation:
         self._partials = self.ctx.buffer(reserve=self._reduce_groups * MOMENTS * 8)
         self._pixels: moderngl.Buffer | None = None
         self._build_programs()
-        if message := sound_warning(self._params):
-            self._warn(message, 2)
 
     # --- storage ------------------------------------------------------------------
 
@@ -670,7 +670,7 @@ class Simulation:
             self._solid_buffer.write(solid.astype(np.uint32).tobytes())
         if self._emitters:
             self._upload_emitters()
-            for message in uncovered(
+            for message in uncovered_warnings(
                 self._emitters, [int((e.covers(self.shape) & ~solid).sum()) for e in self._emitters]
             ):
                 self._warn(message, 2)

@@ -54,18 +54,23 @@ class Panel:
 
     # --- change handlers -------------------------------------------------------------
 
-    def apply(self, **changes) -> bool:
-        """``sim.set_params(**changes)``; False (and :attr:`error` set) if refused."""
+    def _taken(self, change) -> bool:
+        """Run ``change()``: False (and :attr:`error` set) if refused; what it is warned of goes to
+        :attr:`warning`, not to the terminal (a slider would say it once a value)."""
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                self.host.sim.set_params(**changes)
+                change()
         except (ValueError, TypeError) as error:
             self.error = str(error)
             return False
         self.error = None
         self.warning = str(caught[-1].message) if caught else None
         return True
+
+    def apply(self, **changes) -> bool:
+        """``sim.set_params(**changes)``; False (and :attr:`error` set) if refused."""
+        return self._taken(lambda: self.host.sim.set_params(**changes))
 
     def emitters(self) -> list:
         """The simulation's sources and sinks in the panel's order."""
@@ -80,26 +85,18 @@ class Panel:
         sim = self.host.sim
         old = self.emitters()[index]
         spec = {**dataclasses.asdict(old), **changes}
-        try:
+        where = (spec["position"], spec["radius"])
+
+        def replace():
             if old.kind == "source":
-                new = sim.add_source(
-                    spec["position"],
-                    spec["radius"],
-                    size=spec["size"],
-                    velocity=spec["velocity"],
-                    colour=spec["colour"],
-                    rate=spec["rate"],
-                    density=spec["density"],
-                )
+                keep = {k: spec[k] for k in ("size", "velocity", "colour", "rate", "density")}
+                new = sim.add_source(*where, **keep)
             else:
-                new = sim.add_sink(spec["position"], spec["radius"], size=spec["size"], rate=spec["rate"])
-        except (ValueError, TypeError) as error:
-            self.error = str(error)
-            return False
-        sim.remove_emitter(old)
-        self._slots[index] = new
-        self.error = None
-        return True
+                new = sim.add_sink(*where, size=spec["size"], rate=spec["rate"])
+            sim.remove_emitter(old)
+            self._slots[index] = new
+
+        return self._taken(replace)
 
     # --- drawing ---------------------------------------------------------------------
 
