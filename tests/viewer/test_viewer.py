@@ -9,7 +9,16 @@ from PIL import Image
 from reflow.render.shading import RENDER_MODES
 from reflow.viewer import controls
 from reflow.viewer.app import Viewer
-from reflow.viewer.controls import KEY_LEFT_SHIFT, KEY_TAB, MOD_SHIFT, MOUSE_LEFT, MOUSE_RIGHT, PRESS, RELEASE
+from reflow.viewer.controls import (
+    KEY_LEFT_SHIFT,
+    KEY_TAB,
+    MOD_CONTROL,
+    MOD_SHIFT,
+    MOUSE_LEFT,
+    MOUSE_RIGHT,
+    PRESS,
+    RELEASE,
+)
 from reflow.viewer.panel import WIDTH as PANEL_WIDTH
 
 GRID = (96, 64)
@@ -403,3 +412,49 @@ def test_bad_arguments_are_refused_before_a_window_opens(still_scene, tmp_path):
         Viewer(still_scene, size=(48, 32, 16))
     with pytest.raises(ValueError, match=r"size = '40x20' is not allowed: grid = 'window' sizes the grid"):
         Viewer(still_scene, grid="window", size=(40, 20))
+
+
+def test_a_typed_steps_per_frame_is_bounded_by_the_slider(still_scene, tmp_path, monkeypatch):
+    """Ctrl+click types any number into an ImGui slider: 20000 steps a frame had stalled the window."""
+    import glfw
+    from imgui_bundle import imgui
+
+    slider, where = imgui.slider_int, {}
+
+    def located(label, *args, **kwargs):
+        changed = slider(label, *args, **kwargs)
+        low, high = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+        where[label] = ((low.x + high.x) / 2 - 40, (low.y + high.y) / 2)  # on the slider, left of its label
+        return changed
+
+    monkeypatch.setattr(imgui, "slider_int", located)
+    result = {}
+
+    def script(v):
+        yield 2
+        v.on_cursor_pos(*where["steps / frame"])
+        yield
+        v.on_key(glfw.KEY_LEFT_CONTROL, 0, PRESS, MOD_CONTROL)  # Ctrl+click, a frame each: type a value
+        yield
+        v.on_mouse_button(MOUSE_LEFT, PRESS, MOD_CONTROL)
+        yield
+        v.on_mouse_button(MOUSE_LEFT, RELEASE, MOD_CONTROL)
+        yield
+        v.on_key(glfw.KEY_LEFT_CONTROL, 0, RELEASE, 0)
+        yield
+        v.on_key(glfw.KEY_LEFT_CONTROL, 0, PRESS, MOD_CONTROL)  # Ctrl+A: select the old value
+        v.on_key(glfw.KEY_A, 0, PRESS, MOD_CONTROL)
+        yield
+        v.on_key(glfw.KEY_A, 0, RELEASE, MOD_CONTROL)
+        v.on_key(glfw.KEY_LEFT_CONTROL, 0, RELEASE, 0)
+        yield
+        typed(v, "20000")
+        yield
+        v.on_key(glfw.KEY_ENTER, 0, PRESS, 0)
+        v.on_key(glfw.KEY_ENTER, 0, RELEASE, 0)
+        yield
+        result["steps"] = v.steps_per_frame
+        yield
+
+    open_viewer(still_scene, tmp_path, script).run()
+    assert result["steps"] == controls.STEP_LADDER[-1]

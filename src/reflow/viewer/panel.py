@@ -22,7 +22,7 @@ from ..render.colormap import COLORMAP_NAMES
 from ..render.shading import SLICE_AXES
 from ..sim.checks import in_range
 from ..sim.params import DENSITY_ESTIMATORS, EQUATIONS_OF_STATE, MAX_MAGNITUDE
-from .controls import KEY_HELP, MIN_ZOOM, MOUSE_HELP
+from .controls import KEY_HELP, MIN_ZOOM, MOUSE_HELP, STEP_LADDER
 
 WIDTH = 340  # screen units, times the window's ui_scale
 HEIGHT = 560  # a first window is at least this tall when the panel shows
@@ -152,9 +152,12 @@ class Panel:
         imgui.same_line()
         if imgui.button("Screenshot"):
             host.command("screenshot")
-        changed, steps = imgui.slider_int("steps / frame", host.steps_per_frame, 1, 128)
+        most = STEP_LADDER[-1]
+        changed, steps = imgui.slider_int("steps / frame", host.steps_per_frame, 1, most)
         if changed:
-            host.steps_per_frame = max(1, int(steps))
+            host.steps_per_frame = min(
+                max(1, int(steps)), most
+            )  # Ctrl+click types past the slider: a frame could take minutes
         changed, _ = imgui.checkbox(f"checkpoints every {host.checkpoint_every} steps", host.checkpointing)
         if changed:
             host.command("checkpoints")
