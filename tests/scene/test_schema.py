@@ -277,3 +277,24 @@ def test_a_scene_s_fluid_and_sources_fill_to_the_mass_at_rest():
 def test_a_stiffness_beyond_the_step_s_reach_is_warned_of_by_the_scene():
     with pytest.warns(UserWarning, match=r"^s: params: the speed of sound c = 1 cells per unit time \(stiffness = 1\)"):
         build(parse_scene(MINIMAL + "[params]\nstiffness = 1.0\n", "s"))
+
+
+@pytest.mark.parametrize("obstacles", [False, True])
+def test_a_picture_scene_is_kept_in_its_checkpoints(tmp_path, monkeypatch, obstacles):
+    """``reflow view photo.png`` builds its scene in code: its checkpoints had held no scene, and
+    ``reflow run --resume`` refused them. They hold its TOML, with the picture's absolute path."""
+    from reflow.io import checkpoint
+    from reflow.scene.pictures import fluid_picture_scene, obstacle_picture_scene
+
+    pixels = np.full((12, 16, 3), 255, np.uint8)
+    pixels[4:8, 6:10] = 0  # a dark block in the middle: an obstacle, or black fluid
+    Image.fromarray(pixels).save(tmp_path / "photo.png")
+    monkeypatch.chdir(tmp_path)
+    scene = (obstacle_picture_scene if obstacles else fluid_picture_scene)("photo.png", 32, 24, steps=10)
+    sim = build(scene)
+    sim.step(4)
+    checkpoint.save(sim, tmp_path / "c.npz")
+    monkeypatch.chdir(tmp_path.parent)  # resumed from elsewhere
+    resumed = checkpoint.load(tmp_path / "c.npz")
+    assert resumed.scene is not None and resumed.scene.grid_size == (32, 24)
+    assert resumed.scene.text == scene.text and str(tmp_path / "photo.png") in scene.text

@@ -3,11 +3,12 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from pathlib import Path
 
 from ..io.images import image_size
-from ..sim import Params
-from .schema import Emitter, FluidRegion, Force, Obstacle, Outputs, Picture, Scene, Shape
+from .schema import Outputs, Scene, parse_scene
 
 #: The peak acceleration of the gentle stir a picture of fluid gets (``reflow animate``, ``reflow view photo.png``).
 DEFAULT_STIR = 0.002
@@ -33,32 +34,55 @@ def fluid_picture_scene(
 ) -> Scene:
     """The picture as coloured fluid (mass from its ``"uniform"`` opaque pixels, ``"alpha"`` or
     ``"brightness"``), without gravity unless asked, stirred gently (``stir`` = 0: still)."""
-    image = Path(image)
-    return Scene(
-        width=width,
-        height=height,
-        units="fraction",
-        params=Params(gravity=(0.0, -gravity)),
-        steps=steps,
-        fluid=(FluidRegion("image", None, Picture(image), None, (0.0, 0.0), (1.0, 1.0, 1.0), mass),),
-        force=Force("stir", stir, 0.6, seed) if stir > 0 else Force(),
-        outputs=outputs or Outputs(),
-        name=image.name,
-    )
+    force = f"kind = 'stir'\nstrength = {stir!r}\nwavelength = 0.6\nseed = {seed}" if stir > 0 else "kind = 'none'"
+    text = f"""
+[params]
+gravity = [0.0, {0.0 - gravity!r}]
+
+[[fluid]]
+shape = "image"
+file = {_toml_string(image)}
+mass = "{mass}"
+
+[force]
+{force}
+"""
+    return _scene(image, width, height, steps, text, outputs)
 
 
 def obstacle_picture_scene(image: str | Path, width: int, height: int, *, steps: int = 1000) -> Scene:
     """The picture's dark pixels as obstacles, in a jet that enters at the left and drains at the right
     (the built-in ``obstacles`` scene with another picture)."""
-    image = Path(image)
-    return Scene(
-        width=width,
-        height=height,
-        units="fraction",
-        params=Params(gravity=(0.0, 0.0)),
-        steps=steps,
-        sources=(Emitter("source", Shape((0.03, 0.5), size=(0.03, 0.5)), (0.4, 0.0), (0.9, 0.5, 0.1), None, None),),
-        sinks=(Emitter("sink", Shape((0.98, 0.5), size=(0.03, 1.0)), (0.0, 0.0), (0.0, 0.0, 0.0), None, None),),
-        obstacles=(Obstacle("image", None, Picture(image), "dark", 0.5, None, False),),
-        name=image.name,
-    )
+    text = f"""
+[params]
+gravity = [0.0, 0.0]
+
+[[obstacles]]
+shape = "image"
+file = {_toml_string(image)}
+select = "dark"
+
+[[sources]]
+position = [0.03, 0.5]
+size = [0.03, 0.5]
+velocity = [0.4, 0.0]
+colour = [0.9, 0.5, 0.1]
+
+[[sinks]]
+position = [0.98, 0.5]
+size = [0.03, 1.0]
+"""
+    return _scene(image, width, height, steps, text, None)
+
+
+def _toml_string(path: str | Path) -> str:
+    """The picture's absolute path as a TOML string: a checkpoint of the scene resumes from any folder."""
+    return json.dumps(str(Path(path).resolve()))  # JSON's escapes are TOML's basic string's
+
+
+def _scene(image, width: int, height: int, steps: int, text: str, outputs: Outputs | None) -> Scene:
+    """The scene of ``text`` on a ``width`` x ``height`` grid in fractions of it, kept as TOML so that a
+    checkpoint holds it as it holds a scene file's."""
+    head = f'[grid]\nwidth = {width}\nheight = {height}\nunits = "fraction"\n\n[run]\nsteps = {steps}\n'
+    scene = parse_scene(head + text, Path(image).name)
+    return scene if outputs is None else dataclasses.replace(scene, outputs=outputs)
