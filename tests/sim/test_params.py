@@ -119,7 +119,7 @@ def test_viscosity_is_bounded_by_the_lattice_on_the_5x5_stencil():
     """Morris's explicit viscosity is stable on the lattice at rest up to nu dt = 0.540 on the 5x5
     stencil (a column at rest blows up between 0.54 and 0.56), below h^2/8 = 0.78 there."""
     assert viscosity_limit(Params(stencil_radius=2)) == pytest.approx(0.9 * 0.5402, abs=1e-4)
-    assert viscosity_limit(Params(stencil_radius=1)) == pytest.approx(1.5**2 / 8)
+    assert viscosity_limit(Params(stencil_radius=1)) == pytest.approx(0.9 * 1.5**2 / 8)
     assert viscosity_limit(Params(stencil_radius=2, dt=0.5)) == pytest.approx(2 * 0.9 * 0.5402, abs=2e-4)
     with pytest.raises(ValueError, match=r"^viscosity = 0\.6 is not allowed: must lie in \[0, 0\.4862\]"):
         Params(stencil_radius=2, viscosity=0.6)
@@ -128,10 +128,10 @@ def test_viscosity_is_bounded_by_the_lattice_on_the_5x5_stencil():
 
 def test_a_kernel_without_neighbours_bounds_the_viscosity_by_its_width():
     """With h <= 1 no neighbour lies within the kernel: the lattice's limit has no pair to
-    count, and the bound is h^2 / 8."""
+    count, and the bound is 0.9 h^2 / 8."""
     p = Params(kernel_radius=0.7, viscosity=0.05)
     assert p.kernel_radius == 0.7
-    with pytest.raises(ValueError, match=r"viscosity = 0.1 is not allowed: must lie in \[0, 0.06125\]"):
+    with pytest.raises(ValueError, match=r"viscosity = 0.1 is not allowed: must lie in \[0, 0.05512\]"):
         Params(kernel_radius=0.7)
 
 
@@ -193,3 +193,22 @@ def test_sound_beyond_the_step_s_reach_keeps_fluid_from_settling(stiffness, sett
     sim.step(3000)
     fastest = np.abs(sim.read()["velocity"]).max()
     assert (fastest < 0.7 * sim.params.max_speed) == settles, fastest
+
+
+def test_at_the_largest_viscosity_allowed_a_free_blob_only_loses_kinetic_energy():
+    """On the 3x3 stencil h^2/8 bounds the viscosity; at 0.999 of it a free blob's kinetic energy rose in
+    100 of 600 steps (light edge cells at the speed clamp), at 0.9 of it, the bound allowed, in none."""
+    rng = np.random.default_rng(11)
+    params = {"gravity": (0.0, 0.0), "stiffness": 0.0}
+    sim = reflow.Simulation(48, 48, **params, viscosity=viscosity_limit(Params(**params)))
+    y, x = np.mgrid[0:48, 0:48] + 0.5
+    blob = (x - 24) ** 2 + (y - 24) ** 2 < 10**2
+    sim.write(
+        mass=np.where(blob, sim.params.rest_mass * rng.uniform(0.5, 1.0, blob.shape), 0.0),
+        velocity=np.where(blob[..., None], rng.uniform(-0.05, 0.05, blob.shape + (2,)), 0.0),
+    )
+    energy = [sim.kinetic_energy()]
+    for _ in range(300):
+        sim.step()
+        energy.append(sim.kinetic_energy())
+    assert (np.diff(energy) <= 0).all()

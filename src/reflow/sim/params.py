@@ -31,8 +31,9 @@ MIN_DIFFUSION_RADIUS = 0.01
 MAX_DIFFUSION_RADIUS = 0.49
 MAX_STIFFNESS = 1e6
 MAX_EXPONENT = 10.0
-#: Share of the lattice's von Neumann limit on the viscosity that ``Params`` allows: a column at
-#: rest (docs/validation.md) blew up just past the limit, and at 0.97 of it with ``r = 0.25``.
+#: Share of the limits on the viscosity that ``Params`` allows: a column at rest (docs/validation.md)
+#: blew up just past the lattice's limit, and at 0.97 of it with ``r = 0.25``; on the 3x3 stencil, where
+#: ``h^2/8`` is the tighter, a free blob's kinetic energy rose in some steps from 0.95 of it on.
 VISCOSITY_MARGIN = 0.9
 MAX_MAGNITUDE = 1e6  # bound on gravity, densities and speeds: beyond it float32 physics is meaningless
 MAX_MASS = 2.0**100  # the most mass write() puts in a cell (1.3e30, exact in float32); the step may gather more
@@ -66,8 +67,8 @@ class Params:
         ``lambda`` of the Tait equation (unused by ``"moroz"``).
     viscosity:
         Kinematic viscosity ``nu`` (cells^2 per unit time), Morris's
-        Laplacian form. Explicit, so ``viscosity * dt`` is bounded by
-        ``kernel_radius^2 / 8`` and by :func:`viscosity_limit`'s lattice bound.
+        Laplacian form. Explicit, so ``viscosity * dt`` is bounded (:func:`viscosity_limit`: 0.9 of
+        the tighter of ``kernel_radius^2 / 8`` and the lattice's von Neumann limit).
     gravity:
         Acceleration ``(gx, gy)`` (2D) or ``(gx, gy, gz)`` (3D); ``(0, -g)`` points down. In 3D
         a pair means ``(gx, gy, 0)``.
@@ -81,7 +82,8 @@ class Params:
         ``"clip"`` (the default): ``max(p, 0)``, so the density deficit of a free surface or
         a wall gives no tension (the common weakly compressible treatment): a box full of
         fluid at rest without gravity, holding at most :attr:`rest_mass` a cell, stays at rest
-        (exactly on the 3x3 stencil, to float rounding on 5x5; compressed, it piles up against
+        (exactly on the 3x3 stencil where float32 holds the sums of its masses exactly, as for
+        ``rest_density = 1``, else and on 5x5 to float rounding; compressed, it piles up against
         the walls, whose density sums lack neighbours); ``"keep"``: the equation of state's
         value, whose tension at walls and surfaces sets fluid at rest moving and acts as a
         spurious surface tension (docs/validation.md).
@@ -154,7 +156,7 @@ class Params:
                 "viscosity",
                 self.viscosity,
                 f"must lie in [0, {largest_viscosity:.4g}]: the explicit step is unstable beyond "
-                f"min(kernel_radius^2 / 8, {VISCOSITY_MARGIN:g} x the lattice's limit) / dt",
+                f"{VISCOSITY_MARGIN:g} x min(kernel_radius^2 / 8, the lattice's limit) / dt",
             )
         set_("viscosity", float(self.viscosity))
         gravity = self.gravity
@@ -255,11 +257,11 @@ def _is_pair(vector) -> bool:
 
 
 def viscosity_limit(p: Params) -> float:
-    """The largest viscosity ``p`` may have: ``h^2 / (8 dt)``, and :data:`VISCOSITY_MARGIN` of the
-    von Neumann limit ``2 / (L dt)`` of Morris's operator on the lattice at rest (unit cells at the
-    rest mass), ``L`` its rate for the fastest mode, the checkerboard ``(-1)^(x+y[+z])``. In 2D the
+    """The largest viscosity ``p`` may have: :data:`VISCOSITY_MARGIN` of the tighter of ``h^2 / (8 dt)``
+    and the von Neumann limit ``2 / (L dt)`` of Morris's operator on the lattice at rest (unit cells at
+    the rest mass), ``L`` its rate for the fastest mode, the checkerboard ``(-1)^(x+y[+z])``. In 2D the
     von Neumann limit is 0.540 / dt on the 5x5 stencil (tighter than ``h^2/8 = 0.78``), so 0.486 / dt
-    is allowed, and 0.459 / dt on the 3x3 one (looser than ``h^2/8``, so 0.281 / dt is allowed)."""
+    is allowed, and 0.459 / dt on the 3x3 one (looser than ``h^2/8 = 0.281``, so 0.253 / dt is allowed)."""
     from .reference import VISCOSITY_SOFTENING, kernel_dw, stencil
 
     h, dims = p.kernel_radius, p.dim
@@ -274,16 +276,19 @@ def viscosity_limit(p: Params) -> float:
         # the checkerboard doubles its v_ij.
         rate -= 2.0 * (2.0 / lattice) * r * kernel_dw(r, h, dims) / (r * r + VISCOSITY_SOFTENING * h * h)
     if rate == 0.0:  # no neighbour within the kernel's reach: the viscosity has no pair to act on
-        return h * h / 8.0 / p.dt
-    return min(h * h / 8.0, VISCOSITY_MARGIN * 2.0 / rate) / p.dt
+        return VISCOSITY_MARGIN * h * h / 8.0 / p.dt
+    return VISCOSITY_MARGIN * min(h * h / 8.0, 2.0 / rate) / p.dt
 
 
 def sound_warning(p: Params) -> str | None:
     """Why ``p``'s pressure outruns its step, or None. A step moves mass at most ``R - r`` cells, the
     weakly compressible bound on ``c dt``. Measured on a block settling in a box under the default
-    gravity (dt 1, 3 000 steps): from ``c dt`` about 0.9 ``R`` on it never settled, its fastest cells
-    at the speed clamp, on both stencils; between ``R - r`` and that it settled, noisier than below
-    ``R - r`` on the 3x3 stencil and as quiet on the 5x5."""
+    gravity (dt 1, 3 000 steps, Tait's ``lambda = 1``): from ``c dt`` about 0.9 ``R`` on it never
+    settled, its fastest cells at the speed clamp, on both stencils; between ``R - r`` and that it
+    settled, noisier than below ``R - r`` on the 3x3 stencil and as quiet on the 5x5. ``c`` is taken
+    at ``rho0``; a larger ``lambda`` makes compressed fluid stiffer (``c`` grows as
+    ``(rho/rho0)^((lambda-1)/2)``), and with ``lambda = 7`` on the 3x3 stencil the block gained
+    energy even at ``c dt = 0.3``."""
     reach = p.stencil_radius - p.diffusion_radius
     c = p.speed_of_sound
     if c * p.dt <= reach * (1 + 1e-5):  # the remedies the warning names, as printed, are within reach

@@ -30,7 +30,7 @@ HEIGHT = 560  # a first window is at least this tall when the panel shows
 #: a slider types any value; out-of-range values are refused with the reason.
 PARAM_SLIDERS = (
     ("dt", 0.05, 2.0, "%.3f"),
-    ("viscosity", 0.0, 0.28, "%.4f"),
+    ("viscosity", 0.0, 0.25, "%.4f"),
     ("stiffness", 0.0, 2.0, "%.3f"),
     ("exponent", 1.0, 7.0, "%.2f"),
     ("rest_density", 0.1, 4.0, "%.3f"),
