@@ -68,17 +68,19 @@ def test_run_writes_every_output_and_resumes_exactly(tmp_path, monkeypatch):
 
 def test_a_resumed_run_continues_its_diagnostics_log(tmp_path, monkeypatch):
     """Resumed into the same outputs, the log keeps the rows before the checkpoint and the
-    accounting error keeps its baseline: the log reads as the uninterrupted run's."""
+    accounting error keeps its baseline: the log reads as the uninterrupted run's, its times too,
+    also from a checkpoint between two of its rows."""
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "s.toml").write_text(SCENE)
+    (tmp_path / "s.toml").write_text(SCENE.replace("every = 60\nkeep", "every = 30\nkeep") + "[params]\ndt = 0.7\n")
     assert main(["run", "s.toml", "--quiet"]) == 0
     whole = DiagnosticsLog.read("out/run.csv")
     npz_steps = [int(np.load(f)["step"]) for f in sorted((tmp_path / "out/npz").glob("*.npz"))]
-    assert main(["run", "s.toml", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--quiet"]) == 0
-    resumed = DiagnosticsLog.read("out/run.csv")
-    assert list(resumed["step"]) == list(whole["step"])
-    for column in ("mass", "injected", "accounting_error"):
-        assert np.array_equal(resumed[column], whole[column]), column
+    for checkpoint in ("out/ckpt/checkpoint_0000000090.npz", "out/ckpt/checkpoint_0000000060.npz"):
+        assert main(["run", "s.toml", "--resume", checkpoint, "--quiet"]) == 0
+        resumed = DiagnosticsLog.read("out/run.csv")
+        assert list(resumed["step"]) == list(whole["step"])
+        for column in ("time", "mass", "injected", "accounting_error"):
+            assert np.array_equal(resumed[column], whole[column]), column
     # the frames go on being numbered from the checkpoint's step; the video's part goes beside it
     assert [int(np.load(f)["step"]) for f in sorted((tmp_path / "out/npz").glob("*.npz"))] == npz_steps
     assert iio.imread("out/run.mp4", index=None).shape[0] == 12
@@ -354,3 +356,19 @@ def test_3d_run_errors(tmp_path, monkeypatch, capsys):
     (tmp_path / "flat.toml").write_text(SCENE)
     assert main(["run", "flat.toml", "--resume", "out/ckpt/checkpoint_0000000020.npz"]) == 2
     assert "it holds a 16 x 12 x 10 (3D) grid, the scene is 2D" in capsys.readouterr().err
+
+
+def test_a_run_on_one_gpu_neither_needs_nor_starts_mpi(tmp_path):
+    """mpi4py is optional (reflow[mpi]), and importing it initialises MPI."""
+    import subprocess
+    import sys
+
+    probe = (
+        "import sys\nfrom reflow.cli import main\n"
+        "assert main(['run', 'two-sources', '--size', '32x24', '--steps', '2', '--quiet']) == 0\n"
+        "print('mpi4py' in sys.modules)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, check=True, timeout=120
+    )
+    assert done.stdout.splitlines()[-1] == "False", done.stdout + done.stderr

@@ -158,6 +158,8 @@ def _set(container, key, value):
         (lambda meta, arrays: _set(arrays, "solid", np.ones_like(arrays["solid"])), "mass inside an obstacle"),
         (lambda meta, arrays: meta["emitters"][0].__setitem__("kind", "vortex"), "kind = 'vortex'"),
         (lambda meta, arrays: _set(meta, "step_count", 1.5), "step_count = 1.5"),
+        (lambda meta, arrays: _set(meta, "time", 99.0), "time = 99.0 is not allowed: expected .* its time_origin"),
+        (lambda meta, arrays: _set(meta, "time_origin", [0.0, 4]), "time_origin = 4 is not allowed"),
         (lambda meta, arrays: meta.pop("step_count"), "fields missing: step_count"),
         (lambda meta, arrays: _set(meta, "retired", [1]), "retired = \\[1\\]"),
         (lambda meta, arrays: _set(meta, "scene", 3), "metadata is corrupted \\(scene\\)"),
@@ -187,6 +189,50 @@ def test_checkpoints_with_inconsistent_contents_are_refused(rng, tmp_path, docto
     np.savez(path, **{**arrays, "meta": np.array(json.dumps(meta))})
     with pytest.raises(ValueError, match=f"checkpoint = .*c.npz.* is not allowed: .*{message}"):
         checkpoint.load(path)
+
+
+def test_time_does_not_depend_on_how_the_steps_were_split(tmp_path):
+    """10 steps, or 7, a checkpoint and 3, end at the same time, also across a change of dt: a
+    resumed run's frames and logs carry the times of the run that never stopped."""
+    whole = reflow.Simulation(16, 16, dt=0.37)
+    whole.step(10)
+    whole.set_params(dt=0.31)
+    whole.step(10)
+    split = reflow.Simulation(16, 16, dt=0.37)
+    split.step(7)
+    split.save(tmp_path / "a.npz")
+    split = reflow.Simulation.load(tmp_path / "a.npz")
+    split.step(3)
+    split.set_params(dt=0.31)
+    for _ in range(5):
+        split.step(1)
+        split.timed_step()
+    split.save(tmp_path / "b.npz")
+    assert reflow.Simulation.load(tmp_path / "b.npz").time == split.time == whole.time == 10 * 0.37 + 10 * 0.31
+
+
+def test_a_checkpoint_without_its_time_origin_loads(tmp_path):
+    """Files saved before the time origin was kept continue from their time."""
+    sim = reflow.Simulation(16, 16, dt=0.37)
+    sim.step(7)
+    sim.save(tmp_path / "c.npz")
+    with np.load(tmp_path / "c.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(str(arrays["meta"]))
+    del meta["time_origin"]
+    np.savez(tmp_path / "c.npz", **{**arrays, "meta": np.array(json.dumps(meta))})
+    resumed = reflow.Simulation.load(tmp_path / "c.npz")
+    resumed.step(3)
+    assert resumed.time == 7 * 0.37 + 3 * 0.37
+
+
+def test_a_checkpoint_folder_of_several_gpus_is_named_as_such(tmp_path):
+    (tmp_path / "run").mkdir()
+    with pytest.raises(ValueError, match="it is a folder, expected an .npz file"):
+        reflow.Simulation.load(tmp_path / "run")
+    (tmp_path / "run" / "manifest.json").write_text("{}")
+    with pytest.raises(ValueError, match="run on several GPUs, which reflow.parallel.DistributedSimulation.load"):
+        reflow.Simulation.load(tmp_path / "run")
 
 
 def test_periodic_checkpoints_keep_the_newest(rng, tmp_path):

@@ -24,6 +24,8 @@ from .numpy_files import DAMAGED_FILE_ERRORS
 FORMAT = "reflow-checkpoint"
 FORMAT_VERSION = 1
 ARRAYS = ("motion", "matter", "solid", "ledger")
+#: The file that makes a folder the checkpoint of a run on several GPUs (reflow.parallel.checkpoint).
+MANIFEST = "manifest.json"
 RECORDS = ("params", "emitters", "step_count", "time", "removed_by_obstacles", "retired")
 
 
@@ -46,6 +48,7 @@ def save(sim: Simulation, path) -> None:
         "depth": sim.depth,  # None in 2D
         **{key: snapshot[key] for key in RECORDS},
         "brush": snapshot["brush"],
+        "time_origin": snapshot["time_origin"],
         "scene": None
         if scene is None
         else {"text": scene.text, "name": scene.name, "base": str(Path(scene.base).resolve())},
@@ -65,6 +68,14 @@ def corrupt(path, why: str) -> ValueError:
 def read(path) -> tuple[dict, dict]:
     """(metadata, arrays) of a checkpoint file, checked."""
     _require_path(path)
+    if Path(path).is_dir():
+        if (Path(path) / MANIFEST).is_file():
+            raise corrupt(
+                path,
+                "it is the checkpoint folder of a run on several GPUs, which "
+                "reflow.parallel.DistributedSimulation.load (or reflow run --resume) reads",
+            )
+        raise corrupt(path, "it is a folder, expected an .npz file")
     try:
         with open(path, "rb") as file:
             magic = file.read(4)
@@ -145,6 +156,7 @@ def load(path, *, ctx=None) -> Simulation:
     snapshot.update(arrays)
     snapshot.setdefault("force_field", None)
     snapshot["brush"] = meta.get("brush")  # files written before the brush was kept have none
+    snapshot["time_origin"] = meta.get("time_origin", [meta["time"], meta["step_count"]])  # nor the clock
     try:
         sim = Simulation.from_snapshot(snapshot, ctx=ctx)
     except (TypeError, KeyError, ValueError) as error:

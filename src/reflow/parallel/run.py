@@ -106,7 +106,8 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
             def record(log=log):
                 _on_root(sim, log, _Gathered(sim, diagnostics=True), "record")
 
-            record()
+            if sim.step_count % diagnostics.every == 0:  # as in reflow.scene.run
+                record()
             every.append((diagnostics.every, record))
         if outputs.checkpoints is not None:
             checkpoints = outputs.checkpoints

@@ -16,6 +16,7 @@ from mpi4py import MPI
 
 from ..sim import Params, checks
 from ..sim.checks import array, describe, fail, grid_sides, integer
+from ..sim.clock import Clock
 from ..sim.emitters import Emitter
 from ..sim.params import MAX_MASS, sound_warning
 from ..sim.reference import cell_centres
@@ -117,7 +118,7 @@ class DistributedSimulation:
         self._root_obstacles = np.zeros(self.shape, bool) if self.rank == ROOT else None
         self._steps_since_exchange = 0
         self.step_count = 0
-        self.time = 0.0
+        self._clock = Clock()
         self.scene = None  # the Scene it was built from, if any: kept in checkpoints
 
     @property
@@ -167,7 +168,11 @@ class DistributedSimulation:
             if self._steps_since_exchange == self.steps_per_exchange:
                 self._refresh_halos()
         self.step_count += n
-        self.time += n * self._params.dt
+
+    @property
+    def time(self) -> float:
+        """The simulated time, as :attr:`Simulation.time`."""
+        return self._clock.time(self.step_count, self._params.dt)
 
     # --- state in and out ---------------------------------------------------------
 

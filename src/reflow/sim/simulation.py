@@ -24,6 +24,7 @@ from ..render.camera import Camera
 from ..render.colormap import glsl_samples
 from . import checks, reference, storage
 from .checks import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
+from .clock import Clock
 from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
 from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names, sound_warning
 
@@ -69,6 +70,7 @@ SNAPSHOT_KEYS = frozenset(
         "params",
         "step_count",
         "time",
+        "time_origin",
         "removed_by_obstacles",
         "retired",
         "brush",
@@ -214,7 +216,7 @@ class Simulation:
         self._retired = {"source": 0.0, "sink": 0.0}  # the mass removed emitters added or took away, >= 0
         self._force_buffer: moderngl.Buffer | None = None
         self.step_count = 0
-        self.time = 0.0
+        self._clock = Clock()
         self.scene = None  # the Scene it was built from, if any: kept in checkpoints
 
         self._motion: list[moderngl.Buffer] = []
@@ -330,6 +332,7 @@ class Simulation:
         relayout = any(getattr(new, k) != getattr(old, k) for k in ("storage", "pipeline", "density_estimator"))
         rescale = new.storage == "packed" and self._velocity_scale(new) != self._velocity_scale(old)
         state = self._read_raw() if relayout or rescale else None
+        self._clock.restart(self.step_count, old.dt)
         self._params = new
         if relayout or rescale:
             self._allocate(*state)
@@ -536,7 +539,11 @@ class Simulation:
                 for run in passes:
                     run()
         self.step_count += n
-        self.time += n * self._params.dt
+
+    @property
+    def time(self) -> float:
+        """The simulated time, in steps of ``dt`` (:class:`~reflow.sim.clock.Clock`)."""
+        return self._clock.time(self.step_count, self._params.dt)
 
     def timed_step(self) -> dict[str, float]:
         """One step, with the GPU time of each pass in milliseconds (GL timer queries; see
@@ -544,7 +551,6 @@ class Simulation:
         (seconds,), _ = pass_seconds(self.ctx, self.passes(), 1)
         times = {name: value * 1e3 for name, value in seconds.items()}
         self.step_count += 1
-        self.time += self._params.dt
         return times
 
     # --- state in and out ---------------------------------------------------------
@@ -1003,6 +1009,7 @@ class Simulation:
             "params": dataclasses.asdict(self._params),
             "step_count": self.step_count,
             "time": self.time,
+            "time_origin": list(self._clock.origin),
             "removed_by_obstacles": self._removed_by_obstacles,
             "retired": dict(self._retired),
             "brush": self.brush,
@@ -1030,6 +1037,14 @@ class Simulation:
         check_state(solid, motion, matter, len(sides), params)
         step_count = integer("step_count", snapshot["step_count"], 0, 2**62)
         time = in_range("time", snapshot["time"], 0.0, math.inf)
+        origin = snapshot["time_origin"]
+        if not isinstance(origin, (list, tuple)) or len(origin) != 2:
+            raise fail("time_origin", origin, "expected [time, step] of the step at which dt last changed")
+        clock = Clock(
+            in_range("time_origin", origin[0], 0.0, math.inf), integer("time_origin", origin[1], 0, step_count)
+        )
+        if clock.time(step_count, params.dt) != time:
+            raise fail("time", time, f"expected {clock.time(step_count, params.dt)!r}, the time of its time_origin")
         removed = in_range("removed_by_obstacles", snapshot["removed_by_obstacles"], 0.0, math.inf)
         retired = snapshot["retired"]
         if not isinstance(retired, dict) or set(retired) != set(KINDS):
@@ -1081,7 +1096,7 @@ class Simulation:
                 sim.release()
                 raise
         sim.step_count = step_count
-        sim.time = time
+        sim._clock = clock
         sim._removed_by_obstacles = removed
         sim._retired = retired
         return sim
