@@ -63,9 +63,8 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
                     resume_at=sim.step_count if sim.step_count > 0 else None,  # a resumed run continues its log
                 )
             )
-            if (
-                sim.step_count % outputs.diagnostics.every == 0
-            ):  # a resumed run logs the steps of one that never stopped
+            # a resumed run logs the steps that a run which never stopped logs
+            if sim.step_count % outputs.diagnostics.every == 0:
                 log.record(sim)
             every.append((outputs.diagnostics.every, lambda: log.record(sim)))
         if outputs.checkpoints is not None:
