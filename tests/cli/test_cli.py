@@ -129,15 +129,24 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_run_in_one_line(
     assert [p.name for p in tmp_path.iterdir()] == ["file"]
 
 
-def test_an_mp4_too_large_to_encode_is_refused_and_the_previous_file_kept(capsys, tmp_path):
-    target = tmp_path / "wide.mp4"
+@pytest.mark.parametrize(
+    "file,size,message",
+    [
+        (
+            "wide.mp4",
+            "300x40",
+            "its frames are 19200 x 2560 pixels, and an MP4 (H.264) frame has sides of at most 16384",
+        ),
+        ("wide.gif", "1100x40", "its frames are 70400 x 2560 pixels, and a GIF frame has sides of at most 65535"),
+    ],
+)
+def test_a_video_too_large_to_encode_is_refused_and_the_previous_file_kept(capsys, tmp_path, file, size, message):
+    target = tmp_path / file
     target.write_text("kept")
-    argv = ["demo", "--size", "300x40", "--scale", "64", "--frames", "1", "--out", str(target), "--quiet"]
+    argv = ["demo", "--size", size, "--scale", "64", "--frames", "1", "--out", str(target), "--quiet"]
     assert main(argv) == 2
-    assert "its frames are 19200 x 2560 pixels, and an MP4 (H.264) frame has sides of at most 16384" in (
-        capsys.readouterr().err
-    )
-    assert target.read_text() == "kept" and [p.name for p in tmp_path.iterdir()] == ["wide.mp4"]
+    assert message in capsys.readouterr().err
+    assert target.read_text() == "kept" and [p.name for p in tmp_path.iterdir()] == [file]
 
 
 def test_an_interrupted_command_is_one_line(capsys, monkeypatch):
@@ -149,6 +158,34 @@ def test_an_interrupted_command_is_one_line(capsys, monkeypatch):
     monkeypatch.setattr(demo, "run", interrupted)
     assert main(["demo"]) == 130
     assert capsys.readouterr().err == "reflow demo: interrupted\n"
+
+
+def test_a_terminated_run_closes_its_outputs_as_an_interrupted_one(tmp_path, monkeypatch, capsys):
+    """SIGTERM (a job scheduler's, a container's stop) ends a run as Ctrl+C does: the outputs
+    close, no hidden temporary file stays, and the exit status is 128 + 15."""
+    import os
+    import signal
+
+    import reflow
+
+    (tmp_path / "run.csv").write_text("kept")
+    (tmp_path / "s.toml").write_text(
+        '[grid]\nwidth = 24\nheight = 16\n[run]\nsteps = 50\n[[fluid]]\nshape = "all"\n'
+        '[output.video]\nfile = "run.mp4"\nevery = 1\n[output.diagnostics]\nfile = "run.csv"\nevery = 1\n'
+    )
+    step = reflow.Simulation.step
+
+    def terminated_at_step_5(sim, n=1):
+        step(sim, n)
+        if sim.step_count == 5:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    monkeypatch.setattr(reflow.Simulation, "step", terminated_at_step_5)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "s.toml", "--quiet"]) == 128 + signal.SIGTERM
+    assert capsys.readouterr().err == "reflow run: terminated\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "s.toml"]
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
 
 def test_info_names_the_renderer(capsys):

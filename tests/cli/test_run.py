@@ -167,7 +167,15 @@ def test_run_errors(tmp_path, monkeypatch, capsys):
         ),
         (
             "[output.video]\nfile = 'same.gif'\n[output.diagnostics]\nfile = 'same.gif'\n",
-            "output.diagnostics.file = 'same.gif' is not allowed: output.video.file is there too",
+            "output.video.file = 'same.gif' is not allowed: output.diagnostics.file is there too",
+        ),
+        (
+            "[output.video]\nfile = 'png/'\n[output.diagnostics]\nfile = 'png/frame_00000.png'\n",
+            "output.video.file = 'png/' is not allowed: it would write over output.diagnostics.file (frame_00000.png)",
+        ),
+        (
+            "[[output.frames]]\nformat = 'vti'\nfolder = 'vti'\n[output.diagnostics]\nfile = 'vti/reflow.pvd'\n",
+            "output.frames[0].folder = 'vti' is not allowed: it would write over output.diagnostics.file (reflow.pvd)",
         ),
         (
             "[output.diagnostics]\nfile = 's.toml'\n",

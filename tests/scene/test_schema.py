@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from reflow.scene import SceneError, build, builtin_scenes, parse_scene, resolve
+from reflow.scene import SceneError, build, builtin_scenes, load_scene, parse_scene, resolve
+from reflow.scene.schema import MAX_SCENE_BYTES
 
 MINIMAL = "[grid]\nwidth = 32\nheight = 24\n"
 
@@ -144,6 +145,46 @@ def test_fluid_outside_the_grid_is_refused(tmp_path):
     text = MINIMAL + "[[fluid]]\nshape = 'circle'\nposition = [500, 500]\nradius = 3\n"
     with pytest.raises(SceneError, match=r"my.toml: fluid\[0\]\.shape = 'circle' .*covers no cell of the 32 x 24 grid"):
         build(parse_scene(text, "my.toml", tmp_path))
+
+
+def test_fluid_wholly_under_obstacles_is_refused(tmp_path):
+    text = MINIMAL + "[[fluid]]\nshape = 'all'\n[[obstacles]]\nposition = [16, 12]\nsize = [32, 24]\n"
+    with pytest.raises(
+        SceneError, match=r"my.toml: fluid\[0\]\.shape = 'all' .*obstacles fill all the cells it covers"
+    ):
+        build(parse_scene(text, "my.toml", tmp_path))
+    partly = text.replace("size = [32, 24]", "size = [30, 24]")
+    assert build(parse_scene(partly, "my.toml", tmp_path)).total_mass() > 0
+
+
+@pytest.mark.parametrize(
+    "table,misspelt",
+    [
+        ("[[sources]]\nposition = [4, 4]\nraduis = 2\n", r"sources\[0\]\.raduis = 2 .* did you mean 'radius'"),
+        (
+            "[[obstacles]]\nshap = 'circle'\nposition = [5, 5]\nradius = 3\n",
+            r"obstacles\[0\]\.shap = 'circle' .*'shape'",
+        ),
+        ("[[fluid]]\nshpe = 'circle'\nposition = [5, 5]\nradius = 3\n", r"fluid\[0\]\.shpe = 'circle' .*'shape'"),
+    ],
+)
+def test_a_misspelt_optional_key_is_named_before_what_its_absence_led_to(table, misspelt):
+    """An optional key misspelt is absent: the error it leads to (a shape that takes other keys,
+    no radius nor size) would name what the user did not write."""
+    with pytest.raises(SceneError, match=f"my.toml: {misspelt}"):
+        parse_scene(MINIMAL + table, "my.toml")
+    with pytest.raises(SceneError, match="my.toml: gird = .* unknown key; did you mean 'grid'"):
+        parse_scene(MINIMAL.replace("grid", "gird"), "my.toml")
+
+
+def test_scene_files_with_a_byte_order_mark_load_and_endless_files_are_refused(tmp_path):
+    (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbf" + MINIMAL.encode())
+    assert load_scene(tmp_path / "bom.toml").width == 32
+    with pytest.raises(SceneError, match="/dev/zero: not a regular file"):
+        load_scene("/dev/zero")
+    (tmp_path / "huge.toml").write_text(MINIMAL + "#" * MAX_SCENE_BYTES)
+    with pytest.raises(SceneError, match=f"huge.toml: {MAX_SCENE_BYTES + len(MINIMAL)} bytes, more than a scene"):
+        load_scene(tmp_path / "huge.toml")
 
 
 def _mutate(text: str, rng: random.Random) -> str:

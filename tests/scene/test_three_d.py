@@ -42,6 +42,7 @@ def test_primitive_distances():
     np.testing.assert_allclose(sdf.box(q, (0, 0), (2, 4)), [np.hypot(2, 2), -1.0])
     np.testing.assert_allclose(sdf.capsule(q, (-1, 0), (1, 0), 0.5), [np.hypot(2, 4) - 0.5, 0.0])
     np.testing.assert_allclose(sdf.plane(q, (0, 1), (0, -1)), [-3.0, 0.5])
+    np.testing.assert_allclose(sdf.plane(q, (0, 1), (0, -1e-300)), [-3.0, 0.5])  # a direction however short
 
 
 @pytest.mark.parametrize(
@@ -132,6 +133,9 @@ def masks(tmp_path):
     np.save(tmp_path / "damaged.npy", grid)  # its header's shape left unclosed: numpy's parser fails
     raw = (tmp_path / "damaged.npy").read_bytes()
     (tmp_path / "damaged.npy").write_bytes(raw.replace(b"20), }", b"20  }", 1))
+    with open(tmp_path / "boasting.npy", "wb") as file:  # a header that claims 160 GB: refused, not allocated
+        np.lib.format.write_array_header_1_0(file, {"descr": "|b1", "fortran_order": False, "shape": (4000,) * 3})
+        file.write(bytes(100))
     return grid
 
 
@@ -175,6 +179,7 @@ def test_voxel_masks(tmp_path, masks):
         ("file = 'objects.npy'", "objects.npy' is not allowed: cannot be read as a numpy .npy array"),
         ("file = 'damaged.npy'", "damaged.npy' is not allowed: cannot be read as a numpy .npy array"),
         ("file = 'archive.npz'", "not an .npz archive"),
+        ("file = 'boasting.npy'", "truncated: its header says bool of shape (4000, 4000, 4000), 64000000000 bytes"),
         ("file = 'text.npy'", "text.npy' is not allowed: not a numpy .npy file (np.save writes one)"),
         ("file = 'missing.npy'", "no such .npy mask file"),
         ("file = 'grid.npy'\nposition = [1, 2]", "obstacles[0].position = [1, 2] is not allowed: expected 3 numbers"),
@@ -227,7 +232,10 @@ BAD_3D_SCENES = [
         "obstacles[0].subtract[0].position = [4, 4] is not allowed: expected 3 numbers",
     ),
     ("[[fluid]]\nshape = 'image'\nfile = 'a.png'\n", "fluid[0].shape = 'image' is not allowed: pictures are 2D only"),
-    ("[params]\ngravity = [0, -0.01, 0, 1]\n", "params.gravity = (0, -0.01, 0, 1) is not allowed: expected 3 numbers"),
+    (
+        "[params]\ngravity = [0, -0.01, 0, 1]\n",
+        "params.gravity = [0, -0.01, 0, 1] is not allowed: expected 3 numbers (gx, gy, gz), or 2",
+    ),
     (
         "[output.video]\nfile = 'a.mp4'\nmode = 'vorticity'\n",
         "output.video.mode = 'vorticity' is not allowed: choose one of 'colour', 'density', 'speed', 'pressure'",

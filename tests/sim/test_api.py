@@ -1,5 +1,7 @@
 """The public API: reading and writing the state, rendering, diagnostics, bad input."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -459,6 +461,23 @@ def test_a_source_faster_than_max_speed_is_warned_of():
         sim.add_source((8.0, 6.0), 2.0, velocity=(2.0, 0.0), rate=1.0)
     sim.step(3)
     assert np.abs(sim.read()["velocity"]).max() <= sim.params.max_speed
+
+
+def test_a_warning_made_an_error_changes_nothing():
+    """Under ``warnings.simplefilter("error")`` a call that warns stops, as one that fails does."""
+    sim = reflow.Simulation(16, 12)
+    sim.add_source((8.0, 6.0), 2.0, rate=1.0)
+    wall = np.ones(sim.shape, bool)
+    wall[0] = False
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(UserWarning, match="pressure outruns the step"):
+            sim.set_params(stiffness=1e6)
+        with pytest.raises(UserWarning, match="is beyond max_speed"):
+            sim.add_source((4.0, 6.0), 2.0, velocity=(2.0, 0.0), rate=1.0)
+        with pytest.raises(UserWarning, match="now covers no fluid cell"):
+            sim.set_obstacles(wall)
+    assert sim.params == reflow.Params() and len(sim.emitters) == 1 and not sim.obstacles.any()
 
 
 def test_an_emitter_with_no_fluid_cell_says_why():

@@ -21,6 +21,7 @@ BAD_PARAMS = [
     ("diffusion_radius", math.inf, "finite"),
     ("stencil_radius", 3, "1 (3x3 stencil) or 2"),
     ("stencil_radius", True, "1 (3x3 stencil) or 2"),
+    ("stencil_radius", 2.0, "1 (3x3 stencil) or 2"),
     ("kernel_radius", 2.0, "[0.5, 1.5]"),
     ("rest_density", 0.0, "[1e-06, 1e+06]"),
     ("rest_density", 1e-160, "[1e-06, 1e+06]"),
@@ -38,7 +39,36 @@ BAD_PARAMS = [
     ("equation_of_state", "ideal", "'tait', 'moroz'"),
     ("negative_pressure", "drop", "'keep', 'clip'"),
     ("max_speed", -1.0, "> 0"),
+    ("dt", np.bool_(True), "real number"),
+    ("dt", np.complex128(0.5 + 3j), "real number"),
+    ("gravity", {-0.004, 0.0}, "2 numbers"),  # a set's order is not the components'
+    ("gravity", {"x": 0.0, "y": -0.004}, "2 numbers"),
 ]
+
+
+def test_float32_values_at_the_edges_are_the_edges():
+    p = Params(diffusion_radius=np.float32(0.49), dt=np.float32(1e-6), rest_density=np.float32(1e-6))
+    assert (p.diffusion_radius, p.dt, p.rest_density) == (0.49, 1e-6, 1e-6)
+    assert Params(diffusion_radius=np.float32(0.01)).diffusion_radius == 0.01
+    with pytest.raises(ValueError, match="diffusion_radius = 0.4900001 is not allowed"):
+        Params(diffusion_radius=0.4900001)
+
+
+@pytest.mark.parametrize(
+    "params,name,bound",
+    [
+        ({"kernel_radius": 0.5, "viscosity": 1.0}, "viscosity", r"\[0, ([0-9.e-]+)\]"),
+        ({"dt": 9, "viscosity": 0.0, "max_speed": 1.0}, "max_speed", r"<= ([0-9.e-]+) "),
+    ],
+)
+def test_the_bound_an_error_names_is_allowed(params, name, bound):
+    """Printed rounded down, so that a value copied from the message is taken."""
+    import re
+
+    with pytest.raises(ValueError) as error:
+        Params(**params)
+    (largest,) = re.search(bound, str(error.value)).groups()
+    assert getattr(Params(**{**params, name: float(largest)}), name) == float(largest)
 
 
 @pytest.mark.parametrize("name,value,allowed", BAD_PARAMS, ids=lambda x: repr(x))
@@ -121,7 +151,7 @@ def test_viscosity_is_bounded_by_the_lattice_on_the_5x5_stencil():
     assert viscosity_limit(Params(stencil_radius=2)) == pytest.approx(0.9 * 0.5402, abs=1e-4)
     assert viscosity_limit(Params(stencil_radius=1)) == pytest.approx(0.9 * 1.5**2 / 8)
     assert viscosity_limit(Params(stencil_radius=2, dt=0.5)) == pytest.approx(2 * 0.9 * 0.5402, abs=2e-4)
-    with pytest.raises(ValueError, match=r"^viscosity = 0\.6 is not allowed: must lie in \[0, 0\.4862\]"):
+    with pytest.raises(ValueError, match=r"^viscosity = 0\.6 is not allowed: must lie in \[0, 0\.4861\] at dt = 1"):
         Params(stencil_radius=2, viscosity=0.6)
     assert Params(stencil_radius=2, viscosity=0.48).viscosity == 0.48
 

@@ -40,7 +40,9 @@ def register(commands) -> None:
         help=f"thesis case: step the sources until {FILL_TARGET * 100:g}%% of the cells hold mass, or for at most "
         f"S seconds a size, before timing (default {FILL_SECONDS:g})",
     )
-    parser.add_argument("--case", choices=("thesis", "full", "both"), default="both", help="which experiment")
+    parser.add_argument(
+        "--case", choices=("thesis", "full", "both"), default="both", help="which experiment (default: both)"
+    )
     parser.add_argument(
         "--variants",
         nargs="*",

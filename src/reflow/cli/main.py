@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 import warnings
 from functools import partial
 
@@ -29,6 +31,14 @@ def _warning(command: str, message, category, filename, lineno, file=None, line=
     print(f"reflow {command}: warning: {message}", file=sys.stderr)
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the process was, so that outputs close (and temporary files go) as on Ctrl+C."""
+
+
+def _terminate(signum, frame):
+    raise Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -38,6 +48,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from ..gpu import GLUnavailableError
 
+    in_main_thread = threading.current_thread() is threading.main_thread()  # where signals can be handled
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
     try:
         with warnings.catch_warnings():
             warnings.showwarning = partial(_warning, args.command)
@@ -58,3 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # outputs already written, and partial logs, are kept as on any error
         print(f"reflow {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"reflow {args.command}: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    finally:
+        if previous is not None:  # None too where a handler not set from Python was there
+            signal.signal(signal.SIGTERM, previous)

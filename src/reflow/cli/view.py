@@ -50,8 +50,15 @@ def register(commands) -> None:
     )
     parser.add_argument("--no-panel", action="store_true", help="start with the panel hidden (Tab shows it)")
     parser.add_argument("--screenshots", default=".", metavar="FOLDER", help="where S saves PNGs (default: here)")
-    parser.add_argument("--checkpoints", default="checkpoints", metavar="FOLDER", help="where C saves checkpoints")
-    parser.add_argument("--checkpoint-every", type=positive_int, default=1000, help="steps between checkpoints")
+    parser.add_argument(
+        "--checkpoints",
+        default="checkpoints",
+        metavar="FOLDER",
+        help="where C saves checkpoints (default: checkpoints)",
+    )
+    parser.add_argument(
+        "--checkpoint-every", type=positive_int, default=1000, help="steps between checkpoints (default: 1000)"
+    )
     parser.add_argument("--frames", type=positive_int, help="quit after this many frames")
     parser.set_defaults(run=run)
 

@@ -1,5 +1,6 @@
 """Reading numpy files that users give: what a damaged one raises, and one array, never unpickled."""
 
+import math
 import os
 import tokenize
 import zipfile
@@ -38,6 +39,20 @@ def load_npy(path: str | os.PathLike, name: str) -> np.ndarray:
     if magic != b"\x93NUMPY":  # numpy would take anything else for a pickle
         raise fail(name, str(path), "not a numpy .npy file (np.save writes one)")
     try:
+        with open(path, "rb") as handle:  # the header first: a damaged one may claim more than memory holds
+            version = np.lib.format.read_magic(handle)
+            header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+            shape, _, dtype = header(handle)
+            data_bytes = os.path.getsize(path) - handle.tell()
+        claimed = math.prod(shape) * dtype.itemsize
+        if claimed > data_bytes and not dtype.hasobject:  # (an object array is refused as a pickle below)
+            raise fail(
+                name,
+                str(path),
+                f"truncated: its header says {dtype} of shape {shape}, {claimed} bytes, and it holds {data_bytes}",
+            )
         return np.load(path, allow_pickle=False)
     except DAMAGED_FILE_ERRORS as error:
+        if isinstance(error, ValueError) and str(error).startswith(f"{name} = "):  # the truncation above
+            raise
         raise fail(name, str(path), f"cannot be read as a numpy .npy array ({error})") from None

@@ -24,7 +24,8 @@ from ..sim.checks import fail, in_range, integer
 from .atomic import atomic_path, atomic_write, unwritable_folder
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
-MP4_LARGEST_SIDE = 16384  # libx264's
+#: The longest side of a frame each kind of video holds: libx264's, and a GIF's 16-bit sides.
+LARGEST_SIDE = {"mp4": 16384, "gif": 65535}
 MP4_PIXEL_LIMIT = 2**31 // 8  # ffmpeg's bound on (width + 128) * (height + 128)
 MAX_FRAME = 2**62  # the largest frame number (a step count's bound)
 FULL_DISK = 1 << 20  # bytes free below which a video that could not be finished is put down to a full disk
@@ -69,16 +70,24 @@ def _even(frame: np.ndarray) -> np.ndarray:
     return np.pad(frame, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
 
 
-def check_mp4_frame(name: str, path, width: int, height: int) -> None:
-    """Refuse a frame that H.264 through ffmpeg cannot encode (ffmpeg would write nothing)."""
-    if max(width, height) > MP4_LARGEST_SIDE or (width + 128) * (height + 128) >= MP4_PIXEL_LIMIT:
-        raise fail(
-            name,
-            str(path),
-            f"its frames are {width} x {height} pixels, and an MP4 (H.264) frame has sides of at most "
-            f"{MP4_LARGEST_SIDE} and (width + 128) x (height + 128) below {MP4_PIXEL_LIMIT}: "
-            "draw smaller frames, or write a .gif or a folder of PNGs",
-        )
+def check_frame_size(kind: str, name: str, path, width: int, height: int) -> None:
+    """Refuse frames of ``width`` x ``height`` pixels that a video of ``kind`` cannot hold (ffmpeg
+    would write nothing, Pillow fail when the GIF is written at the end); PNG frames take any size."""
+    if kind == "png":
+        return
+    largest = LARGEST_SIDE[kind]
+    if kind == "mp4" and (width + 128) * (height + 128) >= MP4_PIXEL_LIMIT:
+        bound = f"sides of at most {largest} and (width + 128) x (height + 128) below {MP4_PIXEL_LIMIT}"
+    elif max(width, height) > largest:
+        bound = f"sides of at most {largest}"
+    else:
+        return
+    what, instead = ("an MP4 (H.264)", "a .gif or a folder of PNGs") if kind == "mp4" else ("a GIF", "a folder of PNGs")
+    raise fail(
+        name,
+        str(path),
+        f"its frames are {width} x {height} pixels, and {what} frame has {bound}: draw smaller frames, or write {instead}",
+    )
 
 
 def resumed_video_path(path: str | os.PathLike, step: int) -> Path:
@@ -175,9 +184,11 @@ class FrameWriter:
         elif self.kind == "mp4":
             frame = _even(frame)
             if self.frames == 0:
-                check_mp4_frame(self.name, self.path, frame.shape[1], frame.shape[0])
+                check_frame_size("mp4", self.name, self.path, frame.shape[1], frame.shape[0])
             self._writer.append_data(frame)
         else:
+            if self.frames == 0:
+                check_frame_size("gif", self.name, self.path, frame.shape[1], frame.shape[0])
             self._gif.append(Image.fromarray(frame))
         self.size = self.size or (frame.shape[1], frame.shape[0])
         self.frames += 1

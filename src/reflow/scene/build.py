@@ -275,6 +275,12 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
                         f"of the {grid} grid (see its position and size)"
                     )
                 m, colour = np.where(inside, density, 0.0), np.broadcast_to(np.array(f.colour), shape + (3,))
+            if not (m[~solid] > 0).any():
+                key, value = ("file", str(f.picture.file)) if f.picture is not None else ("shape", f.shape)
+                raise SceneError(
+                    f"{scene.name}: fluid[{i}].{key} = {value!r} is not allowed: obstacles fill all the cells "
+                    "it covers, so it gives no fluid"
+                )
             mass += m
             momentum += m[..., None] * np.array(f.velocity)
             dye += m[..., None] * colour

@@ -14,7 +14,7 @@ from ..io import FrameWriter, upscale
 from ..io.checkpoint import CheckpointSeries
 from ..io.diagnostics import DiagnosticsLog
 from ..io.export import NpzFrames, VtkFrames
-from ..io.video import check_mp4_frame, resumed_video_path, video_kind
+from ..io.video import check_frame_size, resumed_video_path, video_kind
 from ..sim import Simulation
 from .schema import Scene
 
@@ -33,10 +33,12 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             kind = video_kind("output.video.file", file)
             if sim.step_count > 0 and kind != "png":
                 file = resumed_video_path(file, sim.step_count)
-            if kind == "mp4":  # frames H.264 cannot hold, refused now rather than at the first frame
+            if kind != "png":  # frames the video cannot hold, refused now rather than at the first frame
                 height, width = (side * video.scale for side in sim.render(video.mode, origin="upper").shape[:2])
+                if kind == "mp4":  # H.264 frames have even sides
+                    width, height = width + width % 2, height + height % 2
                 try:
-                    check_mp4_frame("output.video.file", file, width + width % 2, height + height % 2)
+                    check_frame_size(kind, "output.video.file", file, width, height)
                 except ValueError as error:
                     raise ValueError(f"{scene.name}: {error}") from None
             warn_if_never(

@@ -45,6 +45,7 @@ FORCES = ("none", "stir")
 FRAME_FORMATS = ("npz", "vti")
 MAX_SIDE = 1 << 20
 MAX_STEPS = 10**12
+MAX_SCENE_BYTES = 1 << 22  # a scene is a page of TOML: its text goes into every checkpoint
 #: What the components of a vector are called, by the scene's dimensions.
 COMPONENTS = {2: "[x, y]", 3: "[x, y, z]"}
 
@@ -56,10 +57,13 @@ class SceneError(ValueError):
 class _Table:
     """One TOML table being read: every key must be taken, or it is reported as unknown."""
 
-    def __init__(self, data, path: str):
+    def __init__(self, data, path: str, tables: list[_Table] | None = None):
         if not isinstance(data, dict):
             raise fail(path, data, "expected a table")
         self.data, self.path, self.taken = data, path, set()
+        self.absent: set[str] = set()  # keys taken with their default, being absent
+        self.tables_read = [] if tables is None else tables  # every table of the scene, in the order read
+        self.tables_read.append(self)
 
     def name(self, key: str) -> str:
         return f"{self.path}.{key}" if self.path else key
@@ -74,20 +78,35 @@ class _Table:
                 for typo in difflib.get_close_matches(key, list(self.data), n=1, cutoff=0.6):
                     raise fail(self.name(typo), self.data[typo], f"unknown key; did you mean {key!r}?")
                 raise fail(self.name(key), None, "this key is required")
+            self.absent.add(key)
             return default
         return check(self.name(key), self.data[key])
 
     def tables(self, key: str) -> list[_Table]:
         """An array of tables (``[[key]]``)."""
         self.taken.add(key)
+        if key not in self.data:
+            self.absent.add(key)
         items = self.data.get(key, [])
         if not isinstance(items, list):
             raise fail(self.name(key), items, f"expected an array of tables, written [[{self.name(key)}]]")
-        return [_Table(item, f"{self.name(key)}[{i}]") for i, item in enumerate(items)]
+        return [_Table(item, f"{self.name(key)}[{i}]", self.tables_read) for i, item in enumerate(items)]
 
     def table(self, key: str) -> _Table | None:
         self.taken.add(key)
-        return _Table(self.data[key], self.name(key)) if key in self.data else None
+        if key not in self.data:
+            self.absent.add(key)
+            return None
+        return _Table(self.data[key], self.name(key), self.tables_read)
+
+    def misspelt(self) -> ValueError | None:
+        """The error of a key not taken that is close to an optional key found absent (``raduis``
+        for ``radius``), or None: an error the absence led to would not name what was written."""
+        for key in self.data:
+            if key not in self.taken:
+                for close in difflib.get_close_matches(key, sorted(self.absent), n=1, cutoff=0.7):
+                    return fail(self.name(key), self.data[key], f"unknown key; did you mean {close!r}?")
+        return None
 
     def done(self, known=None) -> None:
         known = sorted(known if known is not None else self.taken)
@@ -470,12 +489,13 @@ class Outputs:
         ``protected`` (what each is: the scene file, a picture, a checkpoint resumed from), names as
         well, and a folder where another output, or a protected file, has a name the output writes.
         Output paths are relative to the working folder."""
-        paths = [(f"output.frames[{i}].folder", f.folder, FOLDER_FILES[f.format]) for i, f in enumerate(self.frames)]
+        paths = []  # (key, path, the names written there if a folder): the files first, which folders must spare
+        if self.diagnostics is not None:
+            paths.append(("output.diagnostics.file", self.diagnostics.file, None))
         if self.video is not None:
             png = video_kind("file", self.video.file) == "png"
             paths.append(("output.video.file", self.video.file, FOLDER_FILES["png"] if png else None))
-        if self.diagnostics is not None:
-            paths.append(("output.diagnostics.file", self.diagnostics.file, None))
+        paths += [(f"output.frames[{i}].folder", f.folder, FOLDER_FILES[f.format]) for i, f in enumerate(self.frames)]
         if self.checkpoints is not None:
             paths.append(("output.checkpoints.folder", self.checkpoints.folder, FOLDER_FILES["checkpoints"]))
         users = {Path(path).resolve(): what for what, path in (protected or {}).items()}
@@ -621,8 +641,6 @@ def _params(t: _Table | None, dims: int) -> Params:
         return Params(dim=dims)
     values = {key: t.take(key, lambda name, value: value) for key in list(t.data) if key in field_names()}
     t.done(known=field_names())
-    if isinstance(values.get("gravity"), list):
-        values["gravity"] = tuple(values["gravity"])
     try:
         return Params(**values, dim=dims)
     except ValueError as error:
@@ -669,14 +687,20 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
     except tomllib.TOMLDecodeError as error:
         raise SceneError(f"{name}: not valid TOML: {error}") from None
     except ValueError as error:
-        raise SceneError(f"{name}: {error}") from None
+        # the table being read when the error came is the last one made
+        misspelt = next(filter(None, (t.misspelt() for t in reversed(top.tables_read))), error)
+        raise SceneError(f"{name}: {misspelt}") from None
 
 
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        if path.exists() and not path.is_file() and not path.is_dir():  # a device or a pipe: never ends
+            raise SceneError(f"{path}: not a regular file")
+        if path.is_file() and path.stat().st_size > MAX_SCENE_BYTES:
+            raise SceneError(f"{path}: {path.stat().st_size} bytes, more than a scene file's {MAX_SCENE_BYTES}")
+        text = path.read_text(encoding="utf-8-sig")  # a byte order mark, as some editors write, is dropped
     except FileNotFoundError:
         raise SceneError(f"{path}: no such scene file") from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:

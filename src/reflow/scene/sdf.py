@@ -71,11 +71,12 @@ def capsule(points: np.ndarray, start, end, radius: float) -> np.ndarray:
 def plane(points: np.ndarray, point, normal) -> np.ndarray:
     """The half-space behind the plane through ``point``: ``normal`` points out of the solid
     (a line and a half-plane in 2D)."""
-    normal = _at("normal", normal, points)
-    size = np.linalg.norm(normal)
-    if not 0 < size < math.inf:
-        raise fail("normal", tuple(map(float, normal)), "expected a direction: not all zero")
-    return (points - _at("point", point, points)) @ (normal / size)
+    given = _at("normal", normal, points)
+    largest = np.abs(given).max()
+    if not 0 < largest < math.inf:
+        raise fail("normal", tuple(map(float, given)), "expected a direction: not all zero")
+    normal = given / largest  # first, so that a tiny normal's squares do not underflow to 0
+    return (points - _at("point", point, points)) @ (normal / np.linalg.norm(normal))
 
 
 def _split(points: np.ndarray, centre, axis: int) -> tuple[np.ndarray, np.ndarray]:

@@ -27,8 +27,8 @@ def describe(value) -> str:
 
 
 def number(name: str, value) -> float:
-    """A finite real number (not a bool, not a string)."""
-    if isinstance(value, (bool, str, bytes)):
+    """A finite real number (not a bool, not a string, not a complex number)."""
+    if isinstance(value, (bool, np.bool_, str, bytes, complex, np.complexfloating)):
         raise fail(name, value, "expected a real number")
     try:
         result = float(value)
@@ -41,8 +41,25 @@ def number(name: str, value) -> float:
     return result
 
 
+def at_most(bound: float, digits: int = 4) -> str:
+    """``bound`` in ``digits`` significant digits, rounded down: a value copied from the message is allowed."""
+    if not (math.isfinite(bound) and bound > 0):
+        return f"{bound:g}"
+    unit = 10.0 ** (math.floor(math.log10(bound)) - digits + 1)
+    return f"{math.floor(bound / unit) * unit:.{digits}g}"
+
+
+def snapped(result: float, *bounds: float) -> float:
+    """``result``, or the finite bound within float32's rounding of it: ``np.float32(0.49)`` is 0.49."""
+    for bound in bounds:
+        if math.isfinite(bound) and abs(result - bound) <= abs(bound) * 2.0**-24:
+            return float(bound)
+    return result
+
+
 def in_range(name: str, value, low: float, high: float, *, low_open: bool = False) -> float:
-    result = number(name, value)
+    """A number in [low, high] (or (low, high]); a float32 rounding of a bound is the bound."""
+    result = snapped(number(name, value), *((high,) if low_open else (low, high)))
     if (result <= low if low_open else result < low) or result > high:
         raise fail(name, value, f"must lie in {'(' if low_open else '['}{low:g}, {high:g}]")
     return result
@@ -68,7 +85,7 @@ def choice(name: str, value, choices) -> str:
 
 def vector(name: str, value, n: int, low: float = -math.inf, high: float = math.inf) -> tuple[float, ...]:
     """``n`` finite numbers, each in [low, high]; a bad element is named ``name[i]``."""
-    if isinstance(value, (str, bytes)):
+    if isinstance(value, (str, bytes, dict, set, frozenset)):  # a table's keys, or a set's arbitrary order
         raise fail(name, value, f"expected {n} numbers")
     try:
         items = tuple(value)

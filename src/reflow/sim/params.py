@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 
-from .checks import choice, fail, in_range, number, vector
+from .checks import at_most, choice, fail, in_range, number, snapped, vector
 
 #: Distance, in cells, that every moved box keeps from a wall and from the edge
 #: of the stencil, so that float rounding of ``offset + dt * velocity`` can never
@@ -129,12 +130,13 @@ class Params:
         if isinstance(self.dim, bool) or self.dim not in DIMENSIONS:
             raise fail("dim", self.dim, "the grid has 2 or 3 dimensions")
         set_("dim", int(self.dim))
-        if isinstance(self.stencil_radius, bool) or self.stencil_radius not in STENCIL_RADII:
-            raise fail("stencil_radius", self.stencil_radius, "choose 1 (3x3 stencil) or 2 (5x5 stencil)")
-        set_("stencil_radius", int(self.stencil_radius))
+        radius = self.stencil_radius  # a whole number, as a scene's other counts are: not 2.0 nor True
+        if isinstance(radius, bool) or not isinstance(radius, numbers.Integral) or radius not in STENCIL_RADII:
+            raise fail("stencil_radius", radius, "choose 1 (3x3 stencil) or 2 (5x5 stencil)")
+        set_("stencil_radius", int(radius))
         radius = self.stencil_radius
         set_("dt", in_range("dt", self.dt, MIN_DT, 100.0))
-        r = number("diffusion_radius", self.diffusion_radius)
+        r = snapped(number("diffusion_radius", self.diffusion_radius), MIN_DIFFUSION_RADIUS, MAX_DIFFUSION_RADIUS)
         if not MIN_DIFFUSION_RADIUS <= r <= MAX_DIFFUSION_RADIUS:
             raise fail(
                 "diffusion_radius",
@@ -155,8 +157,8 @@ class Params:
             raise fail(
                 "viscosity",
                 self.viscosity,
-                f"must lie in [0, {largest_viscosity:.4g}]: the explicit step is unstable beyond "
-                f"{VISCOSITY_MARGIN:g} x min(kernel_radius^2 / 8, the lattice's limit) / dt",
+                f"must lie in [0, {at_most(largest_viscosity)}] at dt = {self.dt:g}: the explicit step is unstable "
+                f"beyond {VISCOSITY_MARGIN:g} x min(kernel_radius^2 / 8, the lattice's limit) / dt",
             )
         set_("viscosity", float(self.viscosity))
         gravity = self.gravity
@@ -164,6 +166,8 @@ class Params:
             gravity = (*gravity, 0.0)
         if self.dim == 2 and isinstance(gravity, (tuple, list)) and len(gravity) == 3:
             raise fail("gravity", gravity, "expected 2 numbers (gx, gy): the grid is 2D")
+        if self.dim == 3 and isinstance(gravity, (tuple, list)) and len(gravity) != 3:
+            raise fail("gravity", gravity, "expected 3 numbers (gx, gy, gz), or 2 (gx, gy) with gz = 0")
         set_("gravity", vector("gravity", gravity, self.dim, -MAX_MAGNITUDE, MAX_MAGNITUDE))
         choice("equation_of_state", self.equation_of_state, EQUATIONS_OF_STATE)
         choice("negative_pressure", self.negative_pressure, NEGATIVE_PRESSURES)
@@ -189,7 +193,7 @@ class Params:
                 raise ValueError(
                     f"max_speed = {self.max_speed!r} with dt = {self.dt:g} and diffusion_radius = "
                     f"{self.diffusion_radius:g} breaks the invariant dt*max_speed + diffusion_radius <= "
-                    f"stencil_radius = {radius}: allowed max_speed <= {largest:g} "
+                    f"stencil_radius = {radius}: allowed max_speed <= {at_most(largest, 6)} "
                     f"(or a smaller diffusion_radius, or stencil_radius = 2)"
                 )
             set_("max_speed", speed)

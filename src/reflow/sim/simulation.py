@@ -328,6 +328,8 @@ class Simulation:
             "pipeline",
             "storage",
         )
+        if message := sound_warning(new):  # before the change: a warning made an error changes nothing
+            self._warn(message, 2)
         rebuild = any(getattr(new, k) != getattr(old, k) for k in discrete)
         relayout = any(getattr(new, k) != getattr(old, k) for k in ("storage", "pipeline", "density_estimator"))
         rescale = new.storage == "packed" and self._velocity_scale(new) != self._velocity_scale(old)
@@ -340,8 +342,6 @@ class Simulation:
             self._build_programs()
         else:
             self._upload_uniforms()
-        if message := sound_warning(new):
-            self._warn(message, 2)
         return new
 
     @staticmethod
@@ -666,6 +666,9 @@ class Simulation:
         """Mark solid cells from a boolean array of the grid's shape. Fluid already there is
         removed and counted in :meth:`removed_mass`."""
         solid = checks.mask("mask", mask, self.shape, indexed=self._index_name)
+        covered = [int((e.covers(self.shape) & ~solid).sum()) for e in self._emitters]
+        for message in uncovered_warnings(self._emitters, covered):  # before: a warning made an error changes nothing
+            self._warn(message, 2)
         motion, matter = (a.copy() for a in self._read_raw())
         self._removed_by_obstacles += float(matter[..., 0][solid].astype(np.float64).sum())
         matter[solid] = 0.0
@@ -676,10 +679,6 @@ class Simulation:
             self._solid_buffer.write(solid.astype(np.uint32).tobytes())
         if self._emitters:
             self._upload_emitters()
-            for message in uncovered_warnings(
-                self._emitters, [int((e.covers(self.shape) & ~solid).sum()) for e in self._emitters]
-            ):
-                self._warn(message, 2)
 
     def _warn(self, message: str, stacklevel: int) -> None:
         """Say ``message`` as ``warnings.warn(message, stacklevel)`` in the caller would."""
@@ -753,11 +752,11 @@ class Simulation:
         or ``density`` (each cell is filled up to this mass every step); with neither, it
         fills to :attr:`Params.rest_mass`, the mass a cell of fluid at rest holds at zero pressure.
         Its cells take the source's ``velocity``; colour mixes by mass."""
-        emitter = self._add_emitter(
-            Emitter.source(position, radius, size, velocity, colour, rate, density, self._params)
-        )
-        if message := emitter.too_fast(self._params):
+        emitter = Emitter.source(position, radius, size, velocity, colour, rate, density, self._params)
+        self._check_covered(emitter)
+        if message := emitter.too_fast(self._params):  # before it is added: a warning made an error adds none
             self._warn(message, 2)
+        self._append_emitter(emitter)
         return emitter
 
     def add_sink(self, position, radius=None, *, size=None, rate=None) -> Emitter:
@@ -767,6 +766,11 @@ class Simulation:
         return self._add_emitter(emitter)
 
     def _add_emitter(self, emitter: Emitter, what: str | None = None) -> Emitter:
+        self._check_covered(emitter, what)
+        self._append_emitter(emitter)
+        return emitter
+
+    def _check_covered(self, emitter: Emitter, what: str | None = None) -> None:
         covered = emitter.covers(self.shape)
         if not (covered & ~self._solid).any():
             where = "obstacles fill all its cells" if covered.any() else "it covers no cell"
@@ -776,8 +780,6 @@ class Simulation:
                 f"the {what or emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} "
                 f"grid: {where}",
             )
-        self._append_emitter(emitter)
-        return emitter
 
     def _append_emitter(self, emitter: Emitter) -> None:
         """Put ``emitter`` in the emit pass's table with ledger slots of its own, keeping the others' sums."""
