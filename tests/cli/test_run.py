@@ -275,6 +275,20 @@ def test_animate_refuses_a_bad_image(tmp_path, capsys):
     (tmp_path / "x.jpg").write_bytes(b"JFIF? no")
     assert main(["animate", str(tmp_path / "x.jpg"), "--quiet"]) == 2
     assert "not an image Pillow can read" in capsys.readouterr().err
+    Image.fromarray(np.full((8, 8, 3), 200, np.uint8)).save(tmp_path / "p.gif")
+    for argv, message in (
+        (
+            ["animate", str(tmp_path / "nope.png"), "--size", "24x16"],
+            f"image = '{tmp_path / 'nope.png'}' is not allowed: no such file",
+        ),
+        (["animate", str(tmp_path), "--size", "24x16"], "is not allowed: not a file"),
+        (
+            ["animate", str(tmp_path / "p.gif"), "-o", str(tmp_path / "p.gif")],
+            "it is the image; give the video another name",
+        ),
+    ):
+        assert main([*argv, "--quiet"]) == 2
+        assert message in capsys.readouterr().err
 
 
 def test_animate_with_a_chosen_force_field(tmp_path, capsys):

@@ -5,7 +5,7 @@ import errno
 import imageio.v2 as imageio
 import numpy as np
 import pytest
-from PIL import Image
+from PIL import Image, ImageSequence
 
 from reflow.io import FrameWriter, video
 from reflow.io.video import letterbox
@@ -30,6 +30,16 @@ def test_a_gif_is_refused_a_frame_rate_its_hundredths_of_a_second_cannot_keep(rn
             writer.append(frame)
     with Image.open(tmp_path / "v.gif") as gif:
         assert gif.info["duration"] == 20
+
+
+def test_a_gif_keeps_the_clock_of_its_frame_rate(rng, tmp_path):
+    """30 fps is no whole number of hundredths a frame: 30, 30 and 40 ms, not 30 ms each (11 % fast)."""
+    with FrameWriter(tmp_path / "v.gif", fps=30) as writer:
+        for frame in frames(rng, 6):
+            writer.append(frame)
+    with Image.open(tmp_path / "v.gif") as gif:
+        times = [page.info["duration"] for page in ImageSequence.Iterator(gif)]
+    assert len(times) == 6 and sum(times) == 200 and set(times) == {30, 40}
 
 
 @pytest.mark.parametrize("out", ["v.mp4", "v.gif", "frames/"])

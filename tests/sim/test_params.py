@@ -9,7 +9,7 @@ import pytest
 
 import reflow
 from reflow import Params
-from reflow.sim.params import viscosity_limit
+from reflow.sim.params import stability_warning, viscosity_limit
 
 BAD_PARAMS = [
     ("dt", 0.0, "[1e-06, 100]"),
@@ -207,8 +207,8 @@ def test_sound_beyond_the_step_s_reach_is_warned_of():
         sim.set_params(stiffness=0.3, dt=1.0)
     with pytest.warns(UserWarning, match=r"c \* dt = 1\.02, beyond .* dt <= 1\.02 "):
         sim.set_params(stiffness=0.25, dt=2.04)
-    with pytest.warns(UserWarning, match=r"stiffness <= 0\.64 "):  # Moroz's: c^2 = k; reach 1 - 0.2
-        reflow.Simulation(16, 12, equation_of_state="moroz", stiffness=1.0, diffusion_radius=0.2)
+    with pytest.warns(UserWarning, match=r"stiffness <= 0\.49 "):  # Moroz's: c^2 = k; reach 1 - 0.3
+        reflow.Simulation(16, 12, equation_of_state="moroz", stiffness=1.0, diffusion_radius=0.3)
 
 
 @pytest.mark.parametrize("stiffness, settles", [(0.2601, True), (1.0, False)])
@@ -223,6 +223,36 @@ def test_sound_beyond_the_step_s_reach_keeps_fluid_from_settling(stiffness, sett
     sim.step(3000)
     fastest = np.abs(sim.read()["velocity"]).max()
     assert (fastest < 0.7 * sim.params.max_speed) == settles, fastest
+
+
+def test_a_narrow_box_bounds_the_speed_of_sound_and_the_exponent():
+    said = stability_warning(Params(stencil_radius=2, diffusion_radius=0.01, stiffness=1.9**2))
+    assert "beyond the 1.6 cells a step carries mass (0.8 stencil_radius, the most that boxes narrower" in said
+    assert stability_warning(Params(stencil_radius=2, diffusion_radius=0.01, stiffness=1.6**2)) is None
+    assert stability_warning(Params(diffusion_radius=0.49, exponent=4.0, stiffness=0.01)) is None
+    for params, settled in (
+        ({"diffusion_radius": 0.01, "exponent": 2.0, "stiffness": 0.02}, "exponent <= 1 settled"),
+        ({"diffusion_radius": 0.49, "exponent": 7.0, "stiffness": 0.005}, "exponent <= 4 settled"),
+        ({"stencil_radius": 2, "diffusion_radius": 0.05, "exponent": 10.0, "stiffness": 0.004}, "exponent <= 7"),
+    ):
+        assert settled in stability_warning(Params(**params)), params
+
+
+@pytest.mark.parametrize("exponent, settles", [(1.0, True), (4.0, False)])
+def test_a_stiff_exponent_with_a_narrow_box_keeps_fluid_from_settling(exponent, settles):
+    """The measurement behind the exponent's warning: a block settling in a box under gravity, c dt = 0.2."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = reflow.Simulation(32, 32, diffusion_radius=0.01, exponent=exponent, stiffness=0.04 / exponent)
+    mass = np.zeros(sim.shape)
+    mass[:16] = sim.params.rest_mass
+    sim.write(mass=mass)
+    fall = mass.sum() * 0.004 * 8  # the potential energy a fall of a quarter of the box frees
+    energy = []
+    for _ in range(10):
+        sim.step(100)
+        energy.append(sim.kinetic_energy() / fall)
+    assert (max(energy) < 0.1) == settles, energy
 
 
 def test_at_the_largest_viscosity_allowed_a_free_blob_only_loses_kinetic_energy():

@@ -71,9 +71,13 @@ def run(args) -> int:
                     f"{option} = {value} is not allowed with --force: the force field takes the stir's place"
                 )
     image = Path(args.image)
+    if not image.is_file():  # named as typed, before any scene is made of it
+        raise ValueError(f"image = {args.image!r} is not allowed: {'not a file' if image.exists() else 'no such file'}")
     width, height = args.size or picture_grid(image, args.width)
     out = str(image.with_suffix(".mp4").name) if args.out is None else args.out
     check_video_path("--out", out)
+    if Path(out).resolve() == image.resolve():
+        raise ValueError(f"--out = {out!r} is not allowed: it is the image; give the video another name")
     force = None
     if args.force is not None:
         force = load_npy(args.force, "--force")

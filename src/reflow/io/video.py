@@ -115,6 +115,13 @@ def letterbox(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 MAX_GIF_FPS = 50
 
 
+def gif_durations(frames: int, fps: float) -> list[int]:
+    """Each frame's time in milliseconds, whole hundredths of a second (a GIF's unit) that keep the
+    frames on the clock of ``fps``: at 30 fps 30, 30 and 40 ms (one time for all, 30 ms, plays 11 % fast)."""
+    ticks = [round(100 * i / fps) for i in range(frames + 1)]
+    return [10 * (later - earlier) for earlier, later in zip(ticks, ticks[1:])]
+
+
 def frame_number(name: str, suffix: str) -> int:
     """The number of a frame's file name (``frame_00012.vti``: 12, ``frame_123456.vti``: 123456), or -1."""
     found = re.fullmatch(r"frame_(\d+)" + re.escape(suffix), name)
@@ -216,7 +223,12 @@ class FrameWriter:
             if kind is None and self.kind == "gif" and self._gif:
                 first, *rest = self._gif
                 first.save(
-                    self._temporary, format="GIF", save_all=True, append_images=rest, duration=1000.0 / self.fps, loop=0
+                    self._temporary,
+                    format="GIF",
+                    save_all=True,
+                    append_images=rest,
+                    duration=gif_durations(len(self._gif), self.fps),
+                    loop=0,
                 )
             if kind is None and self.kind == "mp4" and self.frames:
                 self._check_complete()

@@ -18,7 +18,7 @@ from ..sim import Params, checks
 from ..sim.checks import array, describe, fail, grid_sides, integer
 from ..sim.clock import Clock
 from ..sim.emitters import Emitter
-from ..sim.params import MAX_MASS, sound_warning
+from ..sim.params import MAX_MASS, stability_warning
 from ..sim.reference import cell_centres
 from ..sim.simulation import FILLED, MAX_SPEED, make_params, uncovered_warnings, velocity_bound
 from .decomposition import halo_rows, split
@@ -90,7 +90,7 @@ class DistributedSimulation:
         self.shape = self.grid_size[::-1]
         self.cells = int(np.prod(self.grid_size))
         self._params = make_params(params, kwargs, self.dimensions)
-        if self.rank == ROOT and (message := sound_warning(self._params)):
+        if self.rank == ROOT and (message := stability_warning(self._params)):
             warnings.warn(message, stacklevel=2)
         self.steps_per_exchange = integer("steps_per_exchange", steps_per_exchange, 1, 1000)
         self.halo = halo_rows(self._params.stencil_radius, self.steps_per_exchange)

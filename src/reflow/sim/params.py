@@ -63,7 +63,7 @@ class Params:
     stiffness:
         ``k`` of the equation of state. A speed of sound (:attr:`speed_of_sound`) that carries
         pressure farther a step than the step carries mass, ``c dt > R - r``, is warned of when a
-        simulation takes the parameters (:func:`sound_warning`).
+        simulation takes the parameters (:func:`stability_warning`).
     exponent:
         ``lambda`` of the Tait equation (unused by ``"moroz"``).
     viscosity:
@@ -99,7 +99,7 @@ class Params:
     storage:
         ``"fp32"``: 32 bytes a cell (48 in 3D); ``"packed"``: 16 (20 in 3D): 16-bit offsets and
         velocities, fp32 mass so conservation stays exact, 10-bit colour (mirror symmetry stays
-        exact; the velocities' rounding lets momentum drift by 1e-3 to 2e-3 of its scale in 100
+        exact; the velocities' rounding lets momentum drift by 6e-4 to 4e-3 of its scale in 100
         steps, and the colour's rounding drifts the dye one way: small admixtures to a nearly pure
         cell round away); see ``shaders/include/layout.glsl``.
     max_speed:
@@ -284,26 +284,55 @@ def viscosity_limit(p: Params) -> float:
     return VISCOSITY_MARGIN * min(h * h / 8.0, 2.0 / rate) / p.dt
 
 
-def sound_warning(p: Params) -> str | None:
-    """Why ``p``'s pressure outruns its step, or None. A step moves mass at most ``R - r`` cells, the
-    weakly compressible bound on ``c dt``. Measured on a block settling in a box under the default
-    gravity (dt 1, 3 000 steps, Tait's ``lambda = 1``): from ``c dt`` about 0.9 ``R`` on it never
-    settled, its fastest cells at the speed clamp, on both stencils; between ``R - r`` and that it
-    settled, noisier than below ``R - r`` on the 3x3 stencil and as quiet on the 5x5. ``c`` is taken
-    at ``rho0``; a larger ``lambda`` makes compressed fluid stiffer (``c`` grows as
-    ``(rho/rho0)^((lambda-1)/2)``), and with ``lambda = 7`` on the 3x3 stencil the block gained
-    energy even at ``c dt = 0.3``."""
-    reach = p.stencil_radius - p.diffusion_radius
+#: Per stencil radius ``R``: below a diffusion radius, the share of ``R`` within which ``c dt`` keeps
+#: the box settling. A block settling in a box under gravity (32 x 32, Tait's ``lambda = 1``, 1 000
+#: steps) ran away from ``c dt = 0.7`` on the 3x3 stencil with ``r = 0.01`` to 0.1 (a transient
+#: twice the quiet one's from 0.6 with 0.2; with 0.3 it settled up to ``R - r``), and from 1.7 on
+#: the 5x5 with 0.05 (with 0.1 it settled up to ``R - r``). Wider boxes are bound by ``R - r``.
+NARROW_BOX = {1: (0.25, 0.6), 2: (0.1, 0.8)}
+#: The largest Tait exponent that the same block settled with, by stencil radius, from a diffusion
+#: radius on (at ``c dt`` 0.1, 0.2 and 0.4, on 32 x 32): a narrow box lets cells clump, and a clump's
+#: pressure grows as ``(rho/rho0)^lambda``. On 3x3 with ``r = 0.49``, 7 settled there, but it gained
+#: energy in a longer run (docs/validation.md); 10 ran away there.
+SETTLED_EXPONENT = {1: ((0.0, 1.0), (0.2, 2.0), (0.3, 4.0)), 2: ((0.0, 7.0), (0.1, MAX_EXPONENT))}
+
+
+def stability_warning(p: Params) -> str | None:
+    """Why ``p`` was measured not to settle, or None: a speed of sound beyond the step's reach, or
+    an exponent too stiff for the box. A step moves mass at most ``R - r`` cells, the weakly
+    compressible bound on ``c dt`` (less with a narrow box: :data:`NARROW_BOX`); measured with
+    ``lambda = 1`` on a block settling under the default gravity (dt 1, 3 000 steps), from ``c dt``
+    about 0.9 ``R`` on it never settled, on both stencils, and between ``R - r`` and that it settled,
+    noisier than within reach on 3x3. ``c`` is taken at ``rho0``; a larger ``lambda`` makes compressed
+    fluid stiffer (``c`` grows as ``(rho/rho0)^((lambda-1)/2)``): :data:`SETTLED_EXPONENT`."""
+    radius, r = p.stencil_radius, p.diffusion_radius
+    narrow, share = NARROW_BOX[radius]
+    reach = min(radius - r, share * radius) if r < narrow else radius - r
+    said = []
     c = p.speed_of_sound
-    if c * p.dt <= reach * (1 + 1e-5):  # the remedies the warning names, as printed, are within reach
-        return None
-    stiffness = (reach / p.dt) ** 2 * (p.rest_density / p.exponent if p.equation_of_state == "tait" else 1.0)
-    return (
-        f"the speed of sound c = {c:.6g} cells per unit time (stiffness = {p.stiffness:g}) gives c * dt = "
-        f"{c * p.dt:.4g}, beyond the {reach:g} cells a step carries mass (stencil_radius - diffusion_radius): "
-        f"pressure outruns the step, and from c * dt of about 0.9 stencil_radius on, fluid never settles; stiffness <= "
-        f"{stiffness:.6g} or dt <= {reach / c:.6g} keeps sound within the step's reach"
-    )
+    if c * p.dt > reach * (1 + 1e-5):  # the remedies the warning names, as printed, are within reach
+        stiffness = (reach / p.dt) ** 2 * (p.rest_density / p.exponent if p.equation_of_state == "tait" else 1.0)
+        why = (
+            "stencil_radius - diffusion_radius"
+            if reach == radius - r
+            else f"{share:g} stencil_radius, the most that boxes narrower than diffusion_radius = {narrow:g} settled within"
+        )
+        said.append(
+            f"the speed of sound c = {c:.6g} cells per unit time (stiffness = {p.stiffness:g}) gives c * dt = "
+            f"{c * p.dt:.4g}, beyond the {reach:g} cells a step carries mass ({why}): pressure outruns the step, "
+            f"and from c * dt of about 0.9 stencil_radius on, fluid never settles; stiffness <= {stiffness:.6g} or "
+            f"dt <= {reach / c:.6g} keeps sound within the step's reach"
+        )
+    settled = [exponent for smallest_r, exponent in SETTLED_EXPONENT[radius] if r >= smallest_r][-1]
+    if p.equation_of_state == "tait" and p.exponent > settled:
+        said.append(
+            f"exponent = {p.exponent:g} with diffusion_radius = {r:g} on the {2 * radius + 1}x{2 * radius + 1} "
+            f"stencil: fluid settling under gravity gained energy instead in our tests, since cells clump (the more, "
+            f"the narrower the box) and a clump's pressure grows as (rho/rho0)^exponent; exponent <= "
+            f"{settled:g} settled at this diffusion_radius"
+            + (", and on the 5x5 stencil (stencil_radius = 2) up to 7 at any" if radius == 1 else "")
+        )
+    return "; ".join(said) or None
 
 
 def field_names() -> list[str]:

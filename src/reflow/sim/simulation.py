@@ -26,7 +26,7 @@ from . import checks, reference, storage
 from .checks import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 from .clock import Clock
 from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
-from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names, sound_warning
+from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names, stability_warning
 
 #: Steps a dispatch of the pipelines that run whole steps in one (shaders/fused.glsl, its BLOCK_STEPS;
 #: shaders/streamed.glsl).
@@ -195,7 +195,7 @@ class Simulation:
         columns.append(-(-self.grid_size[-1] // (workgroup[-1] * self._column)))
         self._column_groups = tuple(columns + [1] * (3 - len(columns)))
         self._params = self._make_params(params, kwargs)
-        if message := sound_warning(self._params):  # before anything is allocated: an error filter leaks nothing
+        if message := stability_warning(self._params):  # before anything is allocated: an error filter leaks nothing
             self._warn(message, 2)
         largest_element = storage.motion_bytes(self._params.storage, self.dimensions)
         max_block = int(info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
@@ -328,7 +328,7 @@ class Simulation:
             "pipeline",
             "storage",
         )
-        if message := sound_warning(new):  # before the change: a warning made an error changes nothing
+        if message := stability_warning(new):  # before the change: a warning made an error changes nothing
             self._warn(message, 2)
         rebuild = any(getattr(new, k) != getattr(old, k) for k in discrete)
         relayout = any(getattr(new, k) != getattr(old, k) for k in ("storage", "pipeline", "density_estimator"))
@@ -868,7 +868,10 @@ class Simulation:
         return moments
 
     def diagnostics(self) -> dict[str, float]:
-        """Total mass, kinetic energy, momentum, max speed and filled fraction, reduced on the GPU."""
+        """Total mass, kinetic energy, momentum, max speed and filled fraction, reduced on the GPU.
+
+        ``max_speed`` is the largest ``|v|`` of a cell holding mass: up to ``sqrt(dimensions)``
+        times ``Params.max_speed``, which clamps each component."""
         moments = self.moments()
         return {
             "step": self.step_count,
