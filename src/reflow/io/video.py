@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import itertools
 import os
 import re
 import shutil
@@ -119,7 +120,7 @@ def gif_durations(frames: int, fps: float) -> list[int]:
     """Each frame's time in milliseconds, whole hundredths of a second (a GIF's unit) that keep the
     frames on the clock of ``fps``: at 30 fps 30, 30 and 40 ms (one time for all, 30 ms, plays 11 % fast)."""
     ticks = [round(100 * i / fps) for i in range(frames + 1)]
-    return [10 * (later - earlier) for earlier, later in zip(ticks, ticks[1:])]
+    return [10 * (later - earlier) for earlier, later in itertools.pairwise(ticks)]
 
 
 def frame_number(name: str, suffix: str) -> int:
