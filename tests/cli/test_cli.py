@@ -188,6 +188,20 @@ def test_a_terminated_run_closes_its_outputs_as_an_interrupted_one(tmp_path, mon
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
 
+def test_under_mpi_sigterm_is_left_to_kill(monkeypatch):
+    """A rank waiting in a collective call would never run a Python handler, and its peers would wait for ever."""
+    import signal
+
+    from reflow.cli import demo
+
+    seen = []
+    monkeypatch.setattr(demo, "run", lambda args: seen.append(signal.getsignal(signal.SIGTERM)) or 0)
+    assert main(["demo"]) == 0
+    monkeypatch.setenv("PMI_SIZE", "2")
+    assert main(["demo"]) == 0
+    assert seen[0] is not signal.SIG_DFL and seen[1] is signal.SIG_DFL
+
+
 def test_info_names_the_renderer(capsys):
     assert main(["info"]) == 0
     out = capsys.readouterr().out

@@ -170,6 +170,14 @@ def test_run_errors(tmp_path, monkeypatch, capsys):
             "output.video.file = 'same.gif' is not allowed: output.diagnostics.file is there too",
         ),
         (
+            "[output.diagnostics]\nfile = 'log'\n[[output.frames]]\nformat = 'npz'\nfolder = 'log/frames'\n",
+            "output.frames[0].folder = 'log/frames' is not allowed: 'log' is the file of output.diagnostics.file",
+        ),
+        (
+            "[output.video]\nfile = 'v.gif'\n[output.diagnostics]\nfile = 'v.gif/log.csv'\n",
+            "output.diagnostics.file = 'v.gif/log.csv' is not allowed: 'v.gif' is the file of output.video.file",
+        ),
+        (
             "[output.video]\nfile = 'png/'\n[output.diagnostics]\nfile = 'png/frame_00000.png'\n",
             "output.video.file = 'png/' is not allowed: it would write over output.diagnostics.file (frame_00000.png)",
         ),

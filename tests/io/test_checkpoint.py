@@ -158,8 +158,8 @@ def _set(container, key, value):
         (lambda meta, arrays: _set(arrays, "solid", np.ones_like(arrays["solid"])), "mass inside an obstacle"),
         (lambda meta, arrays: meta["emitters"][0].__setitem__("kind", "vortex"), "kind = 'vortex'"),
         (lambda meta, arrays: _set(meta, "step_count", 1.5), "step_count = 1.5"),
-        (lambda meta, arrays: _set(meta, "time", 99.0), "time = 99.0 is not allowed: expected .* its time_origin"),
-        (lambda meta, arrays: _set(meta, "time_origin", [0.0, 4]), "time_origin = 4 is not allowed"),
+        (lambda meta, arrays: _set(meta, "time", 99.0), "time = 99.0 is not allowed: expected 3.0, the time of step 3"),
+        (lambda meta, arrays: _set(meta, "time_origin", [0.0]), "time_origin = \\[0.0\\] is not allowed: expected"),
         (lambda meta, arrays: meta.pop("step_count"), "fields missing: step_count"),
         (lambda meta, arrays: _set(meta, "retired", [1]), "retired = \\[1\\]"),
         (lambda meta, arrays: _set(meta, "scene", 3), "metadata is corrupted \\(scene\\)"),
@@ -209,6 +209,26 @@ def test_time_does_not_depend_on_how_the_steps_were_split(tmp_path):
         split.timed_step()
     split.save(tmp_path / "b.npz")
     assert reflow.Simulation.load(tmp_path / "b.npz").time == split.time == whole.time == 10 * 0.37 + 10 * 0.31
+
+
+def test_setting_the_step_count_or_the_time_keeps_the_other_and_saves(tmp_path):
+    sim = reflow.Simulation(16, 16, dt=0.37)
+    sim.step(10)
+    sim.set_params(viscosity=0.05)
+    sim.step(5)
+    time = sim.time
+    sim.step_count = 0  # a count restarted: the time goes on from where it was
+    assert sim.time == time
+    sim.step(2)
+    sim.time = 1.5
+    assert sim.step_count == 2 and sim.time == 1.5
+    sim.step(1)
+    sim.save(tmp_path / "s.npz")
+    loaded = reflow.Simulation.load(tmp_path / "s.npz")
+    assert (loaded.step_count, loaded.time) == (3, 1.5 + 0.37)
+    snapshot = loaded.snapshot()
+    del snapshot["time_origin"]  # as snapshots made before it was kept
+    assert reflow.Simulation.from_snapshot(snapshot).time == 1.5 + 0.37
 
 
 def test_a_checkpoint_without_its_time_origin_loads(tmp_path):

@@ -25,6 +25,8 @@ def test_video_frame_rates_are_checked(tmp_path, fps, allowed):
 def test_a_gif_is_refused_a_frame_rate_its_hundredths_of_a_second_cannot_keep(rng, tmp_path):
     with pytest.raises(ValueError, match=r"fps = 240 is not allowed: a GIF's frame times .* at most 50 for a GIF"):
         FrameWriter(tmp_path / "v.gif", fps=240)
+    with pytest.raises(ValueError, match=r"fps = 0.001 is not allowed: a GIF holds a frame for at most 655.35 s"):
+        FrameWriter(tmp_path / "v.gif", fps=0.001)
     with FrameWriter(tmp_path / "v.gif", fps=50) as writer:
         for frame in frames(rng, 3):
             writer.append(frame)
@@ -33,7 +35,7 @@ def test_a_gif_is_refused_a_frame_rate_its_hundredths_of_a_second_cannot_keep(rn
 
 
 def test_a_gif_keeps_the_clock_of_its_frame_rate(rng, tmp_path):
-    """30 fps is no whole number of hundredths a frame: 30, 30 and 40 ms, not 30 ms each (11 % fast)."""
+    """30 fps is no whole number of hundredths a frame: 30, 40 and 30 ms, not 30 ms each (11 % fast)."""
     with FrameWriter(tmp_path / "v.gif", fps=30) as writer:
         for frame in frames(rng, 6):
             writer.append(frame)

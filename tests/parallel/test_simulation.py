@@ -95,3 +95,18 @@ def test_a_rank_that_cannot_start_stops_every_rank_with_its_reason(tmp_path):
         assert reason.startswith("StartError: rank 1 of 3 (host "), reason
         assert "could not create an OpenGL 4.3 context on EGL device 57" in reason
     assert not output.exists()
+
+
+def test_a_warning_made_an_error_stops_every_rank(tmp_path):
+    """The root alone warns; under an "error" filter every rank raises, and none waits for ever."""
+    program = tmp_path / "warned.py"
+    program.write_text(
+        "import warnings\nwarnings.simplefilter('error')\n"
+        "from mpi4py import MPI\nfrom reflow.parallel import DistributedSimulation\n"
+        "from pathlib import Path\n"
+        "try:\n    DistributedSimulation(16, 12, stiffness=1.0)\nexcept UserWarning as warning:\n"
+        f"    Path({str(tmp_path)!r}, f'rank{{MPI.COMM_WORLD.rank}}').write_text(str(warning))\n"
+    )
+    mpiexec(["-n", 2, sys.executable, program])  # (the ranks' stdout would interleave)
+    for rank in (0, 1):
+        assert "pressure outruns the step" in (tmp_path / f"rank{rank}").read_text()

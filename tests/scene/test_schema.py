@@ -175,16 +175,25 @@ def test_a_misspelt_optional_key_is_named_before_what_its_absence_led_to(table, 
         parse_scene(MINIMAL + table, "my.toml")
     with pytest.raises(SceneError, match="my.toml: gird = .* unknown key; did you mean 'grid'"):
         parse_scene(MINIMAL.replace("grid", "gird"), "my.toml")
+    with pytest.raises(SceneError, match="my.toml: .*digits"):  # tomllib's own ValueError, before any table
+        parse_scene("[grid]\nwidth = " + "1" * 5000 + "\nheight = 4\n", "my.toml")
 
 
-def test_scene_files_with_a_byte_order_mark_load_and_endless_files_are_refused(tmp_path):
+def test_scene_files_with_a_byte_order_mark_or_through_a_pipe_load_and_endless_files_are_refused(tmp_path):
+    import os
+    import threading
+
     (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbf" + MINIMAL.encode())
     assert load_scene(tmp_path / "bom.toml").width == 32
-    with pytest.raises(SceneError, match="/dev/zero: not a regular file"):
-        load_scene("/dev/zero")
-    (tmp_path / "huge.toml").write_text(MINIMAL + "#" * MAX_SCENE_BYTES)
-    with pytest.raises(SceneError, match=f"huge.toml: {MAX_SCENE_BYTES + len(MINIMAL)} bytes, more than a scene"):
-        load_scene(tmp_path / "huge.toml")
+    os.mkfifo(tmp_path / "pipe")  # as `reflow run <(cat s.toml)` gives it
+    writer = threading.Thread(target=(tmp_path / "pipe").write_text, args=(MINIMAL,))
+    writer.start()
+    assert load_scene(tmp_path / "pipe").height == 24
+    writer.join()
+    for endless in ("/dev/zero", tmp_path / "huge.toml"):
+        (tmp_path / "huge.toml").write_text(MINIMAL + "#" * MAX_SCENE_BYTES)
+        with pytest.raises(SceneError, match=f"{endless}: more than a scene file's {MAX_SCENE_BYTES} bytes"):
+            load_scene(endless)
 
 
 def _mutate(text: str, rng: random.Random) -> str:

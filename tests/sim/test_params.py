@@ -234,6 +234,7 @@ def test_a_narrow_box_bounds_the_speed_of_sound_and_the_exponent():
         ({"diffusion_radius": 0.01, "exponent": 2.0, "stiffness": 0.02}, "exponent <= 1 settled"),
         ({"diffusion_radius": 0.49, "exponent": 7.0, "stiffness": 0.005}, "exponent <= 4 settled"),
         ({"stencil_radius": 2, "diffusion_radius": 0.05, "exponent": 10.0, "stiffness": 0.004}, "exponent <= 7"),
+        ({"equation_of_state": "moroz", "diffusion_radius": 0.1, "stiffness": 0.04}, "grows as rho^2"),
     ):
         assert settled in stability_warning(Params(**params)), params
 

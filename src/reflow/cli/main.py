@@ -47,9 +47,15 @@ def main(argv: list[str] | None = None) -> int:
         print("reflow: error: give a COMMAND (reflow demo runs the default demo)", file=sys.stderr)
         return 2
     from ..gpu import GLUnavailableError
+    from ..parallel.devices import launched_ranks
 
-    in_main_thread = threading.current_thread() is threading.main_thread()  # where signals can be handled
-    previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
+    # Signals are handled in the main thread alone. Under MPI a rank blocked in a collective call
+    # would never run the handler and its peers would wait for ever: there SIGTERM keeps killing.
+    previous = None
+    if threading.current_thread() is threading.main_thread() and launched_ranks() == 1:
+        previous = signal.getsignal(signal.SIGTERM)  # None: set outside Python, and left alone
+        if previous is not None:
+            signal.signal(signal.SIGTERM, _terminate)
     try:
         with warnings.catch_warnings():
             warnings.showwarning = partial(_warning, args.command)
@@ -74,5 +80,5 @@ def main(argv: list[str] | None = None) -> int:
         print(f"reflow {args.command}: terminated", file=sys.stderr)
         return 128 + signal.SIGTERM
     finally:
-        if previous is not None:  # None too where a handler not set from Python was there
+        if previous is not None:
             signal.signal(signal.SIGTERM, previous)

@@ -156,7 +156,8 @@ def load(path, *, ctx=None) -> Simulation:
     snapshot.update(arrays)
     snapshot.setdefault("force_field", None)
     snapshot["brush"] = meta.get("brush")  # files written before the brush was kept have none
-    snapshot["time_origin"] = meta.get("time_origin", [meta["time"], meta["step_count"]])  # nor the clock
+    if "time_origin" in meta:  # nor before the clock kept its origin
+        snapshot["time_origin"] = meta["time_origin"]
     try:
         sim = Simulation.from_snapshot(snapshot, ctx=ctx)
     except (TypeError, KeyError, ValueError) as error:

@@ -38,21 +38,25 @@ def load_npy(path: str | os.PathLike, name: str) -> np.ndarray:
         raise fail(name, str(path), "expected an .npy file holding one array, not an .npz archive")
     if magic != b"\x93NUMPY":  # numpy would take anything else for a pickle
         raise fail(name, str(path), "not a numpy .npy file (np.save writes one)")
+    damaged = "cannot be read as a numpy .npy array ({})"
     try:
         with open(path, "rb") as handle:  # the header first: a damaged one may claim more than memory holds
             version = np.lib.format.read_magic(handle)
             header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
             shape, _, dtype = header(handle)
             data_bytes = os.path.getsize(path) - handle.tell()
-        claimed = math.prod(shape) * dtype.itemsize
-        if claimed > data_bytes and not dtype.hasobject:  # (an object array is refused as a pickle below)
-            raise fail(
-                name,
-                str(path),
-                f"truncated: its header says {dtype} of shape {shape}, {claimed} bytes, and it holds {data_bytes}",
-            )
+    except DAMAGED_FILE_ERRORS as error:
+        raise fail(name, str(path), damaged.format(error)) from None
+    if any(side < 0 for side in shape):
+        raise fail(name, str(path), damaged.format(f"its header's shape {shape} has a negative side"))
+    claimed = math.prod(shape) * dtype.itemsize
+    if claimed > data_bytes and not dtype.hasobject:  # (an object array is refused as a pickle below)
+        raise fail(
+            name,
+            str(path),
+            f"truncated: its header says {dtype} of shape {shape}, {claimed} bytes, and it holds {data_bytes}",
+        )
+    try:
         return np.load(path, allow_pickle=False)
     except DAMAGED_FILE_ERRORS as error:
-        if isinstance(error, ValueError) and str(error).startswith(f"{name} = "):  # the truncation above
-            raise
-        raise fail(name, str(path), f"cannot be read as a numpy .npy array ({error})") from None
+        raise fail(name, str(path), damaged.format(error)) from None

@@ -114,11 +114,12 @@ def letterbox(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 
 
 MAX_GIF_FPS = 50
+MIN_GIF_FPS = 1 / 655.35  # a frame's time is 16 bits of hundredths of a second
 
 
 def gif_durations(frames: int, fps: float) -> list[int]:
     """Each frame's time in milliseconds, whole hundredths of a second (a GIF's unit) that keep the
-    frames on the clock of ``fps``: at 30 fps 30, 30 and 40 ms (one time for all, 30 ms, plays 11 % fast)."""
+    frames on the clock of ``fps``: at 30 fps 30, 40 and 30 ms (one time for all, 30 ms, plays 11 % fast)."""
     ticks = [round(100 * i / fps) for i in range(frames + 1)]
     return [10 * (later - earlier) for earlier, later in itertools.pairwise(ticks)]
 
@@ -160,6 +161,8 @@ class FrameWriter:
                 f"a GIF's frame times are whole hundredths of a second, and shorter ones than 2 are slowed "
                 f"down by viewers: at most {MAX_GIF_FPS} for a GIF",
             )
+        if self.kind == "gif" and self.fps < MIN_GIF_FPS:
+            raise fail("fps", fps, f"a GIF holds a frame for at most 655.35 s: at least {MIN_GIF_FPS:.4g} for a GIF")
         self._writer = None  # MP4: imageio's ffmpeg writer
         self._gif: list[Image.Image] = []  # GIF: Pillow writes the frames at the end, as one file
         self._atomic: contextlib.AbstractContextManager | None = None

@@ -28,7 +28,7 @@ from ..io.checkpoint import MANIFEST, corrupt
 from ..io.numpy_files import DAMAGED_FILE_ERRORS
 from ..sim import Params
 from ..sim.checks import array
-from ..sim.clock import Clock
+from ..sim.clock import restored_clock
 from ..sim.emitters import KINDS, Emitter
 from ..sim.params import MAX_MAGNITUDE
 from ..sim.simulation import check_state
@@ -89,7 +89,7 @@ def save(sim: DistributedSimulation, path) -> None:
             "removed_by_obstacles": float(removed_by_obstacles),
             "step_count": sim.step_count,
             "time": sim.time,
-            "time_origin": list(sim._clock.origin),
+            "time_origin": [sim._clock.origin_time, sim._clock.origin_step],
             "scene": None
             if scene is None
             else {"text": scene.text, "name": scene.name, "base": str(Path(scene.base).resolve())},
@@ -175,18 +175,6 @@ def _manifest_problem(manifest: dict) -> str | None:
         return "removed_by_obstacles and time must be numbers >= 0"
     if not _whole(manifest["step_count"], 0, 2**62):
         return f"step_count = {manifest['step_count']!r}, expected a whole number >= 0"
-    origin = manifest.get("time_origin", [manifest["time"], manifest["step_count"]])  # none before the clock
-    if not (
-        isinstance(origin, list)
-        and len(origin) == 2
-        and _number(origin[0], 0.0)
-        and _whole(origin[1], 0, manifest["step_count"])
-        and (
-            not _number(dt := manifest["params"].get("dt"))  # a bad dt is named with the parameters
-            or Clock(*origin).time(manifest["step_count"], dt) == manifest["time"]
-        )
-    ):
-        return f"time_origin = {origin!r}, expected [time, step] of the step at which dt last changed"
     scene = manifest["scene"]
     if scene is not None and not (isinstance(scene, dict) and all(isinstance(scene.get(k), str) for k in SCENE_KEYS)):
         return "scene"
@@ -262,6 +250,7 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
     try:
         params = Params(**{**manifest["params"], "dim": dims})
         emitters = [Emitter.make(**e, dims=dims) for e in manifest["emitters"]]
+        clock = restored_clock(manifest["time"], manifest["step_count"], manifest.get("time_origin"), params.dt)
     except (TypeError, ValueError) as error:
         raise corrupt(path, f"its {MANIFEST} is corrupted ({error})") from None
     sim = DistributedSimulation(*manifest["grid_size"], params, comm=comm, steps_per_exchange=steps_per_exchange)
@@ -278,8 +267,7 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
         slab.add_emitter(emitter, cells)
     if sim.rank == ROOT:  # the totals are the whole grid's: counted once
         slab.restore_records(manifest["ledger_totals"], manifest["retired"], manifest["removed_by_obstacles"])
-    sim.step_count = int(manifest["step_count"])
-    sim._clock = Clock(*manifest.get("time_origin", [manifest["time"], sim.step_count]))
+    sim._steps, sim._clock = manifest["step_count"], clock
     if manifest["scene"] is not None:
         try:
             sim.scene = parse_scene(

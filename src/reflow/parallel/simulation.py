@@ -16,7 +16,7 @@ from mpi4py import MPI
 
 from ..sim import Params, checks
 from ..sim.checks import array, describe, fail, grid_sides, integer
-from ..sim.clock import Clock
+from ..sim.clock import Clocked
 from ..sim.emitters import Emitter
 from ..sim.params import MAX_MASS, stability_warning
 from ..sim.reference import cell_centres
@@ -61,7 +61,7 @@ def _portable(error: Exception | None) -> Exception | None:
     return error
 
 
-class DistributedSimulation:
+class DistributedSimulation(Clocked):
     """A :class:`~reflow.sim.Simulation` of a ``width`` x ``height`` (x ``depth``) grid whose rows
     along the slowest axis (y in 2D, z in 3D) are split into slabs, one an MPI rank of ``comm``
     (default: ``MPI.COMM_WORLD``). Its owned cells step exactly as the whole grid's would: see
@@ -90,8 +90,7 @@ class DistributedSimulation:
         self.shape = self.grid_size[::-1]
         self.cells = int(np.prod(self.grid_size))
         self._params = make_params(params, kwargs, self.dimensions)
-        if self.rank == ROOT and (message := stability_warning(self._params)):
-            warnings.warn(message, stacklevel=2)
+        self._warn(stability_warning(self._params))
         self.steps_per_exchange = integer("steps_per_exchange", steps_per_exchange, 1, 1000)
         self.halo = halo_rows(self._params.stencil_radius, self.steps_per_exchange)
         self.slabs = split(self.grid_size[-1], self.ranks, self.halo)
@@ -117,9 +116,13 @@ class DistributedSimulation:
         # the write checks need the whole mask, which the root alone keeps
         self._root_obstacles = np.zeros(self.shape, bool) if self.rank == ROOT else None
         self._steps_since_exchange = 0
-        self.step_count = 0
-        self._clock = Clock()
         self.scene = None  # the Scene it was built from, if any: kept in checkpoints
+
+    def _warn(self, message: str | None) -> None:
+        """Warn of ``message`` (the same on every rank, or None) once, on the root, in the caller's
+        caller; agreed, so that a warning made an error stops every rank, not the root alone."""
+        if message:
+            agree(self.comm, (lambda: warnings.warn(message, stacklevel=5)) if self.rank == ROOT else (lambda: None))
 
     @property
     def params(self) -> Params:
@@ -167,12 +170,7 @@ class DistributedSimulation:
             left -= chunk
             if self._steps_since_exchange == self.steps_per_exchange:
                 self._refresh_halos()
-        self.step_count += n
-
-    @property
-    def time(self) -> float:
-        """The simulated time, as :attr:`Simulation.time`."""
-        return self._clock.time(self.step_count, self._params.dt)
+        self._advance(n)
 
     # --- state in and out ---------------------------------------------------------
 
@@ -261,9 +259,8 @@ class DistributedSimulation:
         if self._emitters:
             counts = self._fluid_cells(self._emitters)
             self._slab.set_fluid_cells(counts)
-            if self.rank == ROOT:
-                for message in uncovered_warnings(self._emitters, counts):
-                    warnings.warn(message, stacklevel=2)
+            for message in uncovered_warnings(self._emitters, counts):
+                self._warn(message)
 
     @property
     def obstacles(self) -> np.ndarray | None:
@@ -292,8 +289,7 @@ class DistributedSimulation:
         emitter = self._add_emitter(
             Emitter.source(position, radius, size, velocity, colour, rate, density, self._params)
         )
-        if self.rank == ROOT and (message := emitter.too_fast(self._params)):
-            warnings.warn(message, stacklevel=2)
+        self._warn(emitter.too_fast(self._params))
         return emitter
 
     def add_sink(self, position, radius=None, *, size=None, rate=None) -> Emitter:

@@ -499,7 +499,7 @@ class Outputs:
         if self.checkpoints is not None:
             paths.append(("output.checkpoints.folder", self.checkpoints.folder, FOLDER_FILES["checkpoints"]))
         users = {Path(path).resolve(): what for what, path in (protected or {}).items()}
-        files = {Path(path).resolve() for _, path, names in paths if names is None}
+        files = {Path(path).resolve(): key for key, path, names in paths if names is None}
         folders: dict[tuple[Path, str], str] = {}  # (folder, the names written there): the output writing them
         for key, path, names in paths:
             problem = _path_problem(Path(path), names is not None, users, files)
@@ -579,9 +579,9 @@ def _folder_problem(folder: Path, names: re.Pattern, users: dict[Path, str], fol
     return None
 
 
-def _path_problem(target: Path, folder: bool, users: dict[Path, str], files: set[Path]) -> str | None:
+def _path_problem(target: Path, folder: bool, users: dict[Path, str], files: dict[Path, str]) -> str | None:
     """Why an output cannot write ``target`` (a folder if ``folder``), or None; ``users`` are the
-    paths already taken and what takes them, ``files`` the outputs' file paths."""
+    paths already taken and what takes them, ``files`` the outputs' file paths and their keys."""
     if not folder and target.is_dir():
         return "it is a folder; give the file's name"
     on_its_way = [target, *target.parents] if folder else list(target.parents)
@@ -590,6 +590,9 @@ def _path_problem(target: Path, folder: bool, users: dict[Path, str], files: set
         return f"{'it' if existing == target else repr(str(existing))} is a file; give a folder"
     if problem := unwritable_folder(target if folder else target.parent):
         return problem
+    through = next((p for p in target.parents if p.resolve() in files), None)  # a file another output writes
+    if through is not None:
+        return f"{str(through)!r} is the file of {files[through.resolve()]}; give a folder"
     resolved = target.resolve()
     if resolved in users and (not folder or resolved in files):
         return f"{users[resolved]} is there too; give each output its own file"
@@ -649,6 +652,7 @@ def _params(t: _Table | None, dims: int) -> Params:
 
 def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene:
     """A validated Scene from TOML text; errors are :class:`SceneError` naming ``name`` and the key."""
+    top = None
     try:
         data = tomllib.loads(text)
         top = _Table(data, "")
@@ -688,7 +692,8 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
         raise SceneError(f"{name}: not valid TOML: {error}") from None
     except ValueError as error:
         # the table being read when the error came is the last one made
-        misspelt = next(filter(None, (t.misspelt() for t in reversed(top.tables_read))), error)
+        tables = [] if top is None else reversed(top.tables_read)  # (tomllib's own ValueErrors come first)
+        misspelt = next(filter(None, (t.misspelt() for t in tables)), error)
         raise SceneError(f"{name}: {misspelt}") from None
 
 
@@ -696,11 +701,11 @@ def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file."""
     path = Path(path)
     try:
-        if path.exists() and not path.is_file() and not path.is_dir():  # a device or a pipe: never ends
-            raise SceneError(f"{path}: not a regular file")
-        if path.is_file() and path.stat().st_size > MAX_SCENE_BYTES:
-            raise SceneError(f"{path}: {path.stat().st_size} bytes, more than a scene file's {MAX_SCENE_BYTES}")
-        text = path.read_text(encoding="utf-8-sig")  # a byte order mark, as some editors write, is dropped
+        with open(path, "rb") as file:  # a pipe too; a device such as /dev/zero never ends, so reading stops
+            data = file.read(MAX_SCENE_BYTES + 1)
+        if len(data) > MAX_SCENE_BYTES:
+            raise SceneError(f"{path}: more than a scene file's {MAX_SCENE_BYTES} bytes")
+        text = data.decode("utf-8-sig")  # a byte order mark, as some editors write, is dropped
     except FileNotFoundError:
         raise SceneError(f"{path}: no such scene file") from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:

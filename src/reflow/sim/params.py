@@ -301,10 +301,12 @@ def stability_warning(p: Params) -> str | None:
     """Why ``p`` was measured not to settle, or None: a speed of sound beyond the step's reach, or
     an exponent too stiff for the box. A step moves mass at most ``R - r`` cells, the weakly
     compressible bound on ``c dt`` (less with a narrow box: :data:`NARROW_BOX`); measured with
-    ``lambda = 1`` on a block settling under the default gravity (dt 1, 3 000 steps), from ``c dt``
-    about 0.9 ``R`` on it never settled, on both stencils, and between ``R - r`` and that it settled,
-    noisier than within reach on 3x3. ``c`` is taken at ``rho0``; a larger ``lambda`` makes compressed
-    fluid stiffer (``c`` grows as ``(rho/rho0)^((lambda-1)/2)``): :data:`SETTLED_EXPONENT`."""
+    ``lambda = 1`` and ``r = 0.49`` on a block settling under the default gravity (dt 1, 3 000 steps),
+    from ``c dt`` about 0.9 ``R`` on it never settled, on both stencils, and between ``R - r`` and
+    that it settled, noisier than within reach on 3x3. ``c`` is taken at ``rho0``; a larger
+    ``lambda`` makes compressed fluid stiffer (``c`` grows as ``(rho/rho0)^((lambda-1)/2)``):
+    :data:`SETTLED_EXPONENT`, where Moroz's equation counts as ``lambda = 2``. All of it was measured
+    in 2D and is applied in 3D alike."""
     radius, r = p.stencil_radius, p.diffusion_radius
     narrow, share = NARROW_BOX[radius]
     reach = min(radius - r, share * radius) if r < narrow else radius - r
@@ -320,15 +322,18 @@ def stability_warning(p: Params) -> str | None:
         said.append(
             f"the speed of sound c = {c:.6g} cells per unit time (stiffness = {p.stiffness:g}) gives c * dt = "
             f"{c * p.dt:.4g}, beyond the {reach:g} cells a step carries mass ({why}): pressure outruns the step, "
-            f"and from c * dt of about 0.9 stencil_radius on, fluid never settles; stiffness <= {stiffness:.6g} or "
+            f"and with diffusion_radius = 0.49 fluid never settled from c * dt of about 0.9 stencil_radius on; "
+            f"stiffness <= {stiffness:.6g} or "
             f"dt <= {reach / c:.6g} keeps sound within the step's reach"
         )
     settled = [exponent for smallest_r, exponent in SETTLED_EXPONENT[radius] if r >= smallest_r][-1]
-    if p.equation_of_state == "tait" and p.exponent > settled:
+    moroz = p.equation_of_state == "moroz"  # k rho (rho/rho0 - 1) grows as rho^2: Tait's exponent 2
+    if (2.0 if moroz else p.exponent) > settled:
+        what = "equation_of_state = 'moroz', whose pressure grows as rho^2," if moroz else f"exponent = {p.exponent:g}"
         said.append(
-            f"exponent = {p.exponent:g} with diffusion_radius = {r:g} on the {2 * radius + 1}x{2 * radius + 1} "
+            f"{what} with diffusion_radius = {r:g} on the {2 * radius + 1}x{2 * radius + 1} "
             f"stencil: fluid settling under gravity gained energy instead in our tests, since cells clump (the more, "
-            f"the narrower the box) and a clump's pressure grows as (rho/rho0)^exponent; exponent <= "
+            f"the narrower the box) and a clump's pressure grows as (rho/rho0)^exponent; Tait's exponent <= "
             f"{settled:g} settled at this diffusion_radius"
             + (", and on the 5x5 stencil (stencil_radius = 2) up to 7 at any" if radius == 1 else "")
         )

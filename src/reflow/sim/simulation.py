@@ -24,7 +24,7 @@ from ..render.camera import Camera
 from ..render.colormap import glsl_samples
 from . import checks, reference, storage
 from .checks import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
-from .clock import Clock
+from .clock import Clocked, restored_clock
 from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
 from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names, stability_warning
 
@@ -58,7 +58,7 @@ def _has_density_pass(p: Params) -> bool:
 #: The brush's settings, as :meth:`Simulation.set_brush` takes them.
 BRUSH_KEYS = ("position", "radius", "velocity", "strength")
 
-#: What :meth:`Simulation.snapshot` records and :meth:`Simulation.from_snapshot` needs.
+#: What :meth:`Simulation.snapshot` records.
 SNAPSHOT_KEYS = frozenset(
     [
         "motion",
@@ -76,6 +76,8 @@ SNAPSHOT_KEYS = frozenset(
         "brush",
     ]
 )
+#: What :meth:`Simulation.from_snapshot` needs: snapshots made before the clock kept its origin have none.
+REQUIRED_KEYS = SNAPSHOT_KEYS - {"time_origin"}
 
 
 def velocity_bound(params: Params) -> float:
@@ -151,7 +153,7 @@ def make_params(params: Params | dict | None, changes: dict, dims: int) -> Param
     return params
 
 
-class Simulation:
+class Simulation(Clocked):
     """A reintegration-tracking SPH fluid on a ``width`` x ``height`` grid, or in 3D on a
     ``width`` x ``height`` x ``depth`` grid of voxels.
 
@@ -215,8 +217,6 @@ class Simulation:
         self._brush = self._no_brush()
         self._retired = {"source": 0.0, "sink": 0.0}  # the mass removed emitters added or took away, >= 0
         self._force_buffer: moderngl.Buffer | None = None
-        self.step_count = 0
-        self._clock = Clock()
         self.scene = None  # the Scene it was built from, if any: kept in checkpoints
 
         self._motion: list[moderngl.Buffer] = []
@@ -334,7 +334,8 @@ class Simulation:
         relayout = any(getattr(new, k) != getattr(old, k) for k in ("storage", "pipeline", "density_estimator"))
         rescale = new.storage == "packed" and self._velocity_scale(new) != self._velocity_scale(old)
         state = self._read_raw() if relayout or rescale else None
-        self._clock.restart(self.step_count, old.dt)
+        if new.dt != old.dt:
+            self._dt_changes()
         self._params = new
         if relayout or rescale:
             self._allocate(*state)
@@ -538,19 +539,14 @@ class Simulation:
             for _ in range(n):
                 for run in passes:
                     run()
-        self.step_count += n
-
-    @property
-    def time(self) -> float:
-        """The simulated time, in steps of ``dt`` (:class:`~reflow.sim.clock.Clock`)."""
-        return self._clock.time(self.step_count, self._params.dt)
+        self._advance(n)
 
     def timed_step(self) -> dict[str, float]:
         """One step, with the GPU time of each pass in milliseconds (GL timer queries; see
         :mod:`reflow.gpu.timing` for renderers without them)."""
         (seconds,), _ = pass_seconds(self.ctx, self.passes(), 1)
         times = {name: value * 1e3 for name, value in seconds.items()}
-        self.step_count += 1
+        self._advance(1)
         return times
 
     # --- state in and out ---------------------------------------------------------
@@ -1014,7 +1010,7 @@ class Simulation:
             "params": dataclasses.asdict(self._params),
             "step_count": self.step_count,
             "time": self.time,
-            "time_origin": list(self._clock.origin),
+            "time_origin": [self._clock.origin_time, self._clock.origin_step],
             "removed_by_obstacles": self._removed_by_obstacles,
             "retired": dict(self._retired),
             "brush": self.brush,
@@ -1023,8 +1019,8 @@ class Simulation:
     @classmethod
     def from_snapshot(cls, snapshot: dict, *, ctx: moderngl.Context | None = None) -> Simulation:
         """The simulation of a :meth:`snapshot`: stepping it gives bit for bit what the original would."""
-        if not isinstance(snapshot, dict) or not SNAPSHOT_KEYS <= set(snapshot):
-            missing = sorted(SNAPSHOT_KEYS - set(snapshot)) if isinstance(snapshot, dict) else sorted(SNAPSHOT_KEYS)
+        if not isinstance(snapshot, dict) or not REQUIRED_KEYS <= set(snapshot):
+            missing = sorted(REQUIRED_KEYS - set(snapshot)) if isinstance(snapshot, dict) else sorted(REQUIRED_KEYS)
             raise fail("snapshot", f"missing {', '.join(missing)}", "expected a table made by Simulation.snapshot()")
         solid = np.asarray(snapshot["solid"])
         if solid.ndim not in (2, 3):
@@ -1041,15 +1037,7 @@ class Simulation:
         motion, matter = (np.asarray(snapshot[key]) for key in ("motion", "matter"))
         check_state(solid, motion, matter, len(sides), params)
         step_count = integer("step_count", snapshot["step_count"], 0, 2**62)
-        time = in_range("time", snapshot["time"], 0.0, math.inf)
-        origin = snapshot["time_origin"]
-        if not isinstance(origin, (list, tuple)) or len(origin) != 2:
-            raise fail("time_origin", origin, "expected [time, step] of the step at which dt last changed")
-        clock = Clock(
-            in_range("time_origin", origin[0], 0.0, math.inf), integer("time_origin", origin[1], 0, step_count)
-        )
-        if clock.time(step_count, params.dt) != time:
-            raise fail("time", time, f"expected {clock.time(step_count, params.dt)!r}, the time of its time_origin")
+        clock = restored_clock(snapshot["time"], step_count, snapshot.get("time_origin"), params.dt)
         removed = in_range("removed_by_obstacles", snapshot["removed_by_obstacles"], 0.0, math.inf)
         retired = snapshot["retired"]
         if not isinstance(retired, dict) or set(retired) != set(KINDS):
@@ -1100,8 +1088,7 @@ class Simulation:
             except ValueError:
                 sim.release()
                 raise
-        sim.step_count = step_count
-        sim._clock = clock
+        sim._steps, sim._clock = step_count, clock
         sim._removed_by_obstacles = removed
         sim._retired = retired
         return sim
