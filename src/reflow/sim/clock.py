@@ -54,7 +54,7 @@ class Clocked:
 
     @property
     def time(self) -> float:
-        """The simulated time, in units of ``dt`` (:class:`Clock`)."""
+        """The simulated time: the steps since the origin of its :class:`Clock`, times ``dt``."""
         return self._clock.time(self._steps, self._params.dt)
 
     @time.setter
