@@ -207,7 +207,7 @@ def test_sound_beyond_the_step_s_reach_is_warned_of():
         sim.set_params(stiffness=0.3, dt=1.0)
     with pytest.warns(UserWarning, match=r"c \* dt = 1\.02, beyond .* dt <= 1\.02 "):
         sim.set_params(stiffness=0.25, dt=2.04)
-    with pytest.warns(UserWarning, match=r"stiffness <= 0\.49 "):  # Moroz's: c^2 = k; reach 1 - 0.3
+    with pytest.warns(UserWarning, match=r"clumps, 1\.5 times .* stiffness <= 0\.245 "):  # Moroz: c^2 = k (2 1.5 - 1)
         reflow.Simulation(16, 12, equation_of_state="moroz", stiffness=1.0, diffusion_radius=0.3)
 
 
@@ -235,6 +235,9 @@ def test_a_narrow_box_bounds_the_speed_of_sound_and_the_exponent():
         ({"diffusion_radius": 0.49, "exponent": 7.0, "stiffness": 0.005}, "exponent <= 4 settled"),
         ({"stencil_radius": 2, "diffusion_radius": 0.05, "exponent": 10.0, "stiffness": 0.004}, "exponent <= 7"),
         ({"equation_of_state": "moroz", "diffusion_radius": 0.1, "stiffness": 0.04}, "grows as rho^2"),
+        # sound within reach at rest, beyond it in a clump: 1.25 rho0 gives 10 ^ 4.5 = 2.7 times c
+        ({"stencil_radius": 2, "diffusion_radius": 0.1, "exponent": 10.0, "stiffness": 0.064}, "1.25 times as dense"),
+        ({"density_estimator": "cell", "negative_pressure": "keep", "stencil_radius": 2}, "clip the negative"),
     ):
         assert settled in stability_warning(Params(**params)), params
 
@@ -249,6 +252,26 @@ def test_a_stiff_exponent_with_a_narrow_box_keeps_fluid_from_settling(exponent, 
     mass[:16] = sim.params.rest_mass
     sim.write(mass=mass)
     fall = mass.sum() * 0.004 * 8  # the potential energy a fall of a quarter of the box frees
+    energy = []
+    for _ in range(10):
+        sim.step(100)
+        energy.append(sim.kinetic_energy() / fall)
+    assert (max(energy) < 0.1) == settles, energy
+
+
+@pytest.mark.parametrize("stiffness, settles", [(0.064, False), (0.048, True)])
+def test_sound_within_reach_in_the_clumps_keeps_fluid_settling(stiffness, settles):
+    """The measurement behind :data:`CLUMPING`: on 5x5 with r = 0.1 and Tait's exponent 10, c dt = 0.8
+    at rest but 2.18 in a clump 1.25 times as dense ran away; the stiffness the warning names, 0.048, settles."""
+    params = Params(stencil_radius=2, diffusion_radius=0.1, exponent=10.0, stiffness=stiffness)
+    assert (stability_warning(params) is None) == settles
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = reflow.Simulation(32, 32, params)
+    mass = np.zeros(sim.shape)
+    mass[:16] = sim.params.rest_mass
+    sim.write(mass=mass)
+    fall = mass.sum() * 0.004 * 8
     energy = []
     for _ in range(10):
         sim.step(100)

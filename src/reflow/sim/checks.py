@@ -43,8 +43,8 @@ def number(name: str, value) -> float:
 
 def at_most(bound: float, digits: int = 4) -> str:
     """``bound`` in ``digits`` significant digits, rounded down: a value copied from the message is allowed."""
-    if not (math.isfinite(bound) and bound > 0):
-        return f"{bound:g}"
+    if not (math.isfinite(bound) and bound > 0) or float(f"{bound:.{digits}g}") <= bound:
+        return f"{bound:.{digits}g}"
     unit = 10.0 ** (math.floor(math.log10(bound)) - digits + 1)
     return f"{math.floor(bound / unit) * unit:.{digits}g}"
 

@@ -213,9 +213,14 @@ class Params:
     def speed_of_sound(self) -> float:
         """``c = sqrt(dp/drho)`` at the rest density, in cells per unit time: ``sqrt(k lambda / rho0)``
         for Tait, ``sqrt(k)`` for Moroz's."""
+        return self.speed_of_sound_at(1.0)
+
+    def speed_of_sound_at(self, compression: float) -> float:
+        """``c`` at ``compression`` times the rest density: Tait's grows as ``compression^((lambda-1)/2)``,
+        Moroz's ``sqrt(k (2 compression - 1))``."""
         if self.equation_of_state == "tait":
-            return math.sqrt(self.stiffness * self.exponent / self.rest_density)
-        return math.sqrt(self.stiffness)
+            return math.sqrt(self.stiffness * self.exponent / self.rest_density * compression ** (self.exponent - 1))
+        return math.sqrt(self.stiffness * (2 * compression - 1))
 
     @property
     def lattice_density(self) -> float:
@@ -297,33 +302,41 @@ NARROW_BOX = {1: (0.25, 0.6), 2: (0.1, 0.8)}
 SETTLED_EXPONENT = {1: ((0.0, 1.0), (0.2, 2.0), (0.3, 4.0)), 2: ((0.0, 7.0), (0.1, MAX_EXPONENT))}
 
 
+#: How dense the fluid's clumps get, by stencil radius ``R``: ``1 + CLUMPING[R] / r`` times the rest
+#: density, where sound must stay within the step's reach. Fitted to where the block ran away with
+#: Tait exponents 4 to 10 (on 5x5, ``c dt`` from 0.6 at ``r = 0.05`` to 1.6 at 0.25 for ``lambda = 7``,
+#: 0.8 at 0.1 to 1.4 at 0.3 for 10, 1.4 up to 0.15 for 4; on 3x3, 0.2 to 0.5 for 3 to 10; ``nu = 0.1``).
+CLUMPING = {1: 0.15, 2: 0.025}
+
+
 def stability_warning(p: Params) -> str | None:
-    """Why ``p`` was measured not to settle, or None: a speed of sound beyond the step's reach, or
-    an exponent too stiff for the box. A step moves mass at most ``R - r`` cells, the weakly
-    compressible bound on ``c dt`` (less with a narrow box: :data:`NARROW_BOX`); measured with
-    ``lambda = 1`` and ``r = 0.49`` on a block settling under the default gravity (dt 1, 3 000 steps),
-    from ``c dt`` about 0.9 ``R`` on it never settled, on both stencils, and between ``R - r`` and
-    that it settled, noisier than within reach on 3x3. ``c`` is taken at ``rho0``; a larger
-    ``lambda`` makes compressed fluid stiffer (``c`` grows as ``(rho/rho0)^((lambda-1)/2)``):
-    :data:`SETTLED_EXPONENT`, where Moroz's equation counts as ``lambda = 2``. All of it was measured
-    in 2D and is applied in 3D alike."""
+    """Why ``p`` was measured not to settle, or None: a speed of sound beyond the step's reach in the
+    fluid's densest clumps (:data:`CLUMPING`; at the rest density with Tait's ``lambda = 1``), an
+    exponent too stiff for the box (:data:`SETTLED_EXPONENT`, where Moroz's equation counts as
+    ``lambda = 2``), or Moroz's cell density with the tension kept. A step moves mass at most ``R - r``
+    cells, the weakly compressible bound on ``c dt`` (less with a narrow box: :data:`NARROW_BOX`);
+    measured with ``lambda = 1`` and ``r = 0.49`` on a block settling under the default gravity (dt 1,
+    3 000 steps), from ``c dt`` about 0.9 ``R`` on it never settled on the 3x3 stencil, and between
+    ``R - r`` and that it settled, noisier than within reach. Measured in 2D with ``nu = 0.1`` (an
+    inviscid fluid is less stable) and applied in 3D alike."""
     radius, r = p.stencil_radius, p.diffusion_radius
     narrow, share = NARROW_BOX[radius]
     reach = min(radius - r, share * radius) if r < narrow else radius - r
     said = []
-    c = p.speed_of_sound
+    compression = 1.0 if p.equation_of_state == "tait" and p.exponent == 1.0 else 1.0 + CLUMPING[radius] / r
+    c = p.speed_of_sound_at(compression)
     if c * p.dt > reach * (1 + 1e-5):  # the remedies the warning names, as printed, are within reach
-        stiffness = (reach / p.dt) ** 2 * (p.rest_density / p.exponent if p.equation_of_state == "tait" else 1.0)
+        stiffness = p.stiffness * (reach / (c * p.dt)) ** 2  # c grows as sqrt(k)
         why = (
             "stencil_radius - diffusion_radius"
             if reach == radius - r
             else f"{share:g} stencil_radius, the most that boxes narrower than diffusion_radius = {narrow:g} settled within"
         )
+        where = "" if compression == 1.0 else f" in the fluid's clumps, {compression:.3g} times as dense as at rest,"
         said.append(
-            f"the speed of sound c = {c:.6g} cells per unit time (stiffness = {p.stiffness:g}) gives c * dt = "
-            f"{c * p.dt:.4g}, beyond the {reach:g} cells a step carries mass ({why}): pressure outruns the step, "
-            f"and with diffusion_radius = 0.49 fluid never settled from c * dt of about 0.9 stencil_radius on; "
-            f"stiffness <= {stiffness:.6g} or "
+            f"the speed of sound{where} c = {c:.6g} cells per unit time (stiffness = {p.stiffness:g}) gives c * dt = "
+            f"{c * p.dt:.4g}, beyond the {reach:g} cells a step carries mass ({why}): pressure outruns the step "
+            f"(fluid settling under gravity was noisier beyond it in our tests, and further on ran away); stiffness <= {stiffness:.6g} or "
             f"dt <= {reach / c:.6g} keeps sound within the step's reach"
         )
     settled = [exponent for smallest_r, exponent in SETTLED_EXPONENT[radius] if r >= smallest_r][-1]
@@ -336,6 +349,11 @@ def stability_warning(p: Params) -> str | None:
             f"the narrower the box) and a clump's pressure grows as (rho/rho0)^exponent; Tait's exponent <= "
             f"{settled:g} settled at this diffusion_radius"
             + (", and on the 5x5 stencil (stencil_radius = 2) up to 7 at any" if radius == 1 else "")
+        )
+    if p.density_estimator == "cell" and p.negative_pressure == "keep":
+        said.append(
+            "density_estimator = 'cell' with negative_pressure = 'keep': fluid settling under gravity kept "
+            "gaining energy in our tests (on 5x5 to 13 times what its fall frees); clip the negative pressure"
         )
     return "; ".join(said) or None
 
