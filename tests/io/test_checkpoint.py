@@ -229,6 +229,19 @@ def test_setting_the_step_count_or_the_time_keeps_the_other_and_saves(tmp_path):
     snapshot = loaded.snapshot()
     del snapshot["time_origin"]  # as snapshots made before it was kept
     assert reflow.Simulation.from_snapshot(snapshot).time == 1.5 + 0.37
+    for name, value, message in (
+        ("step_count", -1, "step_count = -1 is not allowed"),
+        ("step_count", 1.5, "step_count = 1.5 is not allowed"),
+        ("time", -1.0, "time = -1.0 is not allowed"),
+        ("time", float("nan"), "time = nan is not allowed"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            setattr(loaded, name, value)
+    loaded.step_count = np.int64(4)  # a numpy integer is taken, as a Python one, and saves
+    loaded.save(tmp_path / "s.npz")
+    future = loaded.snapshot() | {"time_origin": [0.0, 9]}  # an origin after its step
+    with pytest.raises(ValueError, match=r"time_origin\[1\] = 9 is not allowed"):
+        reflow.Simulation.from_snapshot(future)
 
 
 def test_a_checkpoint_without_its_time_origin_loads(tmp_path):

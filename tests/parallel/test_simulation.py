@@ -106,7 +106,11 @@ def test_a_warning_made_an_error_stops_every_rank(tmp_path):
         "from pathlib import Path\n"
         "try:\n    DistributedSimulation(16, 12, stiffness=1.0)\nexcept UserWarning as warning:\n"
         f"    Path({str(tmp_path)!r}, f'rank{{MPI.COMM_WORLD.rank}}').write_text(str(warning))\n"
+        "d = DistributedSimulation(16, 12)\n"
+        "try:\n    d.add_source((8.0, 6.0), 2.0, velocity=(0.8, 0.0), rate=1.0)\nexcept UserWarning:\n"
+        f"    Path({str(tmp_path)!r}, f'emitters{{MPI.COMM_WORLD.rank}}').write_text(str(len(d.emitters)))\n"
     )
     mpiexec(["-n", 2, sys.executable, program])  # (the ranks' stdout would interleave)
     for rank in (0, 1):
         assert "pressure outruns the step" in (tmp_path / f"rank{rank}").read_text()
+        assert (tmp_path / f"emitters{rank}").read_text() == "0"  # the source that warned was not added

@@ -58,6 +58,7 @@ def test_float32_values_at_the_edges_are_the_edges():
     "params,name,bound",
     [
         ({"kernel_radius": 0.5, "viscosity": 1.0}, "viscosity", r"\[0, ([0-9.e-]+)\]"),
+        ({"dt": 40.5, "viscosity": 1.0}, "viscosity", r"\[0, ([0-9.e-]+)\]"),  # 0.00625 less a rounding
         ({"dt": 9, "viscosity": 0.0, "max_speed": 1.0}, "max_speed", r"<= ([0-9.e-]+) "),
     ],
 )

@@ -53,7 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     # would never run the handler and its peers would wait for ever: there SIGTERM keeps killing.
     previous = None
     if threading.current_thread() is threading.main_thread() and launched_ranks() == 1:
-        previous = signal.getsignal(signal.SIGTERM)  # None: set outside Python, and left alone
+        previous = signal.getsignal(signal.SIGTERM)  # None: set outside Python; SIG_IGN: ignored; both left alone
+        if previous is signal.SIG_IGN:
+            previous = None
         if previous is not None:
             signal.signal(signal.SIGTERM, _terminate)
     try:

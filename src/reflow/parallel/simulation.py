@@ -118,11 +118,13 @@ class DistributedSimulation(Clocked):
         self._steps_since_exchange = 0
         self.scene = None  # the Scene it was built from, if any: kept in checkpoints
 
-    def _warn(self, message: str | None) -> None:
+    def _warn(self, message: str | None, below: int = 0) -> None:
         """Warn of ``message`` (the same on every rank, or None) once, on the root, in the caller's
-        caller; agreed, so that a warning made an error stops every rank, not the root alone."""
+        caller (``below`` frames further out); agreed, so that a warning made an error stops every
+        rank, not the root alone."""
         if message:
-            agree(self.comm, (lambda: warnings.warn(message, stacklevel=5)) if self.rank == ROOT else (lambda: None))
+            warn = lambda: warnings.warn(message, stacklevel=5 + below)
+            agree(self.comm, warn if self.rank == ROOT else (lambda: None))
 
     @property
     def params(self) -> Params:
@@ -286,17 +288,15 @@ class DistributedSimulation(Clocked):
         self, position, radius=None, *, size=None, velocity=None, colour=(1.0, 1.0, 1.0), rate=None, density=None
     ) -> Emitter:
         """As :meth:`Simulation.add_source`, in whole-grid coordinates; the same on every rank."""
-        emitter = self._add_emitter(
-            Emitter.source(position, radius, size, velocity, colour, rate, density, self._params)
-        )
-        self._warn(emitter.too_fast(self._params))
-        return emitter
+        emitter = Emitter.source(position, radius, size, velocity, colour, rate, density, self._params)
+        return self._add_emitter(emitter, emitter.too_fast(self._params))
 
     def add_sink(self, position, radius=None, *, size=None, rate=None) -> Emitter:
         """As :meth:`Simulation.add_sink`, in whole-grid coordinates; the same on every rank."""
         return self._add_emitter(Emitter.make("sink", position, radius, size, rate=rate, dims=self.dimensions))
 
-    def _add_emitter(self, emitter: Emitter) -> Emitter:
+    def _add_emitter(self, emitter: Emitter, warning: str | None = None) -> Emitter:
+        """Add ``emitter``, having warned of ``warning``: a warning made an error adds nothing."""
         (cells,) = self._fluid_cells([emitter])
         if cells == 0:
             raise fail(
@@ -305,6 +305,7 @@ class DistributedSimulation(Clocked):
                 f"the {emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} grid "
                 "(it covers no cell, or obstacles fill all its cells)",
             )
+        self._warn(warning, below=1)
         self._emitters.append(emitter)
         self._slab.add_emitter(emitter, cells)
         return emitter

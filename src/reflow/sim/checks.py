@@ -46,7 +46,10 @@ def at_most(bound: float, digits: int = 4) -> str:
     if not (math.isfinite(bound) and bound > 0) or float(f"{bound:.{digits}g}") <= bound:
         return f"{bound:.{digits}g}"
     unit = 10.0 ** (math.floor(math.log10(bound)) - digits + 1)
-    return f"{math.floor(bound / unit) * unit:.{digits}g}"
+    shown = math.floor(bound / unit) * unit
+    if float(f"{shown:.{digits}g}") > bound:  # the division rounded up
+        shown -= unit
+    return f"{shown:.{digits}g}"
 
 
 def snapped(result: float, *bounds: float) -> float:

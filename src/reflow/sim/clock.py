@@ -25,11 +25,12 @@ class Clock:
 def restored_clock(time, step: int, origin, dt: float) -> Clock:
     """The clock of a checkpoint's ``time``, ``step`` and ``time_origin`` (``[time, step]``; None in
     files written before it was kept), refused with the field that does not agree."""
+    time = in_range("time", time, 0.0, math.inf)
     if origin is None:
-        return Clock(in_range("time", time, 0.0, math.inf), step)
+        return Clock(time, step)
     if not isinstance(origin, (list, tuple)) or len(origin) != 2:
         raise fail("time_origin", origin, "expected [time, step] of the clock's origin")
-    clock = Clock(in_range("time_origin[0]", origin[0], 0.0, math.inf), integer("time_origin[1]", origin[1], 0, 2**62))
+    clock = Clock(in_range("time_origin[0]", origin[0], 0.0, math.inf), integer("time_origin[1]", origin[1], 0, step))
     if clock.time(step, dt) != time:
         raise fail(
             "time", time, f"expected {clock.time(step, dt)!r}, the time of step {step} from time_origin {origin}"
@@ -38,8 +39,9 @@ def restored_clock(time, step: int, origin, dt: float) -> Clock:
 
 
 class Clocked:
-    """``step_count`` and ``time`` of a simulation that has ``_params.dt``: either may be set, and
-    keeps the other; :meth:`_advance` counts steps, :meth:`_dt_changes` is called before ``dt`` does."""
+    """``step_count`` and ``time`` of a simulation that has ``_params.dt``: either may be set (on
+    every rank alike, for a distributed one), and keeps the other; :meth:`_advance` counts steps,
+    :meth:`_dt_changes` is called before ``dt`` does."""
 
     _steps = 0
     _clock = Clock()
@@ -50,6 +52,7 @@ class Clocked:
 
     @step_count.setter
     def step_count(self, value: int) -> None:
+        value = integer("step_count", value, 0, 2**62)
         self._clock, self._steps = Clock(self.time, value), value
 
     @property
@@ -59,7 +62,7 @@ class Clocked:
 
     @time.setter
     def time(self, value: float) -> None:
-        self._clock = Clock(float(value), self._steps)
+        self._clock = Clock(in_range("time", value, 0.0, math.inf), self._steps)
 
     def _advance(self, steps: int) -> None:
         self._steps += steps
