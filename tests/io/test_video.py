@@ -44,6 +44,18 @@ def test_a_gif_keeps_the_clock_of_its_frame_rate(rng, tmp_path):
     assert len(times) == 6 and sum(times) == 200 and set(times) == {30, 40}
 
 
+def test_a_gif_holds_a_long_still_at_most_its_longest_frame_time(rng, tmp_path):
+    """A GIF shows repeated frames as one, whose time is 16 bits of hundredths of a second: 700
+    repeats at 1 fps are held 655.35 s, and the frames around them keep their times."""
+    moving, still = frames(rng, 2, size=(8, 8))
+    with FrameWriter(tmp_path / "v.gif", fps=1) as writer:
+        for frame in [moving] + [still] * 700 + [moving]:
+            writer.append(frame)
+    with Image.open(tmp_path / "v.gif") as gif:
+        times = [page.info["duration"] for page in ImageSequence.Iterator(gif)]
+    assert times == [1000, 655_350, 1000]
+
+
 @pytest.mark.parametrize("out", ["v.mp4", "v.gif", "frames/"])
 def test_frames_are_checked(rng, tmp_path, out):
     with FrameWriter(tmp_path / out) as writer:

@@ -109,8 +109,12 @@ def test_a_warning_made_an_error_stops_every_rank(tmp_path):
         "d = DistributedSimulation(16, 12)\n"
         "try:\n    d.add_source((8.0, 6.0), 2.0, velocity=(0.8, 0.0), rate=1.0)\nexcept UserWarning:\n"
         f"    Path({str(tmp_path)!r}, f'emitters{{MPI.COMM_WORLD.rank}}').write_text(str(len(d.emitters)))\n"
+        "import numpy as np\nd.add_source((4.0, 3.0), 1.0)\nwall = np.zeros((12, 16), bool)\nwall[:6, :8] = True\n"
+        "try:\n    d.set_obstacles(wall)\nexcept UserWarning:\n    solid = d.obstacles\n    solid = 0 if solid is None else solid\n"
+        f"    Path({str(tmp_path)!r}, f'solid{{MPI.COMM_WORLD.rank}}').write_text(str(int(np.sum(solid))))\n"
     )
     mpiexec(["-n", 2, sys.executable, program])  # (the ranks' stdout would interleave)
     for rank in (0, 1):
         assert "pressure outruns the step" in (tmp_path / f"rank{rank}").read_text()
         assert (tmp_path / f"emitters{rank}").read_text() == "0"  # the source that warned was not added
+        assert (tmp_path / f"solid{rank}").read_text() == "0"  # every rank raised, and no mask was applied

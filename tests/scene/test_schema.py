@@ -179,7 +179,7 @@ def test_a_misspelt_optional_key_is_named_before_what_its_absence_led_to(table, 
         parse_scene("[grid]\nwidth = " + "1" * 5000 + "\nheight = 4\n", "my.toml")
 
 
-def test_scene_files_with_a_byte_order_mark_or_through_a_pipe_load_and_endless_files_are_refused(tmp_path):
+def test_scene_files_with_a_byte_order_mark_or_through_a_pipe_load_and_endless_files_are_refused(tmp_path, monkeypatch):
     import os
     import threading
 
@@ -190,6 +190,18 @@ def test_scene_files_with_a_byte_order_mark_or_through_a_pipe_load_and_endless_f
     writer.start()
     assert load_scene(tmp_path / "pipe").height == 24
     writer.join()
+    picture, pipes = tmp_path / "caller", tmp_path / "pipes"  # a pipe's pictures are its caller's
+    picture.mkdir()
+    pipes.mkdir()
+    Image.new("RGB", (4, 4)).save(picture / "walls.png")
+    os.mkfifo(pipes / "scene")
+    obstacle = MINIMAL + '[[obstacles]]\nshape = "image"\nfile = "walls.png"\n'
+    writer = threading.Thread(target=(pipes / "scene").write_text, args=(obstacle,))
+    writer.start()
+    monkeypatch.chdir(picture)
+    (read,) = load_scene(pipes / "scene").obstacles
+    writer.join()
+    assert read.picture.file.resolve() == picture / "walls.png"
     for endless in ("/dev/zero", tmp_path / "huge.toml"):
         (tmp_path / "huge.toml").write_text(MINIMAL + "#" * MAX_SCENE_BYTES)
         with pytest.raises(SceneError, match=f"{endless}: more than a scene file's {MAX_SCENE_BYTES} bytes"):

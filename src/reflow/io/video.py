@@ -117,11 +117,23 @@ MAX_GIF_FPS = 50
 MIN_GIF_FPS = 1 / 655.35  # a frame's time is 16 bits of hundredths of a second
 
 
-def gif_durations(frames: int, fps: float) -> list[int]:
+LONGEST_GIF_FRAME_MS = 655_350
+
+
+def gif_durations(repeats: list[bool], fps: float) -> list[int]:
     """Each frame's time in milliseconds, whole hundredths of a second (a GIF's unit) that keep the
-    frames on the clock of ``fps``: at 30 fps 30, 40 and 30 ms (one time for all, 30 ms, plays 11 % fast)."""
-    ticks = [round(100 * i / fps) for i in range(frames + 1)]
-    return [10 * (later - earlier) for earlier, later in itertools.pairwise(ticks)]
+    frames on the clock of ``fps``: at 30 fps 30, 40 and 30 ms (one time for all, 30 ms, plays 11 % fast).
+    ``repeats[i]``: frame i shows what frame i − 1 does. A GIF shows a run of repeated frames as one
+    frame, whose time is at most 655.35 s: a longer still is held that long."""
+    ticks = [round(100 * i / fps) for i in range(len(repeats) + 1)]
+    durations, still = [], 0
+    for repeat, (earlier, later) in zip(repeats, itertools.pairwise(ticks)):
+        duration = 10 * (later - earlier)
+        if repeat:
+            duration = min(duration, LONGEST_GIF_FRAME_MS - still)
+        still = still + duration if repeat else duration
+        durations.append(duration)
+    return durations
 
 
 def frame_number(name: str, suffix: str) -> int:
@@ -164,7 +176,8 @@ class FrameWriter:
         if self.kind == "gif" and self.fps < MIN_GIF_FPS:
             raise fail("fps", fps, f"a GIF holds a frame for at most 655.35 s: at least {MIN_GIF_FPS:.4g} for a GIF")
         self._writer = None  # MP4: imageio's ffmpeg writer
-        self._gif: list[Image.Image] = []  # GIF: Pillow writes the frames at the end, as one file
+        self._gif: list[Image.Image] = []  # GIF: Pillow writes the frames at the end, as one file,
+        self._gif_repeats: list[bool] = []  # each frame in its 256 colours, and whether it repeats the last
         self._atomic: contextlib.AbstractContextManager | None = None
 
     def __enter__(self) -> Self:
@@ -200,7 +213,12 @@ class FrameWriter:
         else:
             if self.frames == 0:
                 check_frame_size("gif", self.name, self.path, frame.shape[1], frame.shape[0])
-            self._gif.append(Image.fromarray(frame))
+            # in the colours the GIF will hold, as Pillow would choose them, so that a repeat is what Pillow merges
+            picture = Image.fromarray(frame).convert("P", palette=Image.Palette.ADAPTIVE)
+            shown = picture.convert("RGB").tobytes()
+            self._gif_repeats.append(bool(self._gif) and shown == self._gif_shown)
+            self._gif.append(picture)
+            self._gif_shown = shown
         self.size = self.size or (frame.shape[1], frame.shape[0])
         self.frames += 1
 
@@ -231,7 +249,7 @@ class FrameWriter:
                     format="GIF",
                     save_all=True,
                     append_images=rest,
-                    duration=gif_durations(len(self._gif), self.fps),
+                    duration=gif_durations(self._gif_repeats, self.fps),
                     loop=0,
                 )
             if kind is None and self.kind == "mp4" and self.frames:

@@ -253,16 +253,19 @@ class DistributedSimulation(Clocked):
 
         self._on_root(lambda: checks.mask("mask", mask, self.shape, indexed=checks.index_name(self.dimensions)))
         whole = np.asarray(mask).astype(bool) if self.rank == ROOT else None  # checked above
+        counts = None
+        if self.rank == ROOT:
+            counts = [int((e.covers(self.shape) & ~whole).sum()) for e in self._emitters]
+        counts = self.comm.bcast(counts, root=ROOT)
+        for message in uncovered_warnings(self._emitters, counts):  # before: a warning made an error changes nothing
+            self._warn(message)
         if self._steps_since_exchange:
             self._refresh_halos()
         self._slab.set_obstacles(self._scatter(whole))
         if self.rank == ROOT:
             self._root_obstacles = whole
         if self._emitters:
-            counts = self._fluid_cells(self._emitters)
             self._slab.set_fluid_cells(counts)
-            for message in uncovered_warnings(self._emitters, counts):
-                self._warn(message)
 
     @property
     def obstacles(self) -> np.ndarray | None:

@@ -11,6 +11,7 @@ import dataclasses
 import difflib
 import os
 import re
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -703,6 +704,8 @@ def load_scene(path: str | Path) -> Scene:
     try:
         with open(path, "rb") as file:  # a pipe too; a device such as /dev/zero never ends, so reading stops
             data = file.read(MAX_SCENE_BYTES + 1)
+            # a pipe's folder (/dev/fd of `reflow run <(cat s.toml)`) holds no pictures: they are the caller's
+            base = path.parent if stat.S_ISREG(os.fstat(file.fileno()).st_mode) else Path(".")
         if len(data) > MAX_SCENE_BYTES:
             raise SceneError(f"{path}: more than a scene file's {MAX_SCENE_BYTES} bytes")
         text = data.decode("utf-8-sig")  # a byte order mark, as some editors write, is dropped
@@ -712,4 +715,4 @@ def load_scene(path: str | Path) -> Scene:
         raise SceneError(f"{path}: cannot be read as a UTF-8 text file ({error})") from None
     except OSError as error:  # a device, a broken disk: named, not a bare errno
         raise SceneError(f"{path}: cannot be read ({error.strerror or error})") from None
-    return parse_scene(text, str(path), path.parent)
+    return parse_scene(text, str(path), base)
