@@ -34,3 +34,22 @@ def test_slabs_cover_the_grid_once_as_evenly_as_can_be(rows, ranks):
 def test_a_slab_thinner_than_the_halo_is_refused():
     with pytest.raises(ValueError, match="at least the halo of 6 rows.*at most 5 ranks"):
         split(30, 6, 6)
+
+
+def test_a_slab_leaves_a_whole_grid_on_its_context_its_own_uniforms():
+    """Programs are shared on a context: a slab's origin and halo must not reach a whole grid."""
+    import numpy as np
+
+    import reflow
+    from reflow.parallel.decomposition import SlabBounds
+    from reflow.parallel.slab import Slab
+
+    whole = reflow.Simulation(16, 16)
+    whole.write(mass=np.full((16, 16), 0.5))
+    whole.add_source((8.0, 2.0), 1.0)
+    slab = Slab((16, 32), SlabBounds(first=8, end=24, below=3, above=3), whole.params, whole.ctx)
+    slab.write(mass=np.full(slab.shape, 0.5))
+    assert slab.total_mass() == 0.5 * 16 * 16  # its owned rows only
+    assert whole.total_mass() == 0.5 * 16 * 16
+    whole.step()
+    assert whole.read()["mass"][:4].sum() > 0.5 * 16 * 4  # the source fed the rows it covers

@@ -413,6 +413,9 @@ class Simulation(Clocked):
             "brush_shape": self._brush[1],
             "brush_velocity": self._brush[2],
             "strip_rows": self._strip_rows,
+            # a whole grid: set, since a slab (reflow.parallel) on the same context shares the programs
+            "slab_origin": 0,
+            "halo_rows": (0, 0),
         }
 
     def _strip_groups(self, p: Params) -> tuple[int, tuple[int, int, int]]:

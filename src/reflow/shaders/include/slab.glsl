@@ -1,7 +1,7 @@
 // A slab of a grid split along its slowest axis between MPI ranks (reflow/parallel): this
 // grid holds the whole grid's rows from slab_origin on, and its first halo_rows.x and last
-// halo_rows.y rows are copies of the neighbouring ranks' cells. On a whole grid both are 0
-// (the uniforms' default), so every cell is owned and whole-grid coordinates are its own.
+// halo_rows.y rows are copies of the neighbouring ranks' cells. On a whole grid both are 0, so
+// every cell is owned and whole-grid coordinates are its own.
 uniform int slab_origin;
 uniform ivec2 halo_rows;
 
