@@ -15,12 +15,12 @@ import numpy as np
 from mpi4py import MPI
 
 from ..sim import Params, checks
-from ..sim.checks import array, describe, fail, grid_sides, integer
+from ..sim.checks import array, fail, grid_sides, integer
 from ..sim.clock import Clocked
 from ..sim.emitters import Emitter
-from ..sim.params import MAX_MASS, stability_warning
+from ..sim.params import stability_warning
 from ..sim.reference import cell_centres
-from ..sim.simulation import FILLED, MAX_SPEED, make_params, uncovered_warnings, velocity_bound
+from ..sim.simulation import FILLED, MAX_SPEED, checked_fields, make_params, state_fields, uncovered_warnings
 from .decomposition import halo_rows, split
 from .devices import rank_context
 from .slab import Slab
@@ -183,15 +183,9 @@ class DistributedSimulation(Clocked):
     def read(self) -> dict[str, np.ndarray] | None:
         """The whole grid's state on the root, as :meth:`Simulation.read` gives it; None elsewhere."""
         motion, matter = self._owned_raw()
-        dims = self.dimensions
         centres = cell_centres(motion.shape[:-1])
         centres[..., -1] += self.bounds.first  # integers and halves: exact
-        owned = {
-            "position": centres + motion[..., :dims].astype(np.float64),
-            "velocity": motion[..., dims:].copy(),
-            "mass": matter[..., 0].copy(),
-            "colour": matter[..., 1:4].copy(),
-        }
+        owned = state_fields(motion, matter, centres)
         pieces = self.comm.gather(owned, root=ROOT)
         if pieces is None:
             return None
@@ -201,7 +195,7 @@ class DistributedSimulation(Clocked):
         """Replace any subset of the fields, given as whole-grid arrays on the root (see
         :meth:`Simulation.write`); every rank writes its rows, halo included."""
         fields = {"mass": mass, "velocity": velocity, "colour": colour, "position": position}
-        self._on_root(lambda: self._check_fields(fields))
+        self._on_root(lambda: checked_fields(self._root_obstacles, self.params, **fields))
         local = {}
         for name in ("mass", "velocity", "colour", "position"):
             piece = self._scatter(self._whole(fields[name]) if self.rank == ROOT else None)
@@ -216,36 +210,6 @@ class DistributedSimulation(Clocked):
     @staticmethod
     def _whole(value):
         return None if value is None else np.asarray(value, np.float64)
-
-    def _check_fields(self, fields: dict) -> None:
-        """The checks of :meth:`Simulation.write` on the whole grid, so that no rank writes when one would fail."""
-        shape, dims = self.shape, self.dimensions
-        index = checks.index_name(dims)
-        if fields["mass"] is not None:
-            mass = array("mass", fields["mass"], shape, 0.0, MAX_MASS, indexed=index)
-            inside = self._root_obstacles & (mass > 0)
-            if inside.any():
-                where = tuple(int(i) for i in np.argwhere(inside)[0])
-                raise fail(
-                    "mass",
-                    describe(fields["mass"]),
-                    f"obstacle cells hold no mass; {int(inside.sum())} do, first at {index} = {where}",
-                )
-        if fields["velocity"] is not None:
-            fastest = velocity_bound(self.params)
-            array("velocity", fields["velocity"], shape + (dims,), -fastest, fastest, indexed=index)
-        if fields["colour"] is not None:
-            array("colour", fields["colour"], shape + (3,), 0.0, 1.0, indexed=index)
-        if fields["position"] is not None:
-            offset = array("position", fields["position"], shape + (dims,), indexed=index) - cell_centres(shape)
-            outside = np.any(np.abs(offset) > 0.5, axis=-1)
-            if outside.any():
-                where = tuple(int(k) for k in np.argwhere(outside)[0])
-                raise fail(
-                    "position",
-                    describe(fields["position"]),
-                    f"each position must lie in its own cell; {int(outside.sum())} do not, first at {index} = {where}",
-                )
 
     def set_obstacles(self, mask) -> None:
         """Mark solid cells from the root's boolean array of the whole grid's shape (see

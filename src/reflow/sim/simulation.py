@@ -97,6 +97,55 @@ def uncovered_warnings(emitters, fluid_cells: list[int]) -> list[str]:
     ]
 
 
+def state_fields(motion: np.ndarray, matter: np.ndarray, centres: np.ndarray) -> dict[str, np.ndarray]:
+    """The fields :meth:`Simulation.read` gives of the raw state of cells whose centres are ``centres``."""
+    dims = centres.shape[-1]
+    return {
+        "position": centres + motion[..., :dims].astype(np.float64),
+        "velocity": motion[..., dims:].copy(),
+        "mass": matter[..., 0].copy(),
+        "colour": matter[..., 1:4].copy(),
+    }
+
+
+def checked_fields(solid: np.ndarray, params: Params, *, mass, velocity, colour, position) -> dict[str, np.ndarray]:
+    """The fields given to :meth:`Simulation.write` (None: not given), checked on a grid whose
+    obstacles are ``solid``: ``mass``, ``velocity``, ``colour`` and ``offset`` (each position less
+    its cell's centre). A ValueError names the first that is not allowed."""
+    shape, dims = solid.shape, solid.ndim
+    index = checks.index_name(dims)
+    updates = {}
+    if mass is not None:
+        updates["mass"] = array("mass", mass, shape, 0.0, MAX_MASS, indexed=index)
+        inside = solid & (updates["mass"] > 0)
+        if inside.any():
+            where = tuple(int(i) for i in np.argwhere(inside)[0])
+            raise fail(
+                "mass",
+                describe(mass),
+                f"obstacle cells hold no mass; {int(inside.sum())} do, first at {index} = {where}",
+            )
+    if velocity is not None:
+        fastest = velocity_bound(params)
+        updates["velocity"] = array("velocity", velocity, shape + (dims,), -fastest, fastest, indexed=index)
+    if colour is not None:
+        updates["colour"] = array("colour", colour, shape + (3,), 0.0, 1.0, indexed=index)
+    if position is not None:
+        absolute = array("position", position, shape + (dims,), indexed=index)
+        offset = absolute - reference.cell_centres(shape)
+        outside = np.any(np.abs(offset) > 0.5, axis=-1)
+        if outside.any():
+            where = tuple(int(k) for k in np.argwhere(outside)[0])
+            raise fail(
+                "position",
+                describe(position),
+                f"each position must lie in its own cell [i, i+1] x [j, j+1]{' x [k, k+1]' * (dims == 3)}; "
+                f"{int(outside.sum())} do not, first at {index} = {where}: {tuple(map(float, absolute[where]))}",
+            )
+        updates["offset"] = offset
+    return updates
+
+
 def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params) -> None:
     """A snapshot's state arrays: what the shaders or :meth:`Simulation.write` wrote, or refused
     with the field that is not."""
@@ -593,20 +642,10 @@ class Simulation(Clocked):
         self._motion[self._motion_now].write(np.ascontiguousarray(motion, np.float32))
         self._matter[self._matter_now].write(np.ascontiguousarray(matter, np.float32))
 
-    def _centres(self) -> np.ndarray:
-        return reference.cell_centres(self.shape)
-
     def read(self) -> dict[str, np.ndarray]:
         """The state: ``position`` (H, W, 2) float64, ``velocity`` (H, W, 2), ``mass`` (H, W), ``colour``
         (H, W, 3); in 3D (D, H, W, 3), (D, H, W, 3), (D, H, W), (D, H, W, 3)."""
-        motion, matter = self._read_raw()
-        dims = self.dimensions
-        return {
-            "position": self._centres() + motion[..., :dims].astype(np.float64),
-            "velocity": motion[..., dims:].copy(),
-            "mass": matter[..., 0].copy(),
-            "colour": matter[..., 1:4].copy(),
-        }
+        return state_fields(*self._read_raw(), reference.cell_centres(self.shape))
 
     def write(self, *, mass=None, velocity=None, colour=None, position=None) -> None:
         """Replace any subset of the fields (same shapes as :meth:`read`); the others are kept.
@@ -614,38 +653,10 @@ class Simulation(Clocked):
         Mass must lie in [0, MAX_MASS] and be absent from obstacle cells, velocity components
         within :func:`velocity_bound` (with the packed storage, the ``R / dt`` it can store),
         colour in [0, 1], and each position inside its own cell."""
-        shape, dims = self.shape, self.dimensions
-        updates = {}
-        if mass is not None:
-            updates["mass"] = array("mass", mass, shape, 0.0, MAX_MASS, indexed=self._index_name)
-            inside = self._solid & (updates["mass"] > 0)
-            if inside.any():
-                where = tuple(int(i) for i in np.argwhere(inside)[0])
-                raise fail(
-                    "mass",
-                    describe(mass),
-                    f"obstacle cells hold no mass; {int(inside.sum())} do, first at {self._index_name} = {where}",
-                )
-        if velocity is not None:
-            fastest = velocity_bound(self._params)
-            updates["velocity"] = array(
-                "velocity", velocity, shape + (dims,), -fastest, fastest, indexed=self._index_name
-            )
-        if colour is not None:
-            updates["colour"] = array("colour", colour, shape + (3,), 0.0, 1.0, indexed=self._index_name)
-        if position is not None:
-            absolute = array("position", position, shape + (dims,), indexed=self._index_name)
-            offset = absolute - self._centres()
-            outside = np.any(np.abs(offset) > 0.5, axis=-1)
-            if outside.any():
-                where = tuple(int(k) for k in np.argwhere(outside)[0])
-                raise fail(
-                    "position",
-                    describe(position),
-                    f"each position must lie in its own cell [i, i+1] x [j, j+1]{' x [k, k+1]' * (dims == 3)}; "
-                    f"{int(outside.sum())} do not, first at {self._index_name} = {where}: {tuple(map(float, absolute[where]))}",
-                )
-            updates["offset"] = offset
+        dims = self.dimensions
+        updates = checked_fields(
+            self._solid, self._params, mass=mass, velocity=velocity, colour=colour, position=position
+        )
         motion, matter = (a.copy() for a in self._read_raw())
         if "offset" in updates:
             motion[..., :dims] = updates["offset"]
