@@ -59,12 +59,23 @@ def test_interrupted_write_keeps_the_previous_checkpoint(rng, tmp_path, monkeypa
     assert reflow.Simulation.load(path).step_count == 0
 
 
+def boasting(raw: bytes) -> bytes:
+    """``raw`` with the motion array's header claiming terabytes, in the header's padding: the same length."""
+    claim, boast = b"'shape': (32, 40, 4), }", b"'shape': (32, 40000000000, 4), }"
+    start = raw.index(claim)
+    return raw[:start] + boast + raw[start + len(boast) :]  # over the claim and the padding after it
+
+
 @pytest.mark.parametrize(
     "damage,message",
     [
         (lambda raw: raw[: len(raw) // 2], "truncated or corrupted"),
         (lambda raw: raw[:100] + bytes(200) + raw[300:], "truncated or corrupted"),
         (lambda raw: b"not a checkpoint at all", "truncated or corrupted"),
+        (
+            boasting,
+            r"truncated or corrupted \(motion.npy: truncated: its header says float32 of shape \(32, 40000000000, 4\)",
+        ),
     ],
 )
 def test_damaged_checkpoints_are_refused(rng, tmp_path, damage, message):

@@ -19,7 +19,7 @@ import numpy as np
 from .. import __version__
 from ..sim import Simulation
 from .atomic import atomic_write
-from .numpy_files import DAMAGED_FILE_ERRORS
+from .numpy_files import DAMAGED_FILE_ERRORS, load_npz
 
 FORMAT = "reflow-checkpoint"
 FORMAT_VERSION = 1
@@ -88,8 +88,7 @@ def read(path) -> tuple[dict, dict]:
             raise corrupt(path, "it is a pickle, which reflow never loads")
         raise corrupt(path, "truncated or corrupted (not an .npz archive)")
     try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {key: data[key] for key in data.files}
+        arrays = load_npz(path)
     except FileNotFoundError:
         raise corrupt(path, "no such file") from None
     except ValueError as error:

@@ -25,7 +25,7 @@ import numpy as np
 from .. import __version__
 from ..io.atomic import atomic_write
 from ..io.checkpoint import MANIFEST, corrupt
-from ..io.numpy_files import DAMAGED_FILE_ERRORS
+from ..io.numpy_files import DAMAGED_FILE_ERRORS, load_npz
 from ..sim import Params
 from ..sim.checks import array
 from ..sim.clock import restored_clock
@@ -202,8 +202,7 @@ def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str,
         if low >= high:
             continue
         try:
-            with np.load(Path(path) / slab["file"], allow_pickle=False) as data:
-                saved = {key: data[key] for key in data.files}
+            saved = load_npz(Path(path) / slab["file"])
         except DAMAGED_FILE_ERRORS as error:
             raise corrupt(path, f"its slab {slab['file']} cannot be read ({type(error).__name__}: {error})") from None
         if not all(isinstance(value, np.ndarray) for value in saved.values()):
