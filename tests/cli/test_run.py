@@ -47,7 +47,7 @@ keep = 5
 """
 
 
-def test_run_writes_every_output_and_resumes_exactly(tmp_path, monkeypatch):
+def test_run_writes_every_output_and_resumes_exactly(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "s.toml").write_text(SCENE)
     assert main(["run", "s.toml", "--quiet"]) == 0
@@ -64,6 +64,13 @@ def test_run_writes_every_output_and_resumes_exactly(tmp_path, monkeypatch):
     _, again = read("again/ckpt/checkpoint_0000000120.npz")
     for name in ("motion", "matter", "ledger"):
         assert np.array_equal(final[name], again[name]), name
+    # a damaged series is refused before the run, which would have rewritten it without its earlier frames
+    series = tmp_path / "again/vti/reflow.pvd"
+    series.write_bytes(series.read_bytes()[:120])
+    outputs = {path: path.read_bytes() for path in (tmp_path / "again").rglob("*") if path.is_file()}
+    assert main(["run", "s.toml", "--resume", "out/ckpt/checkpoint_0000000060.npz", "--quiet"]) == 2
+    assert "its reflow.pvd cannot be read" in capsys.readouterr().err
+    assert {path: path.read_bytes() for path in (tmp_path / "again").rglob("*") if path.is_file()} == outputs
 
 
 def test_a_resumed_run_continues_its_diagnostics_log(tmp_path, monkeypatch):

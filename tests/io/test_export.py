@@ -131,6 +131,24 @@ def test_a_resumed_series_keeps_the_frames_before_its_first_by_number(sim, tmp_p
     ]
 
 
+def test_a_damaged_series_is_refused_to_a_resumed_run_and_kept(sim, tmp_path):
+    """Rewritten from a damaged .pvd, a resumed series would lose its earlier frames."""
+    with VtkFrames(tmp_path, ("mass",)) as frames:
+        for _ in range(3):
+            frames.write(sim)
+    series = tmp_path / "reflow.pvd"
+    series.write_bytes(series.read_bytes()[:150])
+    damaged = series.read_bytes()
+    with pytest.raises(
+        ValueError, match=r"folder = .* is not allowed: its reflow.pvd cannot be read \(.*repair or remove it"
+    ):
+        VtkFrames(tmp_path, ("mass",), first=2)
+    assert series.read_bytes() == damaged
+    with VtkFrames(tmp_path, ("mass",)) as frames:  # a new run from frame 0 replaces it
+        frames.write(sim)
+    assert read_pvd(tmp_path) == [("frame_00000.vti", 0.0)]
+
+
 @pytest.mark.parametrize("writer", [NpzFrames, VtkFrames])
 @pytest.mark.parametrize("names", [("mass", "curl"), "Mass", ()])
 def test_bad_field_names_are_refused_before_anything_is_written(tmp_path, writer, names):

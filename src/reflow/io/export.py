@@ -110,12 +110,23 @@ class VtkFrames(_Frames):
         self._listed = self._earlier(first)  # (file name, time) of each frame in the .pvd
 
     def _earlier(self, first: int) -> list[tuple[str, float]]:
-        """The frames before number ``first`` that the folder's ``.pvd`` lists (none if it cannot be read)."""
-        try:
-            entries = ElementTree.parse(self.folder / PVD_NAME).getroot().iter("DataSet")
-            listed = [(e.get("file", ""), float(e.get("timestep", "nan"))) for e in entries]
-        except (OSError, ElementTree.ParseError, ValueError):
+        """The frames before number ``first`` that the folder's ``.pvd`` lists (none if there is none);
+        a damaged one is refused, since the series rewritten from it would lose the frames it lists."""
+        if first == 0:
             return []
+        series = self.folder / PVD_NAME
+        try:
+            entries = ElementTree.parse(series).getroot().iter("DataSet")
+            listed = [(e.get("file", ""), float(e.get("timestep", "nan"))) for e in entries]
+        except FileNotFoundError:
+            return []
+        except (OSError, ElementTree.ParseError, ValueError) as error:
+            raise fail(
+                "folder",
+                str(self.folder),
+                f"its {PVD_NAME} cannot be read ({error}), and a resumed series would lose the frames it lists: "
+                "repair or remove it",
+            ) from None
         return [(name, time) for name, time in listed if -1 < frame_number(name, self.suffix) < first]
 
     def _write(self, path, data, step, time, dims):
