@@ -271,7 +271,7 @@ def test_scenes_lists_the_builtins(capsys):
     assert "[grid]" in capsys.readouterr().out
 
 
-def test_animate_first_frame_resembles_the_image(tmp_path):
+def test_animate_first_frame_resembles_the_image(tmp_path, capsys):
     ys, xs = np.mgrid[0:60, 0:80]
     picture = np.stack([xs * 3, ys * 4, np.full_like(xs, 128)], axis=-1).astype(np.uint8)
     picture[20:40, 30:50] = (250, 250, 20)
@@ -284,6 +284,12 @@ def test_animate_first_frame_resembles_the_image(tmp_path):
     assert first.shape == (60, 80, 3)
     correlation = np.corrcoef(first.ravel(), picture.astype(float).ravel())[0, 1]
     assert correlation > 0.9
+    Image.fromarray(picture[:33, :47]).save(tmp_path / "odd.png")  # an MP4's sides are even
+    assert (
+        main(["animate", str(tmp_path / "odd.png"), "-o", str(out), "--frames", "2", "--width", "47", "--quiet"]) == 0
+    )
+    assert iio.imread(out, index=0).shape == (34, 48, 3)
+    assert f"wrote {out}: 2 frames of 48x34 from" in capsys.readouterr().out
 
 
 def test_animate_refuses_a_bad_image(tmp_path, capsys):

@@ -58,7 +58,7 @@ def register(commands) -> None:
 
 def run(args) -> int:
     from ..io.numpy_files import load_npy
-    from ..io.video import check_video_path
+    from ..io.video import check_video_path, frame_size
     from ..scene import build
     from ..scene.pictures import fluid_picture_scene, picture_grid
     from ..scene.run import run as run_scene
@@ -75,7 +75,7 @@ def run(args) -> int:
         raise ValueError(f"image = {args.image!r} is not allowed: {'not a file' if image.exists() else 'no such file'}")
     width, height = args.size or picture_grid(image, args.width)
     out = str(image.with_suffix(".mp4").name) if args.out is None else args.out
-    check_video_path("--out", out)
+    kind = check_video_path("--out", out)
     if Path(out).resolve() == image.resolve():
         raise ValueError(f"--out = {out!r} is not allowed: it is the image; give the video another name")
     force = None
@@ -104,5 +104,6 @@ def run(args) -> int:
         except ValueError as error:
             raise ValueError(f"--force = {args.force!r} is not allowed: {error}") from None
     run_scene(sim, scene, progress=not args.quiet)
-    print(f"wrote {out}: {args.frames} frames of {width}x{height} from {image}")
+    shown = frame_size(kind, width, height)  # an MP4's sides are even: its last row or column repeated
+    print(f"wrote {out}: {args.frames} frames of {shown[0]}x{shown[1]} from {image}")
     return 0

@@ -65,6 +65,11 @@ def upscale(frame: np.ndarray, scale: int) -> np.ndarray:
     return np.repeat(np.repeat(frame, scale, axis=0), scale, axis=1)
 
 
+def frame_size(kind: str, width: int, height: int) -> tuple[int, int]:
+    """The (width, height) of the frames a video of ``kind`` holds for pictures of ``width`` x ``height``."""
+    return (width + width % 2, height + height % 2) if kind == "mp4" else (width, height)
+
+
 def _even(frame: np.ndarray) -> np.ndarray:
     """H.264 in yuv420p needs even sides: repeat the last row/column where needed."""
     h, w = frame.shape[:2]
