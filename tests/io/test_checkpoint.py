@@ -168,6 +168,10 @@ def _set(container, key, value):
         (lambda meta, arrays: _set(arrays, "motion", arrays["motion"].astype(str)), "motion = .* expected float32"),
         (lambda meta, arrays: _set(arrays, "solid", np.ones_like(arrays["solid"])), "mass inside an obstacle"),
         (lambda meta, arrays: meta["emitters"][0].__setitem__("kind", "vortex"), "kind = 'vortex'"),
+        (
+            lambda meta, arrays: meta["emitters"][0].__setitem__("position", [1e6, 1e6]),
+            r"emitters\[0\].position = \(1000000.0, 1000000.0\) is not allowed: the source covers no cell",
+        ),
         (lambda meta, arrays: _set(meta, "step_count", 1.5), "step_count = 1.5"),
         (lambda meta, arrays: _set(meta, "time", 99.0), "time = 99.0 is not allowed: expected 3.0, the time of step 3"),
         (lambda meta, arrays: _set(meta, "time_origin", [0.0]), "time_origin = \\[0.0\\] is not allowed: expected"),

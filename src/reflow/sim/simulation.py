@@ -1064,11 +1064,22 @@ class Simulation(Clocked):
                 "emitters", emitters, f"expected a list of sources and sinks, each with {', '.join(sorted(fields))}"
             )
         emitters = [Emitter.make(**e, dims=len(sides)) for e in emitters]
+        for i, emitter in enumerate(emitters):  # (each was added over a cell, which it keeps covering)
+            if not emitter.covers(motion.shape[:-1]).any():
+                raise fail(
+                    f"emitters[{i}].position",
+                    emitter.position,
+                    f"the {emitter.kind} covers no cell of the {' x '.join(map(str, sides))} grid",
+                )
         slots = ledger_slots(emitters, motion.shape[:-1])
         ledger = np.asarray(snapshot["ledger"])
         needed = slots[-1][0] + slots[-1][1] if slots else 0
         if ledger.dtype != np.float64 or ledger.shape != (needed,) or not np.isfinite(ledger).all():
-            raise fail("ledger", f"{ledger.dtype} {ledger.shape}", f"expected {needed} finite float64 sums")
+            raise fail(
+                "ledger",
+                f"{ledger.dtype} {ledger.shape}",
+                f"expected {needed} finite float64 sums, one for each work-group tile the emitters span",
+            )
         for emitter, (first, count) in zip(emitters, slots):
             sums = ledger[first : first + count]
             if (sums < 0).any() if emitter.kind == "source" else (sums > 0).any():
