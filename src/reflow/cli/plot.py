@@ -85,5 +85,5 @@ def run(args) -> int:
     with atomic_write(out) as file:  # a write that fails even so (a full disk): the command's exit 1
         figure.savefig(file, format="png")
     step = columns["step"]
-    print(f"wrote {out}: {step.size} records, steps {step[0]} to {step[-1]}")
+    print(f"wrote {out}: {step.size} records, steps {step.min()} to {step.max()}")
     return 0
