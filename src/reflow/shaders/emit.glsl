@@ -6,8 +6,8 @@
 #include "include/layout.glsl"
 #include "include/slab.glsl"
 
-const int SOURCE_RATE = 0, SOURCE_FILL = 1, SINK_RATE = 2, SINK_DRAIN = 3;
-const int SHAPE_CIRCLE = 0, SHAPE_RECTANGLE = 1;
+// The emitter kinds (SOURCE_RATE, SOURCE_FILL, SINK_RATE, else a drain) and SHAPE_CIRCLE (else a
+// rectangle or box) are the host's (reflow/sim/reference.py, emitters.py).
 
 // One row of the table built by reflow/sim/emitters.py (z components unused in 2D).
 struct Emitter {

@@ -11,13 +11,8 @@
 #include "include/grid.glsl"
 #include "include/layout.glsl"
 
-#define TILE 16  // the work-group's side (sim/simulation.py FUSED_TILE)
+#define TILE FUSED_TILE  // the work-group's side
 layout(local_size_x = TILE, local_size_y = TILE) in;
-#if DENSITY_ESTIMATOR_KERNEL
-#define STEP_HALO (3 * STENCIL_RADIUS)  // density, forces and the gather each reach R further
-#else
-#define STEP_HALO (2 * STENCIL_RADIUS)
-#endif
 #define HALO (BLOCK_STEPS * STEP_HALO)
 #define SPAN (TILE + 2 * HALO)
 

@@ -4,9 +4,8 @@
 #include "include/layout.glsl"
 #include "include/slab.glsl"
 
-// The row, as sim/simulation.py reads it (MOMENTS, MAX_SPEED, FILLED there):
-const int MOMENTS = 7;  // mass, kinetic energy, momentum x, y, z, max speed, filled cells
-const int MAX_SPEED = 5, FILLED = 6;
+// The row of MOMENTS (the host's): mass, kinetic energy, momentum x, y, z, the largest speed
+// (at MOMENT_MAX_SPEED) and the filled cells (at MOMENT_FILLED).
 
 layout(std430, binding = 6) restrict writeonly buffer Partials { double partials[]; };
 
@@ -17,7 +16,8 @@ shared double group_moments[MOMENTS][THREADS];
 void main() {
     uint lane = gl_LocalInvocationIndex;
     uint cells = cell_count();
-    double sums[MOMENTS] = double[MOMENTS](0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    double sums[MOMENTS];
+    for (int k = 0; k < MOMENTS; k++) sums[k] = 0.0;
     for (uint i = gl_WorkGroupID.x * THREADS + lane; i < cells; i += gl_NumWorkGroups.x * THREADS) {
         ivecD cell = cell_at_index(i);
         if (!is_owned(cell)) continue;  // a halo cell is counted by its owner
@@ -30,8 +30,8 @@ void main() {
             sums[1] += 0.5 * m * v * v;
             sums[2 + axis] += m * v;
         }
-        if (mass > 0.0) sums[MAX_SPEED] = max(sums[MAX_SPEED], double(length(c.velocity)));
-        if (mass > 0.0) sums[FILLED] += 1.0;
+        if (mass > 0.0) sums[MOMENT_MAX_SPEED] = max(sums[MOMENT_MAX_SPEED], double(length(c.velocity)));
+        if (mass > 0.0) sums[MOMENT_FILLED] += 1.0;
     }
     for (int k = 0; k < MOMENTS; k++) group_moments[k][lane] = sums[k];
     barrier();
@@ -39,7 +39,7 @@ void main() {
         if (lane < stride) {
             for (int k = 0; k < MOMENTS; k++) {
                 double other = group_moments[k][lane + stride];
-                group_moments[k][lane] = k == MAX_SPEED ? max(group_moments[k][lane], other) : group_moments[k][lane] + other;
+                group_moments[k][lane] = k == MOMENT_MAX_SPEED ? max(group_moments[k][lane], other) : group_moments[k][lane] + other;
             }
         }
         barrier();

@@ -9,7 +9,7 @@
 #include "include/colormap.glsl"
 #include "include/shade.glsl"
 
-layout(local_size_x = 16, local_size_y = 16) in;
+layout(local_size_x = PICTURE_WORKGROUP, local_size_y = PICTURE_WORKGROUP) in;
 layout(std430, binding = 6) restrict writeonly buffer Pixels { uint pixels[]; };
 
 void main() {

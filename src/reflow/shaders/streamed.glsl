@@ -20,10 +20,8 @@ layout(local_size_x = STREAM_LANES) in;
 
 #if DENSITY_ESTIMATOR_KERNEL
 #define FORCES_LAG (2 * STENCIL_RADIUS)
-#define STEP_HALO (3 * STENCIL_RADIUS)  // density, forces and the gather each reach R further
 #else
 #define FORCES_LAG 0
-#define STEP_HALO (2 * STENCIL_RADIUS)
 #endif
 #define STATE_ROWS (FORCES_LAG + STENCIL_RADIUS + 1)  // rows t ... t - F - R
 #define DENSITY_ROWS (STENCIL_RADIUS + 1)             // rows t - F and t - F - R

@@ -21,17 +21,17 @@ from ..gpu.shaders import linear_groups, set_uniforms
 from ..gpu.timing import pass_seconds
 from ..render import shading
 from ..render.camera import Camera
-from ..render.colormap import glsl_samples
+from ..render.colormap import SAMPLES_EACH, glsl_samples
 from . import checks, reference, storage
 from .checks import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
 from .clock import Clocked, restored_clock
-from .emitters import KINDS, WORKGROUP, Emitter, ledger_slots, table
+from .emitters import CIRCLE, KINDS, WORKGROUP, Emitter, ledger_slots, table
 from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names, stability_warning
 
 #: Steps a dispatch of the pipelines that run whole steps in one (shaders/fused.glsl, its BLOCK_STEPS;
 #: shaders/streamed.glsl).
 STEPS_PER_DISPATCH = {"fused": 1, "blocked": 2, "streamed": 1}
-FUSED_TILE = 16  # the side of the fused pipeline's square work-groups (shaders/fused.glsl TILE)
+FUSED_TILE = 16  # the side of the fused pipeline's square work-groups
 #: The streamed pipeline's strips: columns a work-group (by stencil radius, so that its rows of
 #: shared memory stay within the 32 KiB that GL promises), and at most STRIP_ROWS rows, fewer
 #: down to MIN_STRIP_ROWS while the grid gives fewer than STREAM_GROUPS work-groups (2,048 of 128
@@ -45,7 +45,7 @@ STRIP_ROWS, MIN_STRIP_ROWS, STREAM_GROUPS = 64, 8, 2048
 #: 3D column of 8 did not get through its first steps in 130 s (BENCHMARKS.md).
 COLUMN_CELLS = {"software": 16, "gpu": 1}
 REDUCE_GROUPS = 1024  # most work-groups of the diagnostics reduction
-MOMENTS = 7  # shaders/reduce.glsl's row: mass, kinetic energy, momentum x, y, z, max speed, filled cells
+MOMENTS = 7  # the reduce pass's row: mass, kinetic energy, momentum x, y, z, max speed, filled cells
 MAX_SPEED, FILLED = 5, 6  # where the row holds the largest speed (a maximum, not a sum) and the filled cells
 PICTURE_WORKGROUP = 16  # the picture passes' work-groups are 16 x 16 pixels
 
@@ -78,6 +78,12 @@ SNAPSHOT_KEYS = frozenset(
 )
 #: What :meth:`Simulation.from_snapshot` needs: snapshots made before the clock kept its origin have none.
 REQUIRED_KEYS = SNAPSHOT_KEYS - {"time_origin"}
+
+
+def step_halo(params: Params) -> int:
+    """How far a whole step reaches: density, forces and the gather each reach ``R`` further
+    (the forces read the mass itself with the "cell" estimator)."""
+    return params.stencil_radius * (3 if params.density_estimator == "kernel" else 2)
 
 
 def velocity_bound(params: Params) -> float:
@@ -422,6 +428,18 @@ class Simulation(Clocked):
             "STORAGE_TEXTURES": 0,
             "FRAGMENT_PASS": 0,
             "COLORMAP_SAMPLES": glsl_samples(),
+            "COLORMAP_SAMPLES_EACH": SAMPLES_EACH,
+            # sizes and indices that the host shares with the passes
+            "STEP_HALO": step_halo(p),
+            "FUSED_TILE": FUSED_TILE,
+            "PICTURE_WORKGROUP": PICTURE_WORKGROUP,
+            "MOMENTS": MOMENTS,
+            "MOMENT_MAX_SPEED": MAX_SPEED,
+            "MOMENT_FILLED": FILLED,
+            "SOURCE_RATE": reference.SOURCE_RATE,
+            "SOURCE_FILL": reference.SOURCE_FILL,
+            "SINK_RATE": reference.SINK_RATE,
+            "SHAPE_CIRCLE": CIRCLE,
         }
 
     def _build_programs(self):
@@ -469,8 +487,7 @@ class Simulation(Clocked):
 
     def _strip_groups(self, p: Params) -> tuple[int, tuple[int, int, int]]:
         """The streamed pipeline's rows a strip and its dispatch's work-groups (shaders/streamed.glsl)."""
-        halo = p.stencil_radius * (3 if p.density_estimator == "kernel" else 2)
-        across = -(-self.width // (STREAM_LANES[p.stencil_radius] - 2 * halo))
+        across = -(-self.width // (STREAM_LANES[p.stencil_radius] - 2 * step_halo(p)))
         rows = STRIP_ROWS
         while rows > MIN_STRIP_ROWS and across * -(-self.height // rows) < STREAM_GROUPS:
             rows //= 2
