@@ -285,7 +285,7 @@ def test_a_checkpoint_folder_of_several_gpus_is_named_as_such(tmp_path):
 
 def test_periodic_checkpoints_keep_the_newest(rng, tmp_path):
     sim = reflow.Simulation(16, 16)
-    series = CheckpointSeries(tmp_path / "ckpt", every=10, keep=2)
+    series = CheckpointSeries(tmp_path / "ckpt", keep=2)
     for _ in range(5):
         sim.step(10)
         series.save(sim)
@@ -304,7 +304,7 @@ def test_a_second_run_keeps_its_own_checkpoints_and_replaces_another_runs_later_
 
     def run(steps, sim=None):
         sim = sim or reflow.Simulation(16, 16)
-        series = CheckpointSeries(folder, every=2, keep=3, since=sim.step_count)
+        series = CheckpointSeries(folder, keep=3, since=sim.step_count)
         while sim.step_count < steps:
             sim.step(2)
             series.save(sim)
@@ -315,7 +315,7 @@ def test_a_second_run_keeps_its_own_checkpoints_and_replaces_another_runs_later_
 
     run(12)
     assert steps_in_folder() == [8, 10, 12]
-    CheckpointSeries(folder, every=2, keep=3)
+    CheckpointSeries(folder, keep=3)
     assert steps_in_folder() == [8, 10, 12]  # nothing goes before a new run has saved
     run(6)
     assert steps_in_folder() == [2, 4, 6]  # its own three
@@ -416,12 +416,12 @@ def test_a_series_may_leave_the_later_checkpoints_of_another_run(tmp_path):
     """The viewer's: a reset or a second session in the same folder keeps what the first saved."""
     folder = tmp_path / "ckpt"
     sim = reflow.Simulation(16, 16)
-    first = CheckpointSeries(folder, every=2, keep=3)
+    first = CheckpointSeries(folder, keep=3)
     for _ in range(3):
         sim.step(2)
         first.save(sim)
     again = reflow.Simulation(16, 16)
-    second = CheckpointSeries(folder, every=2, keep=3, replace_later=False)
+    second = CheckpointSeries(folder, keep=3, replace_later=False)
     again.step(2)
     second.save(again)
     assert sorted(p.name for p in folder.iterdir()) == [f"checkpoint_{s:010d}.npz" for s in (2, 4, 6)]

@@ -191,8 +191,8 @@ class CheckpointSeries:
     are removed when it has saved its first (:func:`continued_checkpoints`), unless
     ``replace_later`` is False (the viewer's, whose resets and sessions share a folder)."""
 
-    def __init__(self, folder, every: int, keep: int = 3, *, since: int = 0, replace_later: bool = True):
-        self.folder, self.every, self.keep = Path(folder), every, keep
+    def __init__(self, folder, keep: int = 3, *, since: int = 0, replace_later: bool = True):
+        self.folder, self.keep = Path(folder), keep
         self.kept, later = continued_checkpoints(self.folder, "checkpoint_*.npz", since)
         self._later = later if replace_later else []
 

@@ -17,6 +17,7 @@ import json
 import math
 import re
 import secrets
+import shutil
 import warnings
 from pathlib import Path
 
@@ -24,7 +25,7 @@ import numpy as np
 
 from .. import __version__
 from ..io.atomic import atomic_write
-from ..io.checkpoint import MANIFEST, corrupt
+from ..io.checkpoint import MANIFEST, continued_checkpoints, corrupt
 from ..io.numpy_files import DAMAGED_FILE_ERRORS, load_npz
 from ..sim import Params
 from ..sim.checks import array
@@ -276,3 +277,30 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
             sim.scene = None  # its images have moved: the state is all a restart needs
             warnings.warn(f"checkpoint {str(path)!r}: its scene did not load, the state did ({error})", stacklevel=2)
     return sim
+
+
+class CheckpointFolders:
+    """Checkpoints ``checkpoint_<step>`` (folders) in ``folder``, keeping the newest
+    ``keep`` of the series, as :class:`reflow.io.checkpoint.CheckpointSeries` does."""
+
+    def __init__(self, folder, keep: int = 3, *, since: int = 0):
+        self.folder, self.keep = Path(folder), keep
+        kept, later = continued_checkpoints(self.folder, "checkpoint_*", since)
+        self.kept = [path for path in kept if path.is_dir()]
+        self._later = [path for path in later if path.is_dir()]
+
+    def save(self, sim: DistributedSimulation) -> None:
+        path = self.folder / f"checkpoint_{sim.step_count:010d}"
+        sim.save(path)
+        self.kept = [kept for kept in self.kept if kept != path] + [path]
+        old = [later for later in self._later if later != path]
+        self._later = []
+        while len(self.kept) > self.keep:
+            old.append(self.kept.pop(0))
+
+        def remove():  # the root's folders: the ranks' own lists may differ where they see other files
+            for folder in old if sim.rank == 0 else ():
+                if folder.is_dir():
+                    shutil.rmtree(folder)
+
+        agree(sim.comm, remove)  # once a save, on every rank; a failure on the root stops them all

@@ -9,16 +9,13 @@ drawn on one GPU, which this path does not do: such a scene is refused.
 from __future__ import annotations
 
 import contextlib
-import shutil
 import sys
 import warnings
 from functools import partial
-from pathlib import Path
 
 from tqdm import tqdm
 
 from ..gpu import GLUnavailableError
-from ..io.checkpoint import continued_checkpoints
 from ..io.diagnostics import DiagnosticsLog, accounting_text
 from ..io.export import NpzFrames, VtkFrames
 from ..scene import build, resolve
@@ -44,37 +41,10 @@ class _Gathered:
         return self._diagnostics
 
 
-class CheckpointFolders:
-    """Checkpoints ``checkpoint_<step>`` in ``folder`` every ``every`` steps, keeping the newest
-    ``keep`` of the series, as :class:`reflow.io.checkpoint.CheckpointSeries` does."""
-
-    def __init__(self, folder, every: int, keep: int = 3, *, since: int = 0):
-        self.folder, self.every, self.keep = Path(folder), every, keep
-        kept, later = continued_checkpoints(self.folder, "checkpoint_*", since)
-        self.kept = [path for path in kept if path.is_dir()]
-        self._later = [path for path in later if path.is_dir()]
-
-    def save(self, sim) -> None:
-        from .simulation import agree
-
-        path = self.folder / f"checkpoint_{sim.step_count:010d}"
-        sim.save(path)
-        self.kept = [kept for kept in self.kept if kept != path] + [path]
-        old = [later for later in self._later if later != path]
-        self._later = []
-        while len(self.kept) > self.keep:
-            old.append(self.kept.pop(0))
-
-        def remove():  # the root's folders: the ranks' own lists may differ where they see other files
-            for folder in old if sim.rank == 0 else ():
-                if folder.is_dir():
-                    shutil.rmtree(folder)
-
-        agree(sim.comm, remove)  # once a save, on every rank; a failure on the root stops them all
-
-
 def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = True) -> dict:
     """As :func:`reflow.scene.run.run`, for a DistributedSimulation (collective)."""
+    from .checkpoint import CheckpointFolders
+
     target = steps_to_reach(sim, scene, steps)
     outputs = scene.outputs
     if outputs.video is not None:
@@ -114,7 +84,7 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
             if root:
                 what = f"output.checkpoints.folder = {str(checkpoints.folder)!r} gets no checkpoint"
                 warn_if_never(scene, what, checkpoints.every, sim.step_count, target)
-            series = CheckpointFolders(checkpoints.folder, checkpoints.every, checkpoints.keep, since=sim.step_count)
+            series = CheckpointFolders(checkpoints.folder, checkpoints.keep, since=sim.step_count)
             every.append((checkpoints.every, lambda: series.save(sim)))
         bar = stack.enter_context(
             tqdm(total=target, initial=min(sim.step_count, target), desc=scene.name, unit="step", disable=not progress)

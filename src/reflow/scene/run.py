@@ -73,7 +73,7 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             checkpoints = outputs.checkpoints
             what = f"output.checkpoints.folder = {str(checkpoints.folder)!r} gets no checkpoint"
             warn_if_never(scene, what, checkpoints.every, sim.step_count, target)
-            series = CheckpointSeries(checkpoints.folder, checkpoints.every, checkpoints.keep, since=sim.step_count)
+            series = CheckpointSeries(checkpoints.folder, checkpoints.keep, since=sim.step_count)
             every.append((outputs.checkpoints.every, lambda: series.save(sim)))
         bar = stack.enter_context(
             tqdm(

@@ -745,7 +745,7 @@ class Viewer:
         try:
             if self._checkpoints is None:  # a series a simulation: a reset starts another
                 self._checkpoints = CheckpointSeries(  # an earlier session's or reset's later ones are kept
-                    self.checkpoint_folder, self.checkpoint_every, since=self._last_checkpoint_step, replace_later=False
+                    self.checkpoint_folder, since=self._last_checkpoint_step, replace_later=False
                 )
             held = self.sim.brush if self._tool == "push" else None  # the mouse's, not the run's: not saved
             if held is not None:
