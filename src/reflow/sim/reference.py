@@ -2,8 +2,10 @@
 
 Read it beside ``reflow/shaders/include/``: the kernels (``sph.glsl``), walls (``walls.glsl``)
 and boxes (``boxes.glsl``) have twins of the same names here, and so have the three stages
-of a cell in ``step.glsl``, ``sph_density``, ``forces_velocity`` and ``gather``. The GLSL
-evaluates one cell an invocation, its stages over helpers such as ``density_term`` and
+of a cell in ``step.glsl``, ``sph_density``, ``forces_velocity`` and ``gather``, with their
+ends ``start_forcing``, ``forced_velocity`` and ``gathered_cell``. The GLSL stages evaluate one
+cell (the separate passes on a software renderer a column of cells, the fused and streamed
+pipelines a tile or strip in shared memory) over helpers such as ``density_term`` and
 ``box_share``; these evaluate whole grids at once, one stencil offset at a time, with those
 helpers' sums written out in their loops.
 
@@ -173,12 +175,7 @@ def forces_velocity(state: State, p: Params, force_field: np.ndarray | None = No
 
     o_pad, v_pad = pad(o_i, radius, 0.0, dims), pad(v_i, radius, 0.0, dims)
     m_pad, rho_pad = pad(m_i, radius, 0.0, dims), pad(rho, radius, 0.0, dims)
-    accel = np.broadcast_to(np.array(p.gravity, float), v_i.shape).copy()
-    if force_field is not None:
-        accel += force_field
-    if brush is not None:
-        centre, *shape_and_velocity = brush
-        accel += brush_force((cell_centres(shape) - np.asarray(centre, float)) + o_i, v_i, *shape_and_velocity)
+    accel = start_forcing(o_i, v_i, p, force_field, brush)
     for d in stencil(radius, dims):
         if not any(d):
             continue
@@ -192,11 +189,26 @@ def forces_velocity(state: State, p: Params, force_field: np.ndarray | None = No
         accel += pressure_term(p_over_rho2_i, p_over_rho2_j, m_j, grad)
         v_ij = v_i - neighbour(v_pad, d, radius, shape)
         accel += viscosity_term(p.viscosity, inv_rho_i, inv_rho_j, m_j, x_ij, grad, v_ij, h)
-
-    displacement = clamp_displacement(p.dt * (v_i + p.dt * accel), p)
-    displacement = confine_to_fluid(o_i, displacement, pad(state.solid, radius, True, dims), p)
-    velocity = displacement / p.dt
+    velocity = forced_velocity(o_i, v_i, accel, pad(state.solid, radius, True, dims), p)
     return np.where((m_i > 0)[..., None], velocity, 0.0)
+
+
+def start_forcing(offset, velocity, p: Params, force_field=None, brush=None) -> np.ndarray:
+    """The acceleration of every cell before its neighbours': gravity, the force field, the brush."""
+    accel = np.broadcast_to(np.array(p.gravity, float), velocity.shape).copy()
+    if force_field is not None:
+        accel += force_field
+    if brush is not None:
+        centre, *shape_and_velocity = brush
+        from_brush = (cell_centres(offset.shape[:-1]) - np.asarray(centre, float)) + offset
+        accel += brush_force(from_brush, velocity, *shape_and_velocity)
+    return accel
+
+
+def forced_velocity(offset, velocity, accel, solid_padded, p: Params) -> np.ndarray:
+    """The velocity a step of ``accel`` gives, its displacement clamped and kept off the walls."""
+    displacement = clamp_displacement(p.dt * (velocity + p.dt * accel), p)
+    return confine_to_fluid(offset, displacement, solid_padded, p) / p.dt
 
 
 # --- walls and clamp (include/walls.glsl) ---------------------------------------------
@@ -244,6 +256,14 @@ def box_passes_cell(offset, s, n, r):
     return ~apart & (beyond | out_along_row) & (enter < leave)
 
 
+def wall_limit(n, axis: int, offset, r: float):
+    """The displacement along ``axis`` at which the box (half-width ``r``, at ``offset``) stops a
+    margin short of the cell ``n``."""
+    if n[axis] > 0:
+        return n[axis] - 0.5 - r - offset[..., axis] - SAFETY_MARGIN
+    return n[axis] + 0.5 + r - offset[..., axis] + SAFETY_MARGIN
+
+
 def confine_to_fluid(offset, displacement, solid_padded, p: Params):
     """Shorten ``displacement`` so that the moved box touches no solid cell.
 
@@ -261,18 +281,11 @@ def confine_to_fluid(offset, displacement, solid_padded, p: Params):
     s = displacement.copy()
     offsets = [d for d in stencil(radius, dims) if any(d)]
     solid_of = {d: neighbour(solid_padded, d, radius, shape) for d in offsets}
-
-    def wall_limit(n, axis):
-        """Displacement along ``axis`` at which the box stops a margin short of cell ``n``."""
-        if n[axis] > 0:
-            return n[axis] - 0.5 - r - offset[..., axis] - SAFETY_MARGIN
-        return n[axis] + 0.5 + r - offset[..., axis] + SAFETY_MARGIN
-
     for n in offsets:  # 1: in line with the cell
         axes = [a for a in range(dims) if n[a] != 0]
         if len(axes) == 1:
             a = axes[0]
-            bound = wall_limit(n, a)
+            bound = wall_limit(n, a, offset, r)
             clipped = np.minimum(s[..., a], bound) if n[a] > 0 else np.maximum(s[..., a], bound)
             s[..., a] = np.where(solid_of[n], clipped, s[..., a])
     retreated = s.copy()
@@ -282,7 +295,7 @@ def confine_to_fluid(offset, displacement, solid_padded, p: Params):
             continue
         reached = box_overlaps_cell(offset + s - r, offset + s + r, n) | box_passes_cell(offset, s, n, r)
         hit = solid_of[n] & reached
-        limits = {a: wall_limit(n, a) for a in axes}
+        limits = {a: wall_limit(n, a, offset, r) for a in axes}
         # costs within the margin are equal (the first axis wins), as in the shader
         cheapest, cost = np.zeros(shape, int), np.abs(s[..., axes[0]] - limits[axes[0]])
         for i, a in enumerate(axes[1:], 1):
@@ -353,6 +366,11 @@ def gather(state: State, velocity: np.ndarray, p: Params) -> State:
         weighted_offset += share[..., None] * middle
         weighted_velocity += share[..., None] * v_j
         weighted_colour += share[..., None] * c_j
+    return gathered_cell(mass, weighted_offset, weighted_velocity, weighted_colour, state.solid, p)
+
+
+def gathered_cell(mass, weighted_offset, weighted_velocity, weighted_colour, solid, p: Params) -> State:
+    """The cells of the gathered shares: their mass and the mass-weighted means (empty: zero)."""
     filled = mass > 0
     inv = np.where(filled, 1.0 / np.where(filled, mass, 1.0), 0.0)[..., None]
     speed = p.max_reach / p.dt  # the means, clamped against rounding only
@@ -361,7 +379,7 @@ def gather(state: State, velocity: np.ndarray, p: Params) -> State:
         velocity=np.clip(weighted_velocity * inv, -speed, speed),
         mass=mass,
         colour=np.clip(weighted_colour * inv, 0.0, 1.0),
-        solid=state.solid.copy(),
+        solid=solid.copy(),
     )
 
 

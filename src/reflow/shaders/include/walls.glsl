@@ -1,5 +1,5 @@
 // The speed clamp and the walls: twins of the functions of the same names in
-// reflow/sim/reference.py. They bound the displacement dt*v so that the moved box
+// reflow/sim/reference.py (but nonzero_axes, a list comprehension there). They bound the displacement dt*v so that the moved box
 // stays inside the stencil and touches no solid cell: that is what makes the
 // gather conserve mass exactly.
 
