@@ -66,7 +66,7 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from ..io import FrameWriter, upscale
-    from ..io.diagnostics import accounting_text
+    from ..io.diagnostics import mass_summary
     from ..render import Camera
     from ..scene import build, resolve
 
@@ -99,12 +99,9 @@ def run(args) -> int:
                     picture = sim.render(args.mode, origin="upper", camera=view, size=args.picture or DEFAULT_PICTURE)
                 writer.append(upscale(picture, args.scale))
                 bar.update()
-            d = sim.diagnostics()
-            drift = d["mass"] - (mass0 + d["injected"] - d["removed"])
             print(
                 f"{name}: {' x '.join(map(str, sim.grid_size))} grid, {sim.step_count} steps on "
-                f"{sim.ctx.info['GL_RENDERER']}; mass {d['mass']:.6g}, injected {d['injected']:.6g}, "
-                f"{accounting_text(drift, d['mass'])}"
+                f"{sim.ctx.info['GL_RENDERER']}; {mass_summary(sim.diagnostics(), mass0)}"
             )
             sim.release()
     print(f"wrote {out}: {writer.frames} frames of {'x'.join(map(str, writer.size))}")

@@ -47,6 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         print("reflow: error: give a COMMAND (reflow demo runs the default demo)", file=sys.stderr)
         return 2
     from ..gpu import GLUnavailableError
+    from ..io.atomic import os_error_text
     from ..parallel.devices import launched_ranks
 
     # Signals are handled in the main thread alone. Under MPI a rank blocked in a collective call
@@ -66,8 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"reflow {args.command}: error: {error}", file=sys.stderr)
         return 2
     except OSError as error:  # a file that cannot be written or read: one line, not a traceback
-        where = f": {error.filename}" if error.filename else ""
-        print(f"reflow {args.command}: error: {error.strerror or error}{where}", file=sys.stderr)
+        print(f"reflow {args.command}: error: {os_error_text(error)}", file=sys.stderr)
         return 1
     except MemoryError as error:  # e.g. frames upscaled beyond the host's memory
         print(f"reflow {args.command}: error: out of memory ({error})", file=sys.stderr)

@@ -44,7 +44,7 @@ def _check(args) -> None:
 
 def run(args) -> int:
     from ..io.checkpoint import describe_grid, load
-    from ..io.diagnostics import accounting_text
+    from ..io.diagnostics import ledger_origin, mass_summary
     from ..parallel.devices import launched_rank, launched_ranks
     from ..scene import build, resolve
     from ..scene.run import resumed_scene
@@ -69,12 +69,11 @@ def run(args) -> int:
     else:
         scene = resolve(args.scene)
         sim = build(scene, size=args.size)
-    mass0 = sim.total_mass() - sim.injected_mass() + sim.removed_mass()
+    mass0 = ledger_origin(sim)
     since = f" since step {sim.step_count}" if sim.step_count else ""  # a checkpoint holds no earlier mass
     d = run_scene(sim, scene, args.steps, progress=not args.quiet)
-    error = d["mass"] - (mass0 + d["injected"] - d["removed"])
     print(
         f"{scene.name}: {sim.step_count} steps on {'x'.join(map(str, sim.grid_size))} ({sim.ctx.info['GL_RENDERER']}); "
-        f"mass {d['mass']:.6g}, injected {d['injected']:.6g}, removed {d['removed']:.6g}, {accounting_text(error, d['mass'])}{since}"
+        f"{mass_summary(d, mass0)}{since}"
     )
     return 0

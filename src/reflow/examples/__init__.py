@@ -47,7 +47,8 @@ def main(
     args = parser.parse_args(argv)
     if args.headless:
         from ..io import FrameWriter
-        from ..io.diagnostics import accounting_text
+        from ..io.atomic import os_error_text
+        from ..io.diagnostics import mass_summary
 
         sim = make(None)
         mass0 = sim.total_mass()
@@ -60,14 +61,11 @@ def main(
             print(f"{name}: error: {error}", file=sys.stderr)
             return 2
         except OSError as error:  # an --out that cannot be written: one line, as the commands say it
-            where = f": {error.filename}" if error.filename else ""
-            print(f"{name}: error: {error.strerror or error}{where}", file=sys.stderr)
+            print(f"{name}: error: {os_error_text(error)}", file=sys.stderr)
             return 1
-        d = sim.diagnostics()
-        error = d["mass"] - (mass0 + d["injected"] - d["removed"])
         print(
-            f"{name}: {sim.step_count} steps on {sim.ctx.info['GL_RENDERER']}; mass {d['mass']:.6g}, "
-            f"{accounting_text(error, d['mass'])}; wrote {args.out}: {args.frames} frames"
+            f"{name}: {sim.step_count} steps on {sim.ctx.info['GL_RENDERER']}; "
+            f"{mass_summary(sim.diagnostics(), mass0)}; wrote {args.out}: {args.frames} frames"
         )
         return 0
     from ..viewer import Viewer, ViewerUnavailableError

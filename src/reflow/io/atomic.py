@@ -12,6 +12,12 @@ from pathlib import Path
 from typing import IO
 
 
+def os_error_text(error: OSError) -> str:
+    """An OSError in one line, as the commands say it: what went wrong and the file it happened to."""
+    where = f": {error.filename}" if error.filename else ""
+    return f"{error.strerror or error}{where}"
+
+
 def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     """Create a hidden temporary file in ``path``'s folder (the same file system, so the
     rename is atomic); returns its open descriptor and its path."""

@@ -37,11 +37,24 @@ COLUMNS_3D = (*COLUMNS[: COLUMNS.index("momentum_y") + 1], "momentum_z", *COLUMN
 TINY_MASS = sys.float_info.min
 
 
-def accounting_text(error: float, mass: float) -> str:
-    """A run summary's account of mass: ``mass - (mass0 + injected - removed)``, absolute and as a
-    fraction of the mass."""
+def mass_summary(d: dict, mass0: float) -> str:
+    """A run summary's account of mass from diagnostics ``d``: the mass, what was injected and
+    removed, and the accounting error ``mass - (mass0 + injected - removed)``, absolute and as a
+    fraction of the mass. ``mass0``: the mass before anything was injected or removed
+    (:func:`ledger_origin`)."""
+    mass = d["mass"]
+    error = mass - (mass0 + d["injected"] - d["removed"])
     relative = abs(error) / mass if mass > 0 else 0.0
-    return f"accounting error {error:.2e} ({relative:.1e} of the mass)"
+    return (
+        f"mass {mass:.6g}, injected {d['injected']:.6g}, removed {d['removed']:.6g}, "
+        f"accounting error {error:.2e} ({relative:.1e} of the mass)"
+    )
+
+
+def ledger_origin(sim) -> float:
+    """The mass of ``sim`` less what its sources injected and plus what its sinks removed: what the
+    ledger counts from (a resumed run's counts are kept in its checkpoint)."""
+    return sim.total_mass() - sim.injected_mass() + sim.removed_mass()
 
 
 class MassDriftWarning(UserWarning):

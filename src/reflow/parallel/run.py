@@ -16,7 +16,8 @@ from functools import partial
 from tqdm import tqdm
 
 from ..gpu import GLUnavailableError
-from ..io.diagnostics import DiagnosticsLog, accounting_text
+from ..io.atomic import os_error_text
+from ..io.diagnostics import DiagnosticsLog, ledger_origin, mass_summary
 from ..io.export import NpzFrames, VtkFrames
 from ..scene import build, resolve
 from ..scene.run import advance, resumed_scene, steps_to_reach, warn_if_never
@@ -126,7 +127,7 @@ def run(args) -> int:
         else:
             scene = resolve(args.scene)
             sim = build(scene, size=args.size, simulation=DistributedSimulation)
-        mass0 = sim.total_mass() - sim.injected_mass() + sim.removed_mass()
+        mass0 = ledger_origin(sim)
         start = sim.step_count
         d = run_scene(sim, scene, args.steps, progress=root and not args.quiet)
     except (GLUnavailableError, StartError, ValueError) as error:
@@ -135,15 +136,13 @@ def run(args) -> int:
         return 2
     except OSError as error:  # raised on every rank (agree): said once
         if root:
-            where = f": {error.filename}" if error.filename else ""
-            print(f"reflow run: error: {error.strerror or error}{where}", file=sys.stderr)
+            print(f"reflow run: error: {os_error_text(error)}", file=sys.stderr)
         return 1
     if root:
-        error = d["mass"] - (mass0 + d["injected"] - d["removed"])
         since = f" since step {start}" if start else ""  # a checkpoint holds no earlier mass
         print(
             f"{scene.name}: {sim.step_count} steps on {'x'.join(map(str, sim.grid_size))} split between "
-            f"{sim.ranks} rank{'s' if sim.ranks > 1 else ''} ({sim.ctx.info['GL_RENDERER']} on the root); mass {d['mass']:.6g}, injected "
-            f"{d['injected']:.6g}, removed {d['removed']:.6g}, {accounting_text(error, d['mass'])}{since}"
+            f"{sim.ranks} rank{'s' if sim.ranks > 1 else ''} ({sim.ctx.info['GL_RENDERER']} on the root); "
+            f"{mass_summary(d, mass0)}{since}"
         )
     return 0
