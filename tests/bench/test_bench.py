@@ -217,7 +217,10 @@ def test_bench_refuses_an_unknown_variant(capsys):
     [
         (["--compare", "old.json"], "compare = 'old.json' is not allowed: not the JSON of `reflow bench --json`"),
         (["--compare", "missing.json"], "compare = 'missing.json' is not allowed: not a readable bench JSON"),
-        (["--markdown", "no/such/folder/b.md"], "its folder 'no/such/folder' does not exist"),
+        (
+            ["--markdown", "old.json/b.md"],
+            "markdown = 'old.json/b.md' is not allowed: a file is in the way: 'old.json'",
+        ),
         (["--plot", "b.jpg"], "plot = 'b.jpg' is not allowed: expected a .png file"),
     ],
 )

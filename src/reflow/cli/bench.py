@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..bench.measure import FILL_SECONDS, FILL_TARGET, VARIANTS
-from ..io.atomic import atomic_write, unwritable_folder
+from ..io.atomic import atomic_write, check_output_file
 from .arguments import non_negative_float, positive_int, same_files, scene_size
 
 
@@ -83,7 +83,8 @@ def run(args) -> int:
                 f"this run would be on {renderer!r}, and figures of different renderers do not compare"
             )
     for name, path, suffix in (("markdown", args.markdown, None), ("plot", args.plot, ".png")):
-        _check_output(name, path, suffix)
+        if path is not None:
+            check_output_file(name, path, suffix)
     same_files({"compare": args.compare, "markdown": args.markdown, "plot": args.plot})
     cases = CASES if args.case == "both" else (args.case,)
     variants = ("default",) if args.variants is None else tuple(dict.fromkeys(args.variants or VARIANTS))
@@ -132,19 +133,3 @@ def _earlier_run(path: str) -> dict:
 
 def _positive(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value < float("inf")
-
-
-def _check_output(name: str, path: str | None, suffix: str | None) -> None:
-    """Refuse an output that could not be written, before the benchmark runs."""
-    if path is None:
-        return
-    target = Path(path)
-    if suffix and target.suffix.lower() != suffix:
-        raise ValueError(f"{name} = {path!r} is not allowed: expected a {suffix} file")
-    if target.is_dir():
-        raise ValueError(f"{name} = {path!r} is not allowed: it is a folder; give the file's name")
-    if not target.parent.is_dir():
-        problem = "is a file" if target.parent.exists() else "does not exist"
-        raise ValueError(f"{name} = {path!r} is not allowed: its folder {str(target.parent)!r} {problem}")
-    if problem := unwritable_folder(target.parent):
-        raise ValueError(f"{name} = {path!r} is not allowed: {problem}")

@@ -64,23 +64,20 @@ def draw(columns: dict, title: str):
 
 
 def run(args) -> int:
-    from ..io.atomic import atomic_write, unwritable_folder
+    from ..io.atomic import atomic_write, check_output_file
     from ..io.diagnostics import DiagnosticsLog
 
     if args.csv.is_dir():
         raise ValueError(f"csv = {str(args.csv)!r} is not allowed: it is a folder; give a diagnostics .csv file")
     out = args.out or args.csv.with_suffix(".png")
     if out.suffix.lower() != ".png":
-        raise ValueError(f"out = {str(out)!r} is not allowed: expected a .png file")
+        raise ValueError(f"out = {str(out)!r} is not allowed: expected a .png file")  # before the log is read
     try:
         columns = DiagnosticsLog.read(args.csv)  # first: a file that is no log is said to be none
     except OSError as error:
         raise ValueError(f"cannot read {args.csv}: {error.strerror or error}") from None
     same_files({"csv": args.csv, "out": out})
-    if out.is_dir():
-        raise ValueError(f"out = {str(out)!r} is not allowed: it is a folder; give the PNG's name")
-    if problem := unwritable_folder(out.parent):
-        raise ValueError(f"out = {str(out)!r} is not allowed: {problem}")
+    check_output_file("out", out, ".png", what="PNG")
     figure = draw(columns, args.csv.name)
     with atomic_write(out) as file:  # a write that fails even so (a full disk): the command's exit 1
         figure.savefig(file, format="png")

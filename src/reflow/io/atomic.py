@@ -51,6 +51,19 @@ def unwritable_folder(folder: Path) -> str | None:
         return f"{str(existing)!r} cannot be written ({error.strerror or error})"
 
 
+def check_output_file(name: str, path: str | os.PathLike, suffix: str | None = None, what: str = "file") -> None:
+    """Refuse, naming the option or key ``name``, an output file that could not be written (its
+    folders are made as needed): a suffix other than ``suffix``, a folder, a file in the way of its
+    folder or a folder that takes no new file."""
+    target = Path(path)
+    if suffix and target.suffix.lower() != suffix:
+        raise ValueError(f"{name} = {str(path)!r} is not allowed: expected a {suffix} file")
+    if target.is_dir():
+        raise ValueError(f"{name} = {str(path)!r} is not allowed: it is a folder; give the {what}'s name")
+    if problem := unwritable_folder(target.parent):
+        raise ValueError(f"{name} = {str(path)!r} is not allowed: {problem}")
+
+
 def _umask() -> int:
     mask = os.umask(0)  # the only way to read it is to set it
     os.umask(mask)
