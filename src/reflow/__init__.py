@@ -2,7 +2,8 @@
 
 An SPH-inspired fluid on a grid of cells, one particle a cell, advanced by GLSL compute
 passes: the forces (SPH density, pressure, viscosity, gravity), then reintegration tracking;
-fused into one pass, or two steps a pass, where Params.pipeline says so.
+fused into one pass (over tiles, or strips marching up the grid), or two steps a pass, where
+Params.pipeline says so.
 """
 
 from .gpu import GLUnavailableError

@@ -63,7 +63,7 @@ FRAGMENT_VARIANTS = ("thesis-fragment",)  # full-domain case only: the fragment 
 
 
 def runs_in(variant: str, dims: int) -> bool:
-    """Whether a variant exists in ``dims`` dimensions: the fused, blocked and fragment pipelines are 2D only."""
+    """Whether a variant exists in ``dims`` dimensions: the fused, blocked, streamed and fragment pipelines are 2D only."""
     return dims == 2 or (
         variant not in FRAGMENT_VARIANTS and VARIANTS[variant].get("pipeline", "separate") == "separate"
     )

@@ -3,7 +3,9 @@
 NVIDIA's driver moves a buffer that the CPU maps for reading into system memory, and the passes
 then reach it across PCIe: a 3D step at 256³ took 140 ms instead of 5 once its state had been
 read back (BENCHMARKS.md). So the state buffers are never mapped: a read copies the bytes into a
-staging buffer on the GPU and maps that one.
+staging buffer on the GPU and maps that one. (The ledger, which the emit pass adds to, too; the
+buffers that only the host reads, the reduce pass's partial sums and a picture's pixels, are read
+directly: no pass reads them.)
 """
 
 from __future__ import annotations

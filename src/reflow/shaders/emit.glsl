@@ -59,7 +59,7 @@ Cell emit(Emitter e, Cell c) {
     } else {
         c.mass = 0.0;
     }
-    if (c.mass <= 0.0) c = Cell(vecD(0.0), vecD(0.0), 0.0, vec3(0.0));
+    if (c.mass <= 0.0) c = EMPTY_CELL;
     return c;
 }
 

@@ -38,8 +38,8 @@ void main() {
     ivec2 pixel = min(ivec2(floor(at)), plane_size() - 1);  // at the far edge, rounding may reach the size
     vec3 colour = clamp(shade(plane_cell(pixel)), 0.0, 1.0);
     if (cursor.w > 0.0) {
-        float pixel = float(plane_size().x) / viewport.z;  // a pixel's width in cells
-        if (abs(length(at - cursor.xy) - cursor.z) < pixel) colour = mix(colour, vec3(1.0), 0.6);
+        float pixel_width = float(plane_size().x) / viewport.z;  // in cells
+        if (abs(length(at - cursor.xy) - cursor.z) < pixel_width) colour = mix(colour, vec3(1.0), 0.6);
     }
     fragment_colour = vec4(colour, 1.0);
 }

@@ -51,7 +51,7 @@ PICTURE_WORKGROUP = 16  # the picture passes' work-groups are 16 x 16 pixels
 
 
 def _has_density_pass(p: Params) -> bool:
-    """The "kernel" estimator needs its own pass (and buffer) unless the step is fused."""
+    """The "kernel" estimator needs its own pass (and buffer) unless a whole step is one dispatch."""
     return p.pipeline == "separate" and p.density_estimator == "kernel"
 
 
@@ -566,7 +566,7 @@ class Simulation(Clocked):
         self._barrier()
         self._matter_now = 1 - self._matter_now
 
-    def _fused(self, steps: int = 1):
+    def _whole_steps(self, steps: int = 1):
         """``steps`` (1 ... STEPS_PER_DISPATCH) whole steps in one dispatch."""
         self._bind_state(motion_out=self._motion[1 - self._motion_now], matter_out=self._matter[1 - self._matter_now])
         if self._params.pipeline == "streamed":
@@ -583,7 +583,7 @@ class Simulation(Clocked):
         here runs a single step (:meth:`step` runs two a dispatch where it can)."""
         passes = [("emit", self._emit)] if self._emitters else []
         if self._params.pipeline in STEPS_PER_DISPATCH:
-            return passes + [(self._params.pipeline, self._fused)]
+            return passes + [(self._params.pipeline, self._whole_steps)]
         if "density" in self._programs:
             passes.append(("density", self._density_pass))
         return passes + [("forces", self._forces), ("reintegrate", self._reintegrate)]
@@ -600,9 +600,9 @@ class Simulation(Clocked):
         if per_dispatch > 1 and not self._emitters:
             blocks, rest = divmod(n, per_dispatch)
             for _ in range(blocks):
-                self._fused(per_dispatch)
+                self._whole_steps(per_dispatch)
             if rest:
-                self._fused(rest)
+                self._whole_steps(rest)
         else:
             passes = [run for _, run in self.passes()]
             for _ in range(n):
@@ -836,7 +836,7 @@ class Simulation(Clocked):
         self._require_live()
         if self._ledger is None:
             return np.zeros(0, np.float64)
-        return np.frombuffer(self._ledger.read(), np.float64)
+        return np.frombuffer(read_buffer(self.ctx, self._ledger), np.float64)  # the emit pass adds to it
 
     def remove_emitter(self, emitter: Emitter) -> None:
         """Stop a source or sink; what it added or removed stays counted."""

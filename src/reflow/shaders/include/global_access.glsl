@@ -4,7 +4,7 @@
 // so moved_at is the same load.
 
 Cell state_at(ivecD cell) {
-    return in_domain(cell) ? load_cell(cell) : Cell(vecD(0.0), vecD(0.0), 0.0, vec3(0.0));
+    return in_domain(cell) ? load_cell(cell) : EMPTY_CELL;
 }
 
 bool solid_at(ivecD cell) { return is_solid(cell); }

@@ -22,6 +22,8 @@ struct Cell {
     vec3 colour;    // mass-weighted RGB
 };
 
+const Cell EMPTY_CELL = Cell(vecD(0.0), vecD(0.0), 0.0, vec3(0.0));
+
 #if STORAGE_TEXTURES
 // The thesis's pipeline (a benchmark variant): the state in two RGBA32F textures, read
 // with texelFetch, written as the fragment's two colour outputs.

@@ -18,8 +18,6 @@ uniform vecD brush_centre;
 uniform vec2 brush_shape;  // radius, strength (0: no brush)
 uniform vecD brush_velocity;
 
-const Cell EMPTY_CELL = Cell(vecD(0.0), vecD(0.0), 0.0, vec3(0.0));
-
 // --- Density: rho_i = sum_j m_j W(|x_i - x_j|, h) ---
 
 // The term of neighbour `them`, at offset d from the cell `me`.
