@@ -345,7 +345,9 @@ class FluidRegion:
 
 
 @dataclass(frozen=True)
-class Emitter:
+class EmitterSpec:
+    """A source or sink as a scene file gives it (the simulation's own is reflow.sim.emitters.Emitter)."""
+
     kind: str  # "source" or "sink"
     area: Shape
     velocity: tuple[float, ...]
@@ -354,7 +356,7 @@ class Emitter:
     density: float | None
 
     @staticmethod
-    def read(t: _Table, kind: str, dims: int) -> Emitter:
+    def read(t: _Table, kind: str, dims: int) -> EmitterSpec:
         area = Shape.read(t, dims)
         if kind == "source":
             velocity = t.take("velocity", _point(dims), (0.0,) * dims)
@@ -368,7 +370,7 @@ class Emitter:
                 t.name("rate"), rate, "give either rate (mass per step) or density (fill to this mass), not both"
             )
         t.done()
-        return Emitter(kind, area, velocity, colour, rate, density)
+        return EmitterSpec(kind, area, velocity, colour, rate, density)
 
 
 @dataclass(frozen=True)
@@ -611,8 +613,8 @@ class Scene:
     params: Params = field(default_factory=Params)
     steps: int = 1000
     fluid: tuple[FluidRegion, ...] = ()
-    sources: tuple[Emitter, ...] = ()
-    sinks: tuple[Emitter, ...] = ()
+    sources: tuple[EmitterSpec, ...] = ()
+    sinks: tuple[EmitterSpec, ...] = ()
     obstacles: tuple[Obstacle, ...] = ()
     force: Force = field(default_factory=Force)
     outputs: Outputs = field(default_factory=Outputs)
@@ -678,8 +680,8 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
             params=_params(top.table("params"), dims),
             steps=steps,
             fluid=tuple(FluidRegion.read(t, base, dims) for t in top.tables("fluid")),
-            sources=tuple(Emitter.read(t, "source", dims) for t in top.tables("sources")),
-            sinks=tuple(Emitter.read(t, "sink", dims) for t in top.tables("sinks")),
+            sources=tuple(EmitterSpec.read(t, "source", dims) for t in top.tables("sources")),
+            sinks=tuple(EmitterSpec.read(t, "sink", dims) for t in top.tables("sinks")),
             obstacles=tuple(Obstacle.read(t, base, dims) for t in top.tables("obstacles")),
             force=Force.read(top.table("force")),
             outputs=Outputs.read(top.table("output"), dims),
