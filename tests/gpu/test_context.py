@@ -2,8 +2,9 @@
 
 import pytest
 
-from reflow.gpu import context, device_info, get_context
+from reflow.gpu import context, get_context
 from reflow.gpu.shaders import load_source
+from reflow.sim.capacity import device_info
 
 
 def test_context_is_gl43_and_described():

@@ -10,11 +10,12 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..gpu import compute_program, device_info
+from ..gpu import compute_program
 from ..gpu.shaders import linear_groups
 from ..gpu.timing import TIMER_QUERY, gpu_seconds, pass_seconds
 from ..scene import build, resolve
 from ..sim import Params, Simulation
+from ..sim.capacity import device_info
 from ..sim.simulation import STEPS_PER_DISPATCH
 from ..sim.storage import motion_bytes
 from .fragment import FragmentPipeline

@@ -74,7 +74,7 @@ def run(args) -> int:
         raise ValueError(f"sizes = {bad} is not allowed with --3d: give WxHxD")
     old = _earlier_run(args.compare) if args.compare else None
     if old is not None:
-        from ..gpu import device_info
+        from ..sim.capacity import device_info
 
         renderer = device_info()["renderer"]
         if old["device"]["renderer"] != renderer:

@@ -13,7 +13,7 @@ def register(commands) -> None:
 
 
 def run(args) -> int:
-    from ..gpu import device_info
+    from ..sim.capacity import device_info
 
     info = device_info()
     width, height = info["largest_grid"]

@@ -164,26 +164,11 @@ def _memory(ctx: moderngl.Context) -> tuple[int, str]:
     return 0, "not reported by the driver"
 
 
-def device_info(ctx: moderngl.Context | None = None) -> dict:
-    """Renderer, vendor, version, software or not, memory, and the largest square grid and cube
-    of voxels that fit with the default parameters (the packed storage in 3D)."""
-    from ..sim import Params, Simulation
-    from ..sim.storage import motion_bytes
-
+def gpu_info(ctx: moderngl.Context | None = None) -> dict:
+    """Renderer, vendor, version, software or not, the memory (and where that figure comes from)
+    and the largest storage buffer."""
     ctx = ctx or get_context()
     memory, source = _memory(ctx)
-    max_block = int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"])
-
-    def largest(params: Params) -> tuple[int, int]:
-        """(cells, bytes a cell): limited by the largest single buffer and by the memory."""
-        per_cell = Simulation.memory_bytes_per_cell(params)
-        cells = max_block // motion_bytes(params.storage, params.dim)
-        return (min(cells, memory // per_cell) if memory else cells), per_cell
-
-    cells, bytes_per_cell = largest(Params())
-    voxels, bytes_per_voxel = largest(Params(dim=3, storage="packed"))
-    side, edge = int(cells**0.5), round(voxels ** (1 / 3))
-    edge -= edge**3 > voxels
     return {
         "renderer": ctx.info["GL_RENDERER"],
         "vendor": ctx.info["GL_VENDOR"],
@@ -191,11 +176,5 @@ def device_info(ctx: moderngl.Context | None = None) -> dict:
         "software": is_software(ctx.info["GL_RENDERER"]),
         "memory_bytes": memory,
         "memory_source": source,
-        "max_storage_block_bytes": max_block,
-        "bytes_per_cell": bytes_per_cell,
-        "largest_grid": (side, side),
-        "largest_cells": int(cells),
-        "bytes_per_voxel": bytes_per_voxel,
-        "largest_volume": (edge, edge, edge),
-        "largest_voxels": int(voxels),
+        "max_storage_block_bytes": int(ctx.info["GL_MAX_SHADER_STORAGE_BLOCK_SIZE"]),
     }
