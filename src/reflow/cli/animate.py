@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..scene.pictures import DEFAULT_STIR
+from ..scene.schema import DEFAULT_STIR
 from ..sim.params import MAX_MAGNITUDE
 from .arguments import float_in, grid_size, int_in, positive_int
 

@@ -9,7 +9,7 @@ SCENES_2D = ("two-sources",)
 SCENES_3D = ("two-sources-3d", "dam-break-3d")
 #: (frames, steps between frames) unless given: a scene's video in 2D, each scene's in 3D.
 DEFAULT_LENGTH = {2: (300, 6), 3: (100, 6)}
-DEFAULT_PICTURE = (384, 384)  # 3D: the rendered picture's size
+DEMO_PICTURE = (384, 384)  # 3D: the rendered picture's size (smaller than sim.render's, for a quick demo)
 ORBIT_DEGREES_PER_FRAME = 0.6  # the 3D camera circles the tank slowly while the fluid moves
 
 
@@ -96,7 +96,7 @@ def run(args) -> int:
                     picture = sim.render(args.mode, origin="upper")
                 else:
                     view = camera.replace(azimuth=(camera.azimuth + ORBIT_DEGREES_PER_FRAME * frame) % 360.0)
-                    picture = sim.render(args.mode, origin="upper", camera=view, size=args.picture or DEFAULT_PICTURE)
+                    picture = sim.render(args.mode, origin="upper", camera=view, size=args.picture or DEMO_PICTURE)
                 writer.append(upscale(picture, args.scale))
                 bar.update()
             print(

@@ -8,10 +8,7 @@ import json
 from pathlib import Path
 
 from ..io.images import image_size
-from .schema import Outputs, Scene, parse_scene
-
-#: The peak acceleration of the gentle stir a picture of fluid gets (``reflow animate``, ``reflow view photo.png``).
-DEFAULT_STIR = 0.002
+from .schema import DEFAULT_STIR, Outputs, Scene, parse_scene
 
 
 def picture_grid(image: str | Path, width: int) -> tuple[int, int]:

@@ -46,6 +46,8 @@ FORCES = ("none", "stir")
 FRAME_FORMATS = ("npz", "vti")
 MAX_SIDE = 1 << 20
 MAX_STEPS = 10**12
+#: The peak acceleration of a stir unless told: gentle (``reflow animate``, ``reflow view photo.png``).
+DEFAULT_STIR = 0.002
 MAX_SCENE_BYTES = 1 << 22  # a scene is a page of TOML: its text goes into every checkpoint
 #: What the components of a vector are called, by the scene's dimensions.
 COMPONENTS = {2: "[x, y]", 3: "[x, y, z]"}
@@ -440,7 +442,7 @@ class Force:
             return Force()
         force = Force(
             kind,
-            t.take("strength", _range(0.0, 1e6), 0.002),
+            t.take("strength", _range(0.0, 1e6), DEFAULT_STIR),
             t.take("wavelength", _POSITIVE, None),
             t.take("seed", _int(0, 2**32 - 1), 0),
         )

@@ -21,7 +21,13 @@ from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
 from ..render.colormap import COLORMAP_NAMES
 from ..render.shading import SLICE_AXES
 from ..sim.checks import in_range
-from ..sim.params import DENSITY_ESTIMATORS, EQUATIONS_OF_STATE, MAX_MAGNITUDE
+from ..sim.params import (
+    DENSITY_ESTIMATORS,
+    EQUATIONS_OF_STATE,
+    MAX_DIFFUSION_RADIUS,
+    MAX_MAGNITUDE,
+    MIN_DIFFUSION_RADIUS,
+)
 from .controls import KEY_HELP, MIN_ZOOM, MOUSE_HELP, STEP_LADDER
 
 WIDTH = 340  # screen units, times the window's ui_scale
@@ -34,7 +40,7 @@ PARAM_SLIDERS = (
     ("stiffness", 0.0, 2.0, "%.3f"),
     ("exponent", 1.0, 7.0, "%.2f"),
     ("rest_density", 0.1, 4.0, "%.3f"),
-    ("diffusion_radius", 0.01, 0.49, "%.3f"),
+    ("diffusion_radius", MIN_DIFFUSION_RADIUS, MAX_DIFFUSION_RADIUS, "%.3f"),
 )
 GRAVITY_RANGE = 0.05
 DROP_CHOICES = ("fluid", "obstacles")
