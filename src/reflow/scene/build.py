@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 
 import numpy as np
@@ -206,6 +207,18 @@ def obstacle_cells(o: Obstacle, units: _Units, centres: np.ndarray, where: str) 
     return ~solid if o.invert else solid
 
 
+@contextlib.contextmanager
+def _named_warnings(prefix: str):
+    """The block's warnings said again once it is done: reflow's own (UserWarning) after ``prefix``,
+    which names the scene and its table, any other as it came; where :func:`build` was called."""
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        yield
+    for warning in said:
+        named = warning.category is UserWarning
+        warnings.warn(f"{prefix}{warning.message}" if named else warning.message, stacklevel=4)
+
+
 def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simulation=None) -> Simulation:
     """A Simulation set up as ``scene`` describes; ``size`` overrides the grid, ``(w, h)`` or
     ``(w, h, d)`` as the scene has (scenes in ``"fraction"`` units scale with it).
@@ -215,17 +228,13 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
     units = _Units(scene, sides)
     depth = sides[2] if len(sides) == 3 else None
     try:
-        with warnings.catch_warnings(record=True) as said:  # said again below, naming the table
-            warnings.simplefilter("always")
+        with _named_warnings(f"{scene.name}: params: "):
             if simulation is None:
                 sim = Simulation(*sides[:2], depth, scene.params, ctx=ctx)
             else:
                 sim = simulation(*sides[:2], depth, scene.params)
     except ValueError as error:  # a grid the device cannot hold: name the scene and its table
         raise SceneError(f"{scene.name}: grid: {error}") from None
-    for warning in said:  # reflow's own of the parameters, named; any other as it came
-        named = warning.category is UserWarning
-        warnings.warn(f"{scene.name}: params: {warning.message}" if named else warning.message, stacklevel=2)
     shape, dims = sim.shape, sim.dimensions
     rest = sim.params.rest_mass  # what a cell of fluid holds at rest at zero pressure
     centres = sdf.cell_centres(shape)  # once: every shape is evaluated there
@@ -296,8 +305,7 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
                 }
                 position = units.position(e.area.position)
                 try:
-                    with warnings.catch_warnings(record=True) as said:  # said again below, naming the key
-                        warnings.simplefilter("always")
+                    with _named_warnings(f"{scene.name}: {group}[{i}]."):
                         if e.kind == "source":
                             sim.add_source(
                                 position, velocity=e.velocity, colour=e.colour, rate=e.rate, density=e.density, **kwargs
@@ -306,10 +314,6 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
                             sim.add_sink(position, rate=e.rate, **kwargs)
                 except ValueError as error:
                     raise SceneError(f"{scene.name}: {group}[{i}].{error}{units.note}") from None
-                for warning in said:
-                    named = warning.category is UserWarning
-                    message = f"{scene.name}: {group}[{i}].{warning.message}" if named else warning.message
-                    warnings.warn(message, stacklevel=2)
 
         if scene.force.kind == "stir" and scene.force.strength > 0:
             cells = stir_cells(scene.force, shape, units.length_scale)
