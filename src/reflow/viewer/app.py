@@ -206,35 +206,9 @@ class Viewer:
                 "size", "x".join(map(str, size)), "grid = 'window' sizes the grid by the window; give one or the other"
             )
         try:
-            self.window = open_window(
-                window_size or (1, 1), self._title(), vsync=vsync, visible=False if window_size is None else visible
-            )
-            if window_size is None:  # size the window to the grid and the screen
-                screen = self._screen_size() or DEFAULT_SCREEN
-                scale = self.window.ui_scale
-                first = controls.window_size_for(
-                    picture,
-                    screen,
-                    int(PANEL_WIDTH * scale) if panel else 0,
-                    int(PANEL_HEIGHT * scale) if panel else 0,
-                )
-                self.window.glfw.set_window_size(self.window.handle, *first)
-                if visible:
-                    self.window.glfw.show_window(self.window.handle)
+            self._open_window(window_size, picture, vsync=vsync, visible=visible, panel=panel)
             self.ctx: moderngl.Context = self.window.ctx
-            if grid == "window" and flat_scene:  # a 3D grid keeps its size: the window shows a picture of it
-                area = self._view_area()
-                grid_size = controls.grid_for_area(area, self.pixels_per_cell)
-                try:
-                    self.sim = self._build(grid_size)
-                except SceneError as error:
-                    raise SceneError(
-                        f"grid = 'window': the window's {area.width:g} x {area.height:g} pixels beside the panel, at "
-                        f"{self.pixels_per_cell:g} pixels a cell, give a {grid_size[0]} x {grid_size[1]} grid, "
-                        f"which the scene does not fit ({error}); open a larger window or take fewer pixels a cell"
-                    ) from None
-            else:
-                self.sim = self._build(grid_size)
+            self.sim = self._build_in_window() if grid == "window" and flat_scene else self._build(grid_size)
             self.paint_density = self.sim.params.rest_mass
             self.slice_index = self.sim.grid_size[-1] // 2
             self._start_gui()
@@ -254,6 +228,36 @@ class Viewer:
         self._vaos: dict[int, moderngl.VertexArray] = {}
 
     # --- set-up ------------------------------------------------------------------------
+
+    def _open_window(self, window_size, picture, *, vsync: bool, visible: bool, panel: bool) -> None:
+        """The window: ``window_size``, or sized for a picture of the ``picture`` aspect (and the
+        panel) on the screen, shown once it has its size."""
+        self.window = open_window(
+            window_size or (1, 1), self._title(), vsync=vsync, visible=False if window_size is None else visible
+        )
+        if window_size is None:
+            screen = self._screen_size() or DEFAULT_SCREEN
+            scale = self.window.ui_scale
+            first = controls.window_size_for(
+                picture, screen, int(PANEL_WIDTH * scale) if panel else 0, int(PANEL_HEIGHT * scale) if panel else 0
+            )
+            self.window.glfw.set_window_size(self.window.handle, *first)
+            if visible:
+                self.window.glfw.show_window(self.window.handle)
+
+    def _build_in_window(self) -> Simulation:
+        """The 2D scene on the grid that the window's view area gives at ``pixels_per_cell``
+        (``grid="window"``; a 3D grid keeps its size: the window shows a picture of it)."""
+        area = self._view_area()
+        grid_size = controls.grid_for_area(area, self.pixels_per_cell)
+        try:
+            return self._build(grid_size)
+        except SceneError as error:
+            raise SceneError(
+                f"grid = 'window': the window's {area.width:g} x {area.height:g} pixels beside the panel, at "
+                f"{self.pixels_per_cell:g} pixels a cell, give a {grid_size[0]} x {grid_size[1]} grid, "
+                f"which the scene does not fit ({error}); open a larger window or take fewer pixels a cell"
+            ) from None
 
     @property
     def name(self) -> str:
