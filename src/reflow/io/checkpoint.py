@@ -49,9 +49,7 @@ def save(sim: Simulation, path) -> None:
         **{key: snapshot[key] for key in RECORDS},
         "brush": snapshot["brush"],
         "time_origin": snapshot["time_origin"],
-        "scene": None
-        if scene is None
-        else {"text": scene.text, "name": scene.name, "base": str(Path(scene.base).resolve())},
+        "scene": scene_record(scene),
     }
     arrays = {key: snapshot[key] for key in ARRAYS}
     if snapshot["force_field"] is not None:
@@ -63,6 +61,35 @@ def save(sim: Simulation, path) -> None:
 def corrupt(path, why: str) -> ValueError:
     """The error of a checkpoint that cannot be used, and why."""
     return ValueError(f"checkpoint = {str(path)!r} is not allowed: {why}")
+
+
+def check_version(path, record: dict, version: int) -> None:
+    """Refuse the checkpoint at ``path`` whose metadata ``record`` is of a format version other than ``version``."""
+    if record.get("format_version") != version:
+        raise corrupt(
+            path,
+            f"format version {record.get('format_version')!r} (written by reflow {record.get('reflow_version')}); "
+            f"this reflow {__version__} reads version {version}",
+        )
+
+
+def scene_record(scene) -> dict | None:
+    """What a checkpoint keeps of the scene it was built from (None: none): its text, name and folder."""
+    return None if scene is None else {"text": scene.text, "name": scene.name, "base": str(Path(scene.base).resolve())}
+
+
+def restored_scene(path, record: dict | None):
+    """The scene of a checkpoint's :func:`scene_record`; None, warned of, where it no longer loads
+    (its images have moved: the state is all a restart needs)."""
+    from ..scene import SceneError, parse_scene
+
+    if record is None:
+        return None
+    try:
+        return parse_scene(record["text"], record["name"], Path(record["base"]))
+    except SceneError as error:
+        warnings.warn(f"checkpoint {str(path)!r}: its scene did not load, the state did ({error})", stacklevel=3)
+        return None
 
 
 def read(path) -> tuple[dict, dict]:
@@ -107,12 +134,7 @@ def read(path) -> tuple[dict, dict]:
         raise corrupt(path, "its metadata is corrupted") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise corrupt(path, "not a reflow checkpoint")
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise corrupt(
-            path,
-            f"format version {meta.get('format_version')!r} (written by reflow {meta.get('reflow_version')}); "
-            f"this reflow {__version__} reads version {FORMAT_VERSION}",
-        )
+    check_version(path, meta, FORMAT_VERSION)
     missing = [key for key in (*RECORDS, "scene") if key not in meta]
     if missing:
         raise corrupt(path, f"not a reflow checkpoint (fields missing: {', '.join(missing)})")
@@ -148,7 +170,6 @@ def describe_grid(sides) -> str:
 
 def load(path, *, ctx=None) -> Simulation:
     """The simulation saved at ``path``, ready to continue; its scene (if any) as ``sim.scene``."""
-    from ..scene import SceneError, parse_scene
 
     meta, arrays = read(path)
     snapshot = {key: meta[key] for key in RECORDS}
@@ -161,12 +182,7 @@ def load(path, *, ctx=None) -> Simulation:
         sim = Simulation.from_snapshot(snapshot, ctx=ctx)
     except (TypeError, KeyError, ValueError) as error:
         raise corrupt(path, f"its contents are inconsistent ({error})") from None
-    if meta["scene"] is not None:
-        try:
-            sim.scene = parse_scene(meta["scene"]["text"], meta["scene"]["name"], Path(meta["scene"]["base"]))
-        except SceneError as error:
-            sim.scene = None  # its images have moved: the state is all a restart needs
-            warnings.warn(f"checkpoint {str(path)!r}: its scene did not load, the state did ({error})", stacklevel=2)
+    sim.scene = restored_scene(path, meta["scene"])
     return sim
 
 

@@ -18,14 +18,13 @@ import math
 import re
 import secrets
 import shutil
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
 from ..io.atomic import atomic_write
-from ..io.checkpoint import MANIFEST, continued_checkpoints, corrupt
+from ..io.checkpoint import MANIFEST, check_version, continued_checkpoints, corrupt, restored_scene, scene_record
 from ..io.numpy_files import DAMAGED_FILE_ERRORS, load_npz
 from ..sim import Params
 from ..sim.checks import array
@@ -91,9 +90,7 @@ def save(sim: DistributedSimulation, path) -> None:
             "step_count": sim.step_count,
             "time": sim.time,
             "time_origin": [sim._clock.origin_time, sim._clock.origin_step],
-            "scene": None
-            if scene is None
-            else {"text": scene.text, "name": scene.name, "base": str(Path(scene.base).resolve())},
+            "scene": scene_record(scene),
         }
         with atomic_write(folder / MANIFEST, "w") as file:
             json.dump(manifest, file, indent=1)
@@ -118,12 +115,7 @@ def read_manifest(path) -> dict:
         raise corrupt(path, f"its {MANIFEST} cannot be read ({error})") from None
     if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
         raise corrupt(path, "not a reflow distributed checkpoint")
-    if manifest.get("format_version") != FORMAT_VERSION:
-        raise corrupt(
-            path,
-            f"format version {manifest.get('format_version')!r} (written by reflow {manifest.get('reflow_version')}); "
-            f"this reflow {__version__} reads version {FORMAT_VERSION}",
-        )
+    check_version(path, manifest, FORMAT_VERSION)
     problem = _manifest_problem(manifest)
     if problem:
         raise corrupt(path, f"its {MANIFEST} is corrupted ({problem})")
@@ -243,7 +235,6 @@ def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str,
 
 def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulation:
     """The simulation of the checkpoint folder ``path`` on the ranks of ``comm`` (collective)."""
-    from ..scene import SceneError, parse_scene
 
     manifest = read_manifest(path)  # the same file for every rank: the same outcome
     dims = len(manifest["grid_size"])
@@ -268,14 +259,7 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
     if sim.rank == ROOT:  # the totals are the whole grid's: counted once
         slab.restore_records(manifest["ledger_totals"], manifest["retired"], manifest["removed_by_obstacles"])
     sim._steps, sim._clock = manifest["step_count"], clock
-    if manifest["scene"] is not None:
-        try:
-            sim.scene = parse_scene(
-                manifest["scene"]["text"], manifest["scene"]["name"], Path(manifest["scene"]["base"])
-            )
-        except SceneError as error:
-            sim.scene = None  # its images have moved: the state is all a restart needs
-            warnings.warn(f"checkpoint {str(path)!r}: its scene did not load, the state did ({error})", stacklevel=2)
+    sim.scene = restored_scene(path, manifest["scene"])
     return sim
 
 
