@@ -20,7 +20,15 @@ from ..sim.clock import Clocked
 from ..sim.emitters import Emitter
 from ..sim.params import stability_warning
 from ..sim.reference import cell_centres
-from ..sim.simulation import FILLED, MAX_SPEED, checked_fields, make_params, state_fields, uncovered_warnings
+from ..sim.simulation import (
+    MAX_SPEED,
+    checked_fields,
+    covered_fluid_cells,
+    diagnostics_of,
+    make_params,
+    state_fields,
+    uncovered_warnings,
+)
 from .decomposition import halo_rows, split
 from .devices import rank_context
 from .slab import Slab
@@ -264,14 +272,8 @@ class DistributedSimulation(Clocked):
 
     def _add_emitter(self, emitter: Emitter, warning: str | None = None) -> Emitter:
         """Add ``emitter``, having warned of ``warning``: a warning made an error adds nothing."""
-        (cells,) = self._fluid_cells([emitter])
-        if cells == 0:
-            raise fail(
-                "position",
-                emitter.position,
-                f"the {emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} grid "
-                "(it covers no cell, or obstacles fill all its cells)",
-            )
+        cells = agree(self.comm, lambda: covered_fluid_cells(emitter, self._root_obstacles) if self.rank == ROOT else 0)
+        cells = self.comm.bcast(cells, root=ROOT)
         self._warn(warning, below=1)
         self._emitters.append(emitter)
         self._slab.add_emitter(emitter, cells)
@@ -303,18 +305,8 @@ class DistributedSimulation(Clocked):
         moments = self._slab.moments()
         ledgers = [self._slab.injected_mass(), self._slab.removed_mass()]
         sums = self._sum(np.concatenate([moments, ledgers]))
-        max_speed = self.comm.allreduce(float(moments[MAX_SPEED]), op=MPI.MAX)
-        return {
-            "step": self.step_count,
-            "time": self.time,
-            "mass": float(sums[0]),
-            "kinetic_energy": float(sums[1]),
-            "momentum": tuple(float(m) for m in sums[2 : 2 + self.dimensions]),
-            "max_speed": max_speed,
-            "filled_fraction": float(sums[FILLED]) / self.cells,
-            "injected": float(sums[-2]),
-            "removed": float(sums[-1]),
-        }
+        sums[MAX_SPEED] = self.comm.allreduce(float(moments[MAX_SPEED]), op=MPI.MAX)
+        return diagnostics_of(self, sums[:-2], sums[-2], sums[-1])
 
     def total_mass(self) -> float:
         return self.diagnostics()["mass"]

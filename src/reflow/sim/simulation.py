@@ -80,6 +80,22 @@ SNAPSHOT_KEYS = frozenset(
 REQUIRED_KEYS = SNAPSHOT_KEYS - {"time_origin"}
 
 
+def diagnostics_of(sim, moments: np.ndarray, injected: float, removed: float) -> dict[str, float]:
+    """:meth:`Simulation.diagnostics` of ``sim`` (a simulation of any kind) from its row of
+    :data:`MOMENTS` over all its cells and its ledger's totals."""
+    return {
+        "step": sim.step_count,
+        "time": sim.time,
+        "mass": float(moments[0]),
+        "kinetic_energy": float(moments[1]),
+        "momentum": tuple(float(m) for m in moments[2 : 2 + sim.dimensions]),
+        "max_speed": float(moments[MAX_SPEED]),
+        "filled_fraction": float(moments[FILLED]) / sim.cells,
+        "injected": float(injected),
+        "removed": float(removed),
+    }
+
+
 def step_halo(params: Params) -> int:
     """How far a whole step reaches: density, forces and the gather each reach ``R`` further
     (the forces read the mass itself with the "cell" estimator)."""
@@ -92,6 +108,22 @@ def velocity_bound(params: Params) -> float:
     reach = params.stencil_radius / params.dt
     reach = max(reach, float(np.float32(reach)))  # a velocity stored at the bound reads back in float32
     return reach if params.storage == "packed" else max(MAX_MAGNITUDE, reach)
+
+
+def covered_fluid_cells(emitter: Emitter, solid: np.ndarray, what: str | None = None) -> int:
+    """The fluid cells that ``emitter`` covers on a grid whose obstacles are ``solid``; a
+    ValueError, naming it as ``what`` (default: its kind), where it covers none."""
+    covered = emitter.covers(solid.shape)
+    cells = int((covered & ~solid).sum())
+    if cells == 0:
+        where = "obstacles fill all its cells" if covered.any() else "it covers no cell"
+        raise fail(
+            "position",
+            tuple(round(c, 6) for c in emitter.position),
+            f"the {what or emitter.kind} covers no fluid cell of the {' x '.join(map(str, solid.shape[::-1]))} "
+            f"grid: {where}",
+        )
+    return cells
 
 
 def uncovered_warnings(emitters, fluid_cells: list[int]) -> list[str]:
@@ -798,15 +830,7 @@ class Simulation(Clocked):
         return emitter
 
     def _check_covered(self, emitter: Emitter, what: str | None = None) -> None:
-        covered = emitter.covers(self.shape)
-        if not (covered & ~self._solid).any():
-            where = "obstacles fill all its cells" if covered.any() else "it covers no cell"
-            raise fail(
-                "position",
-                tuple(round(c, 6) for c in emitter.position),
-                f"the {what or emitter.kind} covers no fluid cell of the {' x '.join(map(str, self.grid_size))} "
-                f"grid: {where}",
-            )
+        covered_fluid_cells(emitter, self._solid, what)
 
     def _append_emitter(self, emitter: Emitter) -> None:
         """Put ``emitter`` in the emit pass's table with ledger slots of its own, keeping the others' sums."""
@@ -899,18 +923,7 @@ class Simulation(Clocked):
 
         ``max_speed`` is the largest ``|v|`` of a cell holding mass: up to ``sqrt(dimensions)``
         times ``Params.max_speed``, which clamps each component."""
-        moments = self.moments()
-        return {
-            "step": self.step_count,
-            "time": self.time,
-            "mass": float(moments[0]),
-            "kinetic_energy": float(moments[1]),
-            "momentum": tuple(float(m) for m in moments[2 : 2 + self.dimensions]),
-            "max_speed": float(moments[MAX_SPEED]),
-            "filled_fraction": float(moments[FILLED]) / self.cells,
-            "injected": self.injected_mass(),
-            "removed": self.removed_mass(),
-        }
+        return diagnostics_of(self, self.moments(), self.injected_mass(), self.removed_mass())
 
     def total_mass(self) -> float:
         """``sum m``, as :meth:`diagnostics` gives it."""
