@@ -144,6 +144,8 @@ def test_gravity_follows_the_grid_s_dimensions():
     assert reflow.Simulation(4, 4, Params(dim=3)).params.gravity == (0.0, -0.004)  # the 3D default, in the plane
     with pytest.raises(ValueError, match=r"gravity = \(0.0, 0.0, 1.0\) is not allowed: expected 2 numbers"):
         reflow.Simulation(4, 4, Params(dim=3, gravity=(0.0, 0.0, 1.0)))
+    three = Params(gravity=(0.0, 0.0, -0.01))  # three components make parameters of a 3D grid
+    assert three.dim == 3 and reflow.Simulation(4, 4, 4, three).params.gravity == (0.0, 0.0, -0.01)
 
 
 def test_viscosity_is_bounded_by_the_lattice_on_the_5x5_stencil():

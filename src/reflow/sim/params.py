@@ -123,10 +123,16 @@ class Params:
     max_speed: float | None = None
     pipeline: str = "separate"
     storage: str = "fp32"
-    dim: int = field(default=2, repr=False)  # set by the Simulation from its grid
+    # set by the Simulation from its grid; unless given, 3 for a gravity of three components, else 2
+    dim: int | None = field(default=None, repr=False)
 
     def __post_init__(self):
         set_ = lambda name, value: object.__setattr__(self, name, value)
+        if self.dim is None:
+            three = (isinstance(self.gravity, (tuple, list)) and len(self.gravity) == 3) or getattr(
+                self.gravity, "shape", None
+            ) == (3,)
+            set_("dim", 3 if three else 2)
         if isinstance(self.dim, bool) or self.dim not in DIMENSIONS:
             raise fail("dim", self.dim, "the grid has 2 or 3 dimensions")
         set_("dim", int(self.dim))
