@@ -67,7 +67,10 @@ DOCTORED = [
     (lambda m, s: _set(s, "motion", s["motion"][:, :, :3]), "motion = 'float32 (12, 16, 3)'"),
     (lambda m, s: _set(s, "matter", s["matter"][:5]), "holds 5 rows of matter, not its rows 0 to 12"),
     (lambda m, s: m["slabs"].append(dict(m["slabs"][0])), "expected rows that tile 0 to 12, each row once"),
-    (lambda m, s: m["retired"].__setitem__("source", -1.0), "retired = {'source': -1.0"),
+    (
+        lambda m, s: m["retired"].__setitem__("source", -1.0),
+        "retired.source = -1.0 is not allowed: must lie in [0, inf]",
+    ),
     (lambda m, s: _set(m, "time", 99.0), "time = 99.0 is not allowed: expected 3.0, the time of step 3"),
     (lambda m, s: m["emitters"][0].pop("colour"), "emitters = [{'kind': 'source'"),
     (lambda m, s: m["ledger_totals"].__setitem__(0, -15.0), "sources add mass (>= 0), sinks take it (<= 0)"),

@@ -29,9 +29,8 @@ from ..io.numpy_files import DAMAGED_FILE_ERRORS, load_npz
 from ..sim import Params
 from ..sim.checks import array
 from ..sim.clock import restored_clock
-from ..sim.emitters import KINDS, Emitter
 from ..sim.params import MAX_MAGNITUDE
-from ..sim.simulation import check_state
+from ..sim.simulation import check_state, restored_emitters, restored_retired
 from .simulation import ROOT, DistributedSimulation, agree
 
 FORMAT = "reflow-distributed-checkpoint"
@@ -149,21 +148,16 @@ def _manifest_problem(manifest: dict) -> str | None:
     emitters = manifest["emitters"]
     if not isinstance(manifest["params"], dict) or not isinstance(emitters, list):
         return "params and emitters must be a table and a list"
-    fields = {f.name for f in dataclasses.fields(Emitter)}
-    if not all(isinstance(e, dict) and set(e) == fields and e["kind"] in KINDS for e in emitters):
-        return f"emitters = {emitters!r}, expected sources and sinks, each with {', '.join(sorted(fields))}"
+    try:
+        kinds = [e.kind for e in restored_emitters(emitters, tuple(sides))]
+        restored_retired(manifest["retired"])
+    except (TypeError, ValueError) as error:
+        return str(error)
     totals = manifest["ledger_totals"]
     if not isinstance(totals, list) or len(totals) != len(emitters) or not all(map(_number, totals)):
         return f"ledger_totals = {totals!r}, expected a number an emitter"
-    if any(total < 0 if e["kind"] == "source" else total > 0 for e, total in zip(emitters, totals)):
+    if any(total < 0 if kind == "source" else total > 0 for kind, total in zip(kinds, totals)):
         return f"ledger_totals = {totals!r}: sources add mass (>= 0), sinks take it (<= 0)"
-    retired = manifest["retired"]
-    if (
-        not isinstance(retired, dict)
-        or set(retired) != set(KINDS)
-        or not all(_number(v, 0.0) for v in retired.values())
-    ):
-        return f"retired = {retired!r}, expected the mass (>= 0) that retired sources and sinks moved"
     if not _number(manifest["removed_by_obstacles"], 0.0) or not _number(manifest["time"], 0.0):
         return "removed_by_obstacles and time must be numbers >= 0"
     if not _whole(manifest["step_count"], 0, 2**62):
@@ -240,7 +234,7 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
     dims = len(manifest["grid_size"])
     try:
         params = Params(**{**manifest["params"], "dim": dims})
-        emitters = [Emitter.make(**e, dims=dims) for e in manifest["emitters"]]
+        emitters = restored_emitters(manifest["emitters"], tuple(manifest["grid_size"]))
         clock = restored_clock(manifest["time"], manifest["step_count"], manifest.get("time_origin"), params.dt)
     except (TypeError, ValueError) as error:
         raise corrupt(path, f"its {MANIFEST} is corrupted ({error})") from None

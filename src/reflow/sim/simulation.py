@@ -184,6 +184,30 @@ def checked_fields(solid: np.ndarray, params: Params, *, mass, velocity, colour,
     return updates
 
 
+def restored_retired(retired) -> dict[str, float]:
+    """A snapshot's table of the mass that retired sources and sinks moved, checked."""
+    if not isinstance(retired, dict) or set(retired) != set(KINDS):
+        raise fail("retired", retired, f"expected a table of the mass that retired {' and '.join(KINDS)}s moved")
+    return {kind: in_range(f"retired.{kind}", value, 0.0, math.inf) for kind, value in retired.items()}
+
+
+def restored_emitters(records, sides: tuple[int, ...]) -> list[Emitter]:
+    """The emitters of a snapshot's records on the grid of ``sides``, checked: each as
+    :meth:`Emitter.make` takes it, over a cell of the grid (it was added over one, and keeps covering it)."""
+    fields = {f.name for f in dataclasses.fields(Emitter)}
+    if not isinstance(records, list) or not all(isinstance(e, dict) and set(e) == fields for e in records):
+        raise fail("emitters", records, f"expected a list of sources and sinks, each with {', '.join(sorted(fields))}")
+    emitters = [Emitter.make(**e, dims=len(sides)) for e in records]
+    for i, emitter in enumerate(emitters):
+        if not emitter.covers(tuple(sides[::-1])).any():
+            raise fail(
+                f"emitters[{i}].position",
+                emitter.position,
+                f"the {emitter.kind} covers no cell of the {' x '.join(map(str, sides))} grid",
+            )
+    return emitters
+
+
 def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params) -> None:
     """A snapshot's state arrays: what the shaders or :meth:`Simulation.write` wrote, or refused
     with the field that is not."""
@@ -1083,24 +1107,8 @@ class Simulation(Clocked):
         step_count = integer("step_count", snapshot["step_count"], 0, 2**62)
         clock = restored_clock(snapshot["time"], step_count, snapshot.get("time_origin"), params.dt)
         removed = in_range("removed_by_obstacles", snapshot["removed_by_obstacles"], 0.0, math.inf)
-        retired = snapshot["retired"]
-        if not isinstance(retired, dict) or set(retired) != set(KINDS):
-            raise fail("retired", retired, f"expected a table of the mass that retired {' and '.join(KINDS)}s moved")
-        retired = {kind: in_range(f"retired.{kind}", value, 0.0, math.inf) for kind, value in retired.items()}
-        emitters = snapshot["emitters"]
-        fields = {f.name for f in dataclasses.fields(Emitter)}
-        if not isinstance(emitters, list) or not all(isinstance(e, dict) and set(e) == fields for e in emitters):
-            raise fail(
-                "emitters", emitters, f"expected a list of sources and sinks, each with {', '.join(sorted(fields))}"
-            )
-        emitters = [Emitter.make(**e, dims=len(sides)) for e in emitters]
-        for i, emitter in enumerate(emitters):  # (each was added over a cell, which it keeps covering)
-            if not emitter.covers(motion.shape[:-1]).any():
-                raise fail(
-                    f"emitters[{i}].position",
-                    emitter.position,
-                    f"the {emitter.kind} covers no cell of the {' x '.join(map(str, sides))} grid",
-                )
+        retired = restored_retired(snapshot["retired"])
+        emitters = restored_emitters(snapshot["emitters"], sides)
         slots = ledger_slots(emitters, motion.shape[:-1])
         ledger = np.asarray(snapshot["ledger"])
         needed = slots[-1][0] + slots[-1][1] if slots else 0
