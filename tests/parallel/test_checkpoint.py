@@ -73,6 +73,10 @@ DOCTORED = [
     ),
     (lambda m, s: _set(m, "time", 99.0), "time = 99.0 is not allowed: expected 3.0, the time of step 3"),
     (lambda m, s: m["emitters"][0].pop("colour"), "emitters = [{'kind': 'source'"),
+    (
+        lambda m, s: m["emitters"][0].__setitem__("position", [1e6, 1e6]),
+        "emitters[0].position = (1000000.0, 1000000.0)",
+    ),
     (lambda m, s: m["ledger_totals"].__setitem__(0, -15.0), "sources add mass (>= 0), sinks take it (<= 0)"),
 ]
 
