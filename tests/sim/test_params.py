@@ -146,6 +146,8 @@ def test_gravity_follows_the_grid_s_dimensions():
         reflow.Simulation(4, 4, Params(dim=3, gravity=(0.0, 0.0, 1.0)))
     three = Params(gravity=(0.0, 0.0, -0.01))  # three components make parameters of a 3D grid
     assert three.dim == 3 and reflow.Simulation(4, 4, 4, three).params.gravity == (0.0, 0.0, -0.01)
+    with pytest.raises(ValueError, match=r"gravity = \(0.0, -0.01, 0.0\) is not allowed: expected 2 numbers"):
+        reflow.Simulation(4, 4, Params(gravity=(0.0, -0.01, 0.0)))  # as Simulation(4, 4, gravity=...) is
 
 
 def test_viscosity_is_bounded_by_the_lattice_on_the_5x5_stencil():

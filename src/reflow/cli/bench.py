@@ -74,9 +74,9 @@ def run(args) -> int:
         raise ValueError(f"sizes = {bad} is not allowed with --3d: give WxHxD")
     old = _earlier_run(args.compare) if args.compare else None
     if old is not None:
-        from ..sim.capacity import device_info
+        from ..gpu import gpu_info
 
-        renderer = device_info()["renderer"]
+        renderer = gpu_info()["renderer"]
         if old["device"]["renderer"] != renderer:
             raise ValueError(
                 f"compare = {args.compare!r} is not allowed: it was measured on {old['device']['renderer']!r}, "

@@ -66,7 +66,7 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from ..io import FrameWriter, upscale
-    from ..io.diagnostics import mass_summary
+    from ..io.diagnostics import ledger_origin, mass_summary
     from ..render import Camera
     from ..scene import build, resolve
 
@@ -89,7 +89,7 @@ def run(args) -> int:
                 if args.size is None:
                     raise
                 raise ValueError(f"--size = {'x'.join(map(str, args.size))} is not allowed: {error}") from None
-            mass0 = sim.total_mass()
+            mass0 = ledger_origin(sim)
             for frame in range(frames):
                 sim.step(steps_per_frame)
                 if dims == 2:

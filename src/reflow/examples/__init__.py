@@ -48,10 +48,10 @@ def main(
     if args.headless:
         from ..io import FrameWriter
         from ..io.atomic import os_error_text
-        from ..io.diagnostics import mass_summary
+        from ..io.diagnostics import ledger_origin, mass_summary
 
         sim = make(None)
-        mass0 = sim.total_mass()
+        mass0 = ledger_origin(sim)
         try:  # a bad --out is found as the writer opens, or takes its first frame
             with FrameWriter(args.out) as writer:
                 for _ in range(args.frames):

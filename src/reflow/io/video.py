@@ -73,7 +73,8 @@ def frame_size(kind: str, width: int, height: int) -> tuple[int, int]:
 def _even(frame: np.ndarray) -> np.ndarray:
     """H.264 in yuv420p needs even sides: repeat the last row/column where needed."""
     h, w = frame.shape[:2]
-    return np.pad(frame, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+    width, height = frame_size("mp4", w, h)
+    return np.pad(frame, ((0, height - h), (0, width - w), (0, 0)), mode="edge")
 
 
 def check_frame_size(kind: str, name: str, path, width: int, height: int) -> None:
@@ -119,10 +120,8 @@ def letterbox(frame: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 
 
 MAX_GIF_FPS = 50
-MIN_GIF_FPS = 1 / 655.35  # a frame's time is 16 bits of hundredths of a second
-
-
-LONGEST_GIF_FRAME_MS = 655_350
+LONGEST_GIF_FRAME_MS = 655_350  # a frame's time is 16 bits of hundredths of a second
+MIN_GIF_FPS = 1000 / LONGEST_GIF_FRAME_MS
 
 
 def gif_durations(repeats: list[bool], fps: float) -> list[int]:
@@ -179,10 +178,15 @@ class FrameWriter:
                 f"down by viewers: at most {MAX_GIF_FPS} for a GIF",
             )
         if self.kind == "gif" and self.fps < MIN_GIF_FPS:
-            raise fail("fps", fps, f"a GIF holds a frame for at most 655.35 s: at least {MIN_GIF_FPS:.4g} for a GIF")
+            raise fail(
+                "fps",
+                fps,
+                f"a GIF holds a frame for at most {LONGEST_GIF_FRAME_MS / 1000:g} s: at least {MIN_GIF_FPS:.4g} for a GIF",
+            )
         self._writer = None  # MP4: imageio's ffmpeg writer
         self._gif: list[Image.Image] = []  # GIF: Pillow writes the frames at the end, as one file,
         self._gif_repeats: list[bool] = []  # each frame in its 256 colours, and whether it repeats the last
+        self._gif_shown = b""  # the last frame as it will show
         self._atomic: contextlib.AbstractContextManager | None = None
 
     def __enter__(self) -> Self:

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 
 def halo_rows(stencil_radius: int, steps_per_exchange: int) -> int:
-    """Rows of halo on each interior side for ``steps_per_exchange`` steps between exchanges."""
+    """Rows of halo on each interior side for ``steps_per_exchange`` steps between exchanges: a
+    step's reach with the "kernel" estimator (reflow.sim.simulation.step_halo), which covers the
+    "cell" estimator's shorter one."""
     return 3 * stencil_radius * steps_per_exchange
 
 

@@ -25,6 +25,7 @@ from ..sim.simulation import (
     checked_fields,
     covered_fluid_cells,
     diagnostics_of,
+    fluid_cells_under,
     make_params,
     state_fields,
     uncovered_warnings,
@@ -225,10 +226,7 @@ class DistributedSimulation(Clocked):
 
         self._on_root(lambda: checks.mask("mask", mask, self.shape, indexed=checks.index_name(self.dimensions)))
         whole = np.asarray(mask).astype(bool) if self.rank == ROOT else None  # checked above
-        counts = None
-        if self.rank == ROOT:
-            counts = [int((e.covers(self.shape) & ~whole).sum()) for e in self._emitters]
-        counts = self.comm.bcast(counts, root=ROOT)
+        counts = self._fluid_cells(self._emitters, whole)
         for message in uncovered_warnings(self._emitters, counts):  # before: a warning made an error changes nothing
             self._warn(message)
         if self._steps_since_exchange:
@@ -254,10 +252,13 @@ class DistributedSimulation(Clocked):
 
     # --- sources and sinks --------------------------------------------------------
 
-    def _fluid_cells(self, emitters) -> list[int]:
-        """The whole grid's fluid cells that each emitter covers."""
-        counts = self._sum([self._slab.covered_fluid_cells(e) for e in emitters])
-        return [int(c) for c in counts]
+    def _fluid_cells(self, emitters, solid: np.ndarray | None = None) -> list[int]:
+        """The whole grid's fluid cells that each emitter covers, counted on the root's mask (or
+        ``solid``, the root's new one), the same on every rank."""
+        counted = None
+        if self.rank == ROOT:
+            counted = [fluid_cells_under(e, self._root_obstacles if solid is None else solid) for e in emitters]
+        return self.comm.bcast(counted, root=ROOT)
 
     def add_source(
         self, position, radius=None, *, size=None, velocity=None, colour=(1.0, 1.0, 1.0), rate=None, density=None

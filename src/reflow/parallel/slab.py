@@ -46,12 +46,6 @@ class Slab(Simulation):
         position = (*emitter.position[:-1], emitter.position[-1] - self.bounds.local_first)
         return dataclasses.replace(emitter, position=position)
 
-    def covered_fluid_cells(self, emitter: Emitter) -> int:
-        """How many owned fluid cells ``emitter`` (in whole-grid coordinates) covers."""
-        owned = self.bounds.owned
-        covered = emitter.covers(self._solid[owned].shape, first_row=self.bounds.first)
-        return int((covered & ~self._solid[owned]).sum())
-
     def set_fluid_cells(self, counts: list[int]) -> None:
         """The whole grid's fluid cells under each emitter, which the per-cell rates divide by."""
         self._whole_fluid_cells = list(counts)

@@ -14,7 +14,7 @@ from ..io import FrameWriter, upscale
 from ..io.checkpoint import CheckpointSeries
 from ..io.diagnostics import DiagnosticsLog
 from ..io.export import NpzFrames, VtkFrames
-from ..io.video import check_frame_size, resumed_video_path, video_kind
+from ..io.video import check_frame_size, frame_size, resumed_video_path, video_kind
 from ..sim import Simulation
 from .schema import Scene
 
@@ -35,8 +35,7 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
                 file = resumed_video_path(file, sim.step_count)
             if kind != "png":  # frames the video cannot hold, refused now rather than at the first frame
                 height, width = (side * video.scale for side in sim.render(video.mode, origin="upper").shape[:2])
-                if kind == "mp4":  # H.264 frames have even sides
-                    width, height = width + width % 2, height + height % 2
+                width, height = frame_size(kind, width, height)  # H.264 frames have even sides
                 try:
                     check_frame_size(kind, "output.video.file", file, width, height)
                 except ValueError as error:

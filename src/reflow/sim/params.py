@@ -28,6 +28,7 @@ DIMENSIONS = (2, 3)
 
 #: The shortest step: the speed limit ``R / dt`` and the packed velocities' scale stay far inside float32.
 MIN_DT = 1e-6
+DEFAULT_GRAVITY = (0.0, -0.004)
 MIN_DIFFUSION_RADIUS = 0.01
 MAX_DIFFUSION_RADIUS = 0.49
 MAX_STIFFNESS = 1e6
@@ -116,7 +117,7 @@ class Params:
     stiffness: float = 0.25
     exponent: float = 1.0
     viscosity: float = 0.1
-    gravity: tuple[float, float] = (0.0, -0.004)
+    gravity: tuple[float, float] = DEFAULT_GRAVITY
     density_estimator: str = "kernel"
     equation_of_state: str = "tait"
     negative_pressure: str = "clip"
@@ -260,8 +261,8 @@ class Params:
             and self.kernel_radius == self.stencil_radius + 0.5
         ):
             current["kernel_radius"] = None
-        if changes.get("dim") == 2 and "gravity" not in changes and self.dim == 3 and self.gravity[2] == 0.0:
-            current["gravity"] = self.gravity[:2]  # a 3D default without gz narrows to the plane
+        if changes.get("dim") == 2 and "gravity" not in changes and self.gravity == (*DEFAULT_GRAVITY, 0.0):
+            current["gravity"] = DEFAULT_GRAVITY  # the 3D default narrows to the plane
         current.update(changes)
         return Params(**current)
 

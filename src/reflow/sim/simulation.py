@@ -80,7 +80,7 @@ SNAPSHOT_KEYS = frozenset(
 REQUIRED_KEYS = SNAPSHOT_KEYS - {"time_origin"}
 
 
-def diagnostics_of(sim, moments: np.ndarray, injected: float, removed: float) -> dict[str, float]:
+def diagnostics_of(sim, moments: np.ndarray, injected: float, removed: float) -> dict[str, object]:
     """:meth:`Simulation.diagnostics` of ``sim`` (a simulation of any kind) from its row of
     :data:`MOMENTS` over all its cells and its ledger's totals."""
     return {
@@ -110,13 +110,17 @@ def velocity_bound(params: Params) -> float:
     return reach if params.storage == "packed" else max(MAX_MAGNITUDE, reach)
 
 
+def fluid_cells_under(emitter: Emitter, solid: np.ndarray) -> int:
+    """The fluid cells that ``emitter`` covers on a grid whose obstacles are ``solid``."""
+    return int((emitter.covers(solid.shape) & ~solid).sum())
+
+
 def covered_fluid_cells(emitter: Emitter, solid: np.ndarray, what: str | None = None) -> int:
-    """The fluid cells that ``emitter`` covers on a grid whose obstacles are ``solid``; a
-    ValueError, naming it as ``what`` (default: its kind), where it covers none."""
-    covered = emitter.covers(solid.shape)
-    cells = int((covered & ~solid).sum())
+    """:func:`fluid_cells_under`; a ValueError, naming the emitter as ``what`` (default: its kind),
+    where it covers none."""
+    cells = fluid_cells_under(emitter, solid)
     if cells == 0:
-        where = "obstacles fill all its cells" if covered.any() else "it covers no cell"
+        where = "obstacles fill all its cells" if emitter.covers(solid.shape).any() else "it covers no cell"
         raise fail(
             "position",
             tuple(round(c, 6) for c in emitter.position),
@@ -749,7 +753,7 @@ class Simulation(Clocked):
         """Mark solid cells from a boolean array of the grid's shape. Fluid already there is
         removed and counted in :meth:`removed_mass`."""
         solid = checks.mask("mask", mask, self.shape, indexed=self._index_name)
-        covered = [int((e.covers(self.shape) & ~solid).sum()) for e in self._emitters]
+        covered = [fluid_cells_under(e, solid) for e in self._emitters]
         for message in uncovered_warnings(self._emitters, covered):  # before: a warning made an error changes nothing
             self._warn(message, 2)
         motion, matter = (a.copy() for a in self._read_raw())
