@@ -9,7 +9,7 @@ import pytest
 import reflow
 from reflow.io import checkpoint
 from reflow.io.checkpoint import CheckpointSeries
-from reflow.sim.simulation import SNAPSHOT_KEYS
+from reflow.sim.state import SNAPSHOT_KEYS
 from tests.conftest import random_state
 
 

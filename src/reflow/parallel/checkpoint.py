@@ -30,7 +30,7 @@ from ..sim import Params
 from ..sim.checks import array
 from ..sim.clock import restored_clock
 from ..sim.params import MAX_MAGNITUDE
-from ..sim.simulation import check_state, restored_emitters, restored_retired
+from ..sim.state import check_state, restored_emitters, restored_retired
 from .simulation import ROOT, DistributedSimulation, agree
 
 FORMAT = "reflow-distributed-checkpoint"

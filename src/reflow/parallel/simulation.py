@@ -17,19 +17,11 @@ from mpi4py import MPI
 from ..sim import Params, checks
 from ..sim.checks import array, fail, grid_sides, integer
 from ..sim.clock import Clocked
-from ..sim.emitters import Emitter
+from ..sim.emitters import Emitter, covered_fluid_cells, fluid_cells_under, uncovered_warnings
 from ..sim.params import stability_warning
 from ..sim.reference import cell_centres
-from ..sim.simulation import (
-    MAX_SPEED,
-    checked_fields,
-    covered_fluid_cells,
-    diagnostics_of,
-    fluid_cells_under,
-    make_params,
-    state_fields,
-    uncovered_warnings,
-)
+from ..sim.simulation import MAX_SPEED, diagnostics_of, make_params
+from ..sim.state import checked_fields, state_fields
 from .decomposition import halo_rows, split
 from .devices import rank_context
 from .slab import Slab

@@ -11,7 +11,7 @@ from ..io.images import load_fluid, load_image, obstacle_mask
 from ..io.numpy_files import load_npy
 from ..sim import Simulation
 from ..sim.checks import describe, fail, index_name
-from ..sim.simulation import velocity_bound
+from ..sim.state import velocity_bound
 from . import sdf
 from .schema import Force, Obstacle, Primitive, Scene, SceneError, VoxelMask
 

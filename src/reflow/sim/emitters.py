@@ -177,3 +177,32 @@ def table(emitters: list[Emitter], solid: np.ndarray) -> np.ndarray:
         row["tiles"] = (*_padded(first, 0), slot)
         row["across"] = (*_padded(across, 1), 0)
     return rows
+
+
+def fluid_cells_under(emitter: Emitter, solid: np.ndarray) -> int:
+    """The fluid cells that ``emitter`` covers on a grid whose obstacles are ``solid``."""
+    return int((emitter.covers(solid.shape) & ~solid).sum())
+
+
+def covered_fluid_cells(emitter: Emitter, solid: np.ndarray, what: str | None = None) -> int:
+    """:func:`fluid_cells_under`; a ValueError, naming the emitter as ``what`` (default: its kind),
+    where it covers none."""
+    cells = fluid_cells_under(emitter, solid)
+    if cells == 0:
+        where = "obstacles fill all its cells" if emitter.covers(solid.shape).any() else "it covers no cell"
+        raise fail(
+            "position",
+            tuple(round(c, 6) for c in emitter.position),
+            f"the {what or emitter.kind} covers no fluid cell of the {' x '.join(map(str, solid.shape[::-1]))} "
+            f"grid: {where}",
+        )
+    return cells
+
+
+def uncovered_warnings(emitters, fluid_cells: list[int]) -> list[str]:
+    """A warning for each emitter whose cells (``fluid_cells`` of them are fluid) obstacles now fill."""
+    return [
+        f"the {e.kind} at {e.position} now covers no fluid cell: it moves no mass until the obstacles leave it some"
+        for e, cells in zip(emitters, fluid_cells)
+        if cells == 0
+    ]

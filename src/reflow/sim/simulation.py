@@ -23,10 +23,28 @@ from ..render import shading
 from ..render.camera import Camera
 from ..render.colormap import SAMPLES_EACH, glsl_samples
 from . import checks, reference, storage
-from .checks import GRID_SIDES, array, choice, describe, fail, grid_sides, in_range, integer, vector
+from .checks import GRID_SIDES, array, choice, fail, grid_sides, in_range, integer, vector
 from .clock import Clocked, restored_clock
-from .emitters import CIRCLE, KINDS, WORKGROUP, Emitter, ledger_slots, table
-from .params import MAX_MAGNITUDE, MAX_MASS, SAFETY_MARGIN, Params, field_names, stability_warning
+from .emitters import (
+    CIRCLE,
+    WORKGROUP,
+    Emitter,
+    covered_fluid_cells,
+    fluid_cells_under,
+    ledger_slots,
+    table,
+    uncovered_warnings,
+)
+from .params import MAX_MAGNITUDE, SAFETY_MARGIN, Params, field_names, stability_warning
+from .state import (
+    BRUSH_KEYS,
+    REQUIRED_KEYS,
+    check_state,
+    checked_fields,
+    restored_emitters,
+    restored_retired,
+    state_fields,
+)
 
 #: Steps a dispatch of the pipelines that run whole steps in one (shaders/fused.glsl, its BLOCK_STEPS;
 #: shaders/streamed.glsl).
@@ -55,31 +73,6 @@ def _has_density_pass(p: Params) -> bool:
     return p.pipeline == "separate" and p.density_estimator == "kernel"
 
 
-#: The brush's settings, as :meth:`Simulation.set_brush` takes them.
-BRUSH_KEYS = ("position", "radius", "velocity", "strength")
-
-#: What :meth:`Simulation.snapshot` records.
-SNAPSHOT_KEYS = frozenset(
-    [
-        "motion",
-        "matter",
-        "solid",
-        "force_field",
-        "ledger",
-        "emitters",
-        "params",
-        "step_count",
-        "time",
-        "time_origin",
-        "removed_by_obstacles",
-        "retired",
-        "brush",
-    ]
-)
-#: What :meth:`Simulation.from_snapshot` needs: snapshots made before the clock kept its origin have none.
-REQUIRED_KEYS = SNAPSHOT_KEYS - {"time_origin"}
-
-
 def diagnostics_of(sim, moments: np.ndarray, injected: float, removed: float) -> dict[str, object]:
     """:meth:`Simulation.diagnostics` of ``sim`` (a simulation of any kind) from its row of
     :data:`MOMENTS` over all its cells and its ledger's totals."""
@@ -100,142 +93,6 @@ def step_halo(params: Params) -> int:
     """How far a whole step reaches: density, forces and the gather each reach ``R`` further
     (the forces read the mass itself with the "cell" estimator)."""
     return params.stencil_radius * (3 if params.density_estimator == "kernel" else 2)
-
-
-def velocity_bound(params: Params) -> float:
-    """The largest velocity component a state may hold: what the packed storage can store
-    (``R / dt``), else :data:`MAX_MAGNITUDE` or, at a small ``dt``, the step's reach ``R / dt``."""
-    reach = params.stencil_radius / params.dt
-    reach = max(reach, float(np.float32(reach)))  # a velocity stored at the bound reads back in float32
-    return reach if params.storage == "packed" else max(MAX_MAGNITUDE, reach)
-
-
-def fluid_cells_under(emitter: Emitter, solid: np.ndarray) -> int:
-    """The fluid cells that ``emitter`` covers on a grid whose obstacles are ``solid``."""
-    return int((emitter.covers(solid.shape) & ~solid).sum())
-
-
-def covered_fluid_cells(emitter: Emitter, solid: np.ndarray, what: str | None = None) -> int:
-    """:func:`fluid_cells_under`; a ValueError, naming the emitter as ``what`` (default: its kind),
-    where it covers none."""
-    cells = fluid_cells_under(emitter, solid)
-    if cells == 0:
-        where = "obstacles fill all its cells" if emitter.covers(solid.shape).any() else "it covers no cell"
-        raise fail(
-            "position",
-            tuple(round(c, 6) for c in emitter.position),
-            f"the {what or emitter.kind} covers no fluid cell of the {' x '.join(map(str, solid.shape[::-1]))} "
-            f"grid: {where}",
-        )
-    return cells
-
-
-def uncovered_warnings(emitters, fluid_cells: list[int]) -> list[str]:
-    """A warning for each emitter whose cells (``fluid_cells`` of them are fluid) obstacles now fill."""
-    return [
-        f"the {e.kind} at {e.position} now covers no fluid cell: it moves no mass until the obstacles leave it some"
-        for e, cells in zip(emitters, fluid_cells)
-        if cells == 0
-    ]
-
-
-def state_fields(motion: np.ndarray, matter: np.ndarray, centres: np.ndarray) -> dict[str, np.ndarray]:
-    """The fields :meth:`Simulation.read` gives of the raw state of cells whose centres are ``centres``."""
-    dims = centres.shape[-1]
-    return {
-        "position": centres + motion[..., :dims].astype(np.float64),
-        "velocity": motion[..., dims:].copy(),
-        "mass": matter[..., 0].copy(),
-        "colour": matter[..., 1:4].copy(),
-    }
-
-
-def checked_fields(solid: np.ndarray, params: Params, *, mass, velocity, colour, position) -> dict[str, np.ndarray]:
-    """The fields given to :meth:`Simulation.write` (None: not given), checked on a grid whose
-    obstacles are ``solid``: ``mass``, ``velocity``, ``colour`` and ``offset`` (each position less
-    its cell's centre). A ValueError names the first that is not allowed."""
-    shape, dims = solid.shape, solid.ndim
-    index = checks.index_name(dims)
-    updates = {}
-    if mass is not None:
-        updates["mass"] = array("mass", mass, shape, 0.0, MAX_MASS, indexed=index)
-        inside = solid & (updates["mass"] > 0)
-        if inside.any():
-            where = tuple(int(i) for i in np.argwhere(inside)[0])
-            raise fail(
-                "mass",
-                describe(mass),
-                f"obstacle cells hold no mass; {int(inside.sum())} do, first at {index} = {where}",
-            )
-    if velocity is not None:
-        fastest = velocity_bound(params)
-        updates["velocity"] = array("velocity", velocity, shape + (dims,), -fastest, fastest, indexed=index)
-    if colour is not None:
-        updates["colour"] = array("colour", colour, shape + (3,), 0.0, 1.0, indexed=index)
-    if position is not None:
-        absolute = array("position", position, shape + (dims,), indexed=index)
-        offset = absolute - reference.cell_centres(shape)
-        outside = np.any(np.abs(offset) > 0.5, axis=-1)
-        if outside.any():
-            where = tuple(int(k) for k in np.argwhere(outside)[0])
-            raise fail(
-                "position",
-                describe(position),
-                f"each position must lie in its own cell [i, i+1] x [j, j+1]{' x [k, k+1]' * (dims == 3)}; "
-                f"{int(outside.sum())} do not, first at {index} = {where}: {tuple(map(float, absolute[where]))}",
-            )
-        updates["offset"] = offset
-    return updates
-
-
-def restored_retired(retired) -> dict[str, float]:
-    """A snapshot's table of the mass that retired sources and sinks moved, checked."""
-    if not isinstance(retired, dict) or set(retired) != set(KINDS):
-        raise fail("retired", retired, f"expected a table of the mass that retired {' and '.join(KINDS)}s moved")
-    return {kind: in_range(f"retired.{kind}", value, 0.0, math.inf) for kind, value in retired.items()}
-
-
-def restored_emitters(records, sides: tuple[int, ...]) -> list[Emitter]:
-    """The emitters of a snapshot's records on the grid of ``sides``, checked: each as
-    :meth:`Emitter.make` takes it, over a cell of the grid (it was added over one, and keeps covering it)."""
-    fields = {f.name for f in dataclasses.fields(Emitter)}
-    if not isinstance(records, list) or not all(isinstance(e, dict) and set(e) == fields for e in records):
-        raise fail("emitters", records, f"expected a list of sources and sinks, each with {', '.join(sorted(fields))}")
-    emitters = [Emitter.make(**e, dims=len(sides)) for e in records]
-    for i, emitter in enumerate(emitters):
-        if not emitter.covers(tuple(sides[::-1])).any():
-            raise fail(
-                f"emitters[{i}].position",
-                emitter.position,
-                f"the {emitter.kind} covers no cell of the {' x '.join(map(str, sides))} grid",
-            )
-    return emitters
-
-
-def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params) -> None:
-    """A snapshot's state arrays: what the shaders or :meth:`Simulation.write` wrote, or refused
-    with the field that is not."""
-    shape = solid.shape
-    for name, values, width in (("motion", motion, 2 * dims), ("matter", matter, 4)):
-        if values.dtype != np.float32 or values.shape != (*shape, width):
-            raise fail(name, f"{values.dtype} {values.shape}", f"expected float32 {(*shape, width)}")
-        if not np.isfinite(values).all():
-            raise fail(name, "not finite", "every value must be finite")
-    if solid.dtype != np.bool_:
-        raise fail("solid", str(solid.dtype), "expected a bool mask")
-    if np.abs(motion[..., :dims]).max(initial=0.0) > 0.5:
-        raise fail("motion", "an offset outside its cell", "offsets lie in [-0.5, 0.5]")
-    fastest = velocity_bound(params)
-    if np.abs(motion[..., dims:]).max(initial=0.0) > fastest:
-        raise fail("motion", "a velocity beyond any step's reach", f"velocities lie in [-{fastest:g}, {fastest:g}]")
-    mass = matter[..., 0]
-    if (mass < 0).any():
-        raise fail("matter", "a negative mass", "masses are >= 0")
-    colour = matter[..., 1:]
-    if (colour < 0).any() or (colour > 1).any():
-        raise fail("matter", "a colour outside [0, 1]", "colours lie in [0, 1]")
-    if (mass[solid] != 0).any():
-        raise fail("matter", "mass inside an obstacle", "obstacle cells hold no mass")
 
 
 class UnknownParameterError(TypeError, ValueError):
