@@ -78,9 +78,12 @@ def test_demo_writes_gif_and_png_folders(tmp_path, out, count):
     ],
 )
 def test_demo_bad_arguments(argv, message, capsys):
+    """Refused in one line, as every error is, naming where the usage is."""
     with pytest.raises(SystemExit) as exit_:
         main(argv)
-    assert exit_.value.code == 2 and message in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and message in err
+    assert err.count("\n") == 1 and err.startswith(f"reflow {argv[0]}: error: ") and "--help)" in err
 
 
 def test_demo_bad_output(capsys, tmp_path):

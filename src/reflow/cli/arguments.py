@@ -6,6 +6,13 @@ import argparse
 from pathlib import Path
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse's parser whose errors are one line, as reflow's own are, saying where the usage is."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _digits(text: str) -> bool:
     """ASCII digits only ("64²" is not a number, though str.isdigit says so)."""
     text = text.strip()

@@ -11,12 +11,13 @@ from functools import partial
 
 from .. import __version__
 from . import animate, bench, demo, info, plot, run, scenes, validate, view
+from .arguments import Parser
 
 COMMANDS = (demo, run, view, scenes, animate, plot, bench, validate, info)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="reflow", description="A mass-conserving SPH fluid on the GPU (GLSL compute shaders)."
     )
     parser.add_argument("--version", action="version", version=f"reflow {__version__}")

@@ -30,9 +30,9 @@ def main(
 ) -> int:
     """Run the example ``make`` builds: in the viewer's window, or with ``--headless`` stepping
     ``steps_per_frame`` steps a frame and writing the frames to a video (``--out``)."""
-    from ..cli.arguments import positive_int
+    from ..cli.arguments import Parser, positive_int
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog=f"python -m reflow.examples.{name}",
         description=sys.modules[make.__module__].__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
