@@ -198,9 +198,9 @@ def test_every_variant_matches_the_reference(rng, variant):
     )
 
 
-def test_bench_runs_the_variants_named(capsys):
-    argv = ["bench", "--sizes", "24x24", "--steps", "3", "--case", "full", "--variants", "packed", "default", "--json"]
-    assert main(argv) == 0
+def test_bench_runs_the_variants_and_sizes_named_once_each(capsys):
+    argv = ["bench", "--sizes", "24x24", "24X24", "--steps", "3", "--case", "full", "--json"]
+    assert main([*argv, "--variants", "packed", "default", "packed"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert [r["variant"] for r in report["results"]] == ["packed", "default"]
 

@@ -43,6 +43,10 @@ def test_a_file_as_the_plots_folder_is_refused_before_anything_runs(tmp_path, ca
     assert main(["validate", "budget", "--out", str(taken)]) == 2
     assert "is not allowed: it is a file; give a folder for the plots" in capsys.readouterr().err
     assert taken.read_text() == "kept"
+    (tmp_path / "out/budget.png").mkdir(parents=True)  # where a plot goes
+    assert main(["validate", "hydrostatic", "budget", "--out", str(tmp_path / "out")]) == 2
+    assert "its budget.png, where the budget plot goes, is a folder" in capsys.readouterr().err
+    assert [p.name for p in (tmp_path / "out").iterdir()] == ["budget.png"]  # the hydrostatic case did not run
 
 
 def test_validate_has_help():

@@ -68,7 +68,7 @@ def run(args) -> int:
     from ..bench.measure import DEFAULT_SIZES, DEFAULT_SIZES_3D, jobs
     from ..bench.report import compare, markdown, plot, table
 
-    sizes = args.sizes or (DEFAULT_SIZES_3D if args.three_d else DEFAULT_SIZES)
+    sizes = list(dict.fromkeys(args.sizes)) if args.sizes else (DEFAULT_SIZES_3D if args.three_d else DEFAULT_SIZES)
     if args.three_d and any(len(size) != 3 for size in sizes):
         bad = next("x".join(map(str, size)) for size in sizes if len(size) != 3)
         raise ValueError(f"sizes = {bad} is not allowed with --3d: give WxHxD")

@@ -17,9 +17,7 @@ COMMANDS = (demo, run, view, scenes, animate, plot, bench, validate, info)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = Parser(
-        prog="reflow", description="A mass-conserving SPH fluid on the GPU (GLSL compute shaders)."
-    )
+    parser = Parser(prog="reflow", description="A mass-conserving SPH fluid on the GPU (GLSL compute shaders).")
     parser.add_argument("--version", action="version", version=f"reflow {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     for command in COMMANDS:

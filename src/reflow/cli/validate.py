@@ -37,7 +37,7 @@ def run(args) -> int:
     from ..io.atomic import unwritable_folder
     from ..validate import CASES, case
 
-    names = args.cases or list(CASES)
+    names = list(dict.fromkeys(args.cases)) or list(CASES)  # a case named twice runs once
     modules = [case(name) for name in names]  # an unknown name stops here, before anything runs
     try:  # made before the cases run, so that a folder that cannot be is a bad argument (exit 2)
         args.out.mkdir(parents=True, exist_ok=True)
@@ -48,6 +48,11 @@ def run(args) -> int:
         raise ValueError(f"out = '{args.out}' is not allowed: the folder cannot be made ({error.strerror})") from None
     if problem := unwritable_folder(args.out):
         raise ValueError(f"out = '{args.out}' is not allowed: {problem}")
+    for name in names:  # before any case runs
+        if (args.out / f"{name}.png").is_dir():
+            raise ValueError(
+                f"out = '{args.out}' is not allowed: its {name}.png, where the {name} plot goes, is a folder"
+            )
     missed = []
     for name, module in zip(names, modules):
         result = module.run(args.size)

@@ -37,8 +37,8 @@ def check_size(size: str) -> str:
 
 @dataclass(frozen=True)
 class Figure:
-    """A measured number. With a ``limit`` it is a tolerance: ``value <= limit`` (``kind="max"``)
-    or ``value >= limit`` (``kind="min"``); without one it is reported only."""
+    """A measured number. With a ``limit`` it is a tolerance: ``value <= limit`` (``kind="max"``),
+    ``value < limit`` (``"below"``) or ``value >= limit`` (``"min"``); without one it is reported only."""
 
     name: str
     value: float
@@ -53,14 +53,15 @@ class Figure:
             return None
         if not math.isfinite(self.value):
             return False
-        return bool(self.value <= self.limit if self.kind == "max" else self.value >= self.limit)  # not numpy's bool
+        passes = {"max": self.value <= self.limit, "below": self.value < self.limit, "min": self.value >= self.limit}
+        return bool(passes[self.kind])  # not numpy's bool
 
     def text(self) -> str:
         unit = f" {self.unit}" if self.unit else ""
         value = f"{self.value:{self.format}}{unit}"
         if self.limit is None:
             return f"{self.name} {value}"
-        sign = "≤" if self.kind == "max" else "≥"
+        sign = {"max": "≤", "below": "<", "min": "≥"}[self.kind]
         mark = "" if self.passed else " MISS"
         return f"{self.name} {value} ({sign} {self.limit:{self.format}}{unit}{mark})"
 

@@ -61,10 +61,10 @@ def run(size: str = "full", physics: Physics = COLLAPSE) -> Result:
     r1, r2 = s.columns[1] / s.columns[0], s.columns[2] / s.columns[1]
     order = math.log(d1 / d2) / math.log(r1) if d2 > 0 and d1 > 0 and math.isclose(r1, r2) else math.nan
     figures = [
-        Figure("d2/d1", ratio, s.tolerance, format=".3f"),
+        Figure("d2/d1", ratio, s.tolerance, kind="below", format=".3f"),
         Figure("d1", d1, format=".3f"),
         Figure("d2", d2, format=".3f"),
-        Figure("order", order, format=".2f"),
+        *([Figure("order", order, format=".2f")] if math.isfinite(order) else []),  # of a constant ratio only
         Figure("Re", reynolds(runs[-1]), format=".3g"),
     ]
     for r in runs:
@@ -102,7 +102,8 @@ def plot(result: Result, figure) -> None:
     diff_ax.set_xlabel("T = t sqrt(g/a)")
     diff_ax.set_ylabel("ΔZ between successive resolutions")
     diff_ax.set_title(
-        f"d2/d1 = {result['d2/d1']:.3f}" + (f", order {result['order']:.2f}" if math.isfinite(result["order"]) else "")
+        f"d2/d1 = {result['d2/d1']:.3f}"
+        + "".join(f", order {f.value:.2f}" for f in result.figures if f.name == "order")
     )
     diff_ax.legend(fontsize=8)
     diff_ax.grid(alpha=0.3)
