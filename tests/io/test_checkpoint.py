@@ -410,18 +410,3 @@ def test_a_checkpoint_after_a_sink_is_removed_loads_and_resumes_exactly(rng, tmp
     resumed.step(10)
     for name, values in sim.read().items():
         np.testing.assert_array_equal(resumed.read()[name], values, err_msg=name)
-
-
-def test_a_series_may_leave_the_later_checkpoints_of_another_run(tmp_path):
-    """The viewer's: a reset or a second session in the same folder keeps what the first saved."""
-    folder = tmp_path / "ckpt"
-    sim = reflow.Simulation(16, 16)
-    first = CheckpointSeries(folder, keep=3)
-    for _ in range(3):
-        sim.step(2)
-        first.save(sim)
-    again = reflow.Simulation(16, 16)
-    second = CheckpointSeries(folder, keep=3, replace_later=False)
-    again.step(2)
-    second.save(again)
-    assert sorted(p.name for p in folder.iterdir()) == [f"checkpoint_{s:010d}.npz" for s in (2, 4, 6)]

@@ -1,6 +1,7 @@
 """The viewer's pure parts, without a window: the input mapping, the panel's change handlers,
 and what ``reflow view SOURCE`` shows."""
 
+import math
 import types
 
 import numpy as np
@@ -103,6 +104,13 @@ def test_window_to_grid_flips_y_and_scales():
     assert controls.window_to_grid((0, 0), window, window, viewport, grid) == (0.0, 64.0)  # top left
     assert controls.window_to_grid((384, 256), window, window, viewport, grid) == (96.0, 0.0)  # bottom right
     assert controls.window_to_grid((2, 254), window, window, viewport, grid) == (0.5, 0.5)  # cell (0, 0)'s centre
+
+
+def test_a_minimised_window_shows_no_grid_under_the_cursor():
+    grid = (96, 64)
+    for window, viewport in (((0, 0), controls.Rect(0, 0, 0, 0)), ((384, 256), controls.Rect(0, 0, 0, 256))):
+        point = controls.window_to_grid((10, 10), window, window, viewport, grid)
+        assert all(math.isnan(c) for c in point) and not controls.in_grid(point, grid)
 
 
 def test_window_to_grid_on_a_hidpi_screen_with_letterboxing_and_a_panel():

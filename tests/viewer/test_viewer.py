@@ -305,7 +305,7 @@ def test_a_checkpoint_taken_while_pushing_holds_no_brush(still_scene, tmp_path):
         yield from drag(v, (34.0, 32.0), (62.0, 32.0), 8)  # 16 steps, a checkpoint every 4
 
     open_viewer(still_scene, tmp_path, script, checkpoints=folder, checkpoint_every=4).run()
-    saved = sorted(folder.glob("*.npz"))
+    saved = sorted(folder.rglob("*.npz"))
     assert saved and all(reflow.Simulation.load(path).brush is None for path in saved)
 
 
@@ -320,6 +320,19 @@ def test_a_recording_cut_short_by_an_interrupt_keeps_the_previous_file(still_sce
     with pytest.raises(KeyboardInterrupt):
         open_viewer(still_scene, tmp_path, script, record=out, panel=False).run()
     assert out.read_bytes() == b"the previous recording"
+
+
+def test_a_folder_recording_cut_short_says_what_it_holds(still_scene, tmp_path, capsys):
+    """Frames of a folder are written one by one: an interrupt leaves those recorded, and says so."""
+
+    def script(v):
+        yield 3
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        open_viewer(still_scene, tmp_path, script, record=tmp_path / "frames/", panel=False, quiet=False).run()
+    frames = sorted((tmp_path / "frames").glob("frame_*.png"))
+    assert f"interrupted: {tmp_path / 'frames'}/ holds the {len(frames)} frames recorded" in capsys.readouterr().out
 
 
 def test_news_replaces_an_earlier_refusal(still_scene, tmp_path):
@@ -349,11 +362,28 @@ def test_checkpoints_are_saved_while_switched_on(still_scene, tmp_path):
         yield 4
 
     open_viewer(still_scene, tmp_path, script, checkpoints=folder, checkpoint_every=4).run()
-    assert sorted(p.name for p in folder.glob("*.npz")) == [
+    (series,) = folder.iterdir()  # a folder of its own a series
+    assert series.name.startswith("run-") and sorted(p.name for p in series.iterdir()) == [
         "checkpoint_0000000004.npz",
         "checkpoint_0000000008.npz",
         "checkpoint_0000000012.npz",
     ]
+
+
+def test_a_reset_or_another_session_keeps_the_earlier_checkpoints(still_scene, tmp_path):
+    """Their steps start again at 0: each series writes a folder of its own, and none is touched."""
+    folder = tmp_path / "checkpoints"
+
+    def script(v):
+        typed(v, "c")
+        yield 4  # 8 steps, a checkpoint every 4
+        typed(v, "r")
+        yield 4
+
+    for _ in range(2):
+        open_viewer(still_scene, tmp_path, script, checkpoints=folder, checkpoint_every=4).run()
+    series = sorted(folder.iterdir())
+    assert len(series) == 4 and all(len(list(s.glob("checkpoint_*.npz"))) == 2 for s in series)
 
 
 def test_the_grid_follows_the_window_when_asked(still_scene, tmp_path, monkeypatch):

@@ -204,13 +204,11 @@ class CheckpointSeries:
     """Periodic checkpoints ``checkpoint_<step>.npz`` in ``folder``, keeping the newest ``keep`` of
     the series: the ones it writes, after those already there of steps at or before ``since``
     (the step it starts from: a resumed run continues its series). Checkpoints of later steps
-    are removed when it has saved its first (:func:`continued_checkpoints`), unless
-    ``replace_later`` is False (the viewer's, whose resets and sessions share a folder)."""
+    are removed when it has saved its first (:func:`continued_checkpoints`)."""
 
-    def __init__(self, folder, keep: int = 3, *, since: int = 0, replace_later: bool = True):
+    def __init__(self, folder, keep: int = 3, *, since: int = 0):
         self.folder, self.keep = Path(folder), keep
-        self.kept, later = continued_checkpoints(self.folder, "checkpoint_*.npz", since)
-        self._later = later if replace_later else []
+        self.kept, self._later = continued_checkpoints(self.folder, "checkpoint_*.npz", since)
 
     def save(self, sim: Simulation) -> Path:
         path = self.folder / f"checkpoint_{sim.step_count:010d}.npz"

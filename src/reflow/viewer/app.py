@@ -13,6 +13,8 @@ tools (push, paint, obstacles) and dropped images are for 2D grids.
 from __future__ import annotations
 
 import dataclasses
+import itertools
+import math
 import os
 import sys
 import time
@@ -553,6 +555,12 @@ class Viewer:
         sim = self.sim
         point = self.grid_point(self._cursor)
         radius = self.brush_radius
+        if not all(map(math.isfinite, point)):  # a minimised window: nothing under the cursor
+            return
+        if self._tool == "push" and not controls.in_grid(point, (sim.width, sim.height)):
+            sim.set_brush(None)  # off the grid the push lets go, and takes hold again where it comes back
+            self._last_point = None
+            return
         if self._tool == "push":
             elapsed = steps * sim.params.dt
             velocity = controls.drag_velocity(self._last_point, point, elapsed, sim.params.max_speed)
@@ -692,7 +700,7 @@ class Viewer:
         if self.three_d or self._cursor is None or (self._tool is None and self._gui_wants_mouse()):
             return NO_CURSOR
         x, y = self.grid_point(self._cursor)
-        if not controls.in_grid((x, y), (self.sim.width, self.sim.height)):
+        if not controls.in_grid((x, y), (self.sim.width, self.sim.height)):  # (NaN: a minimised window)
             return NO_CURSOR
         return (x, y, self.brush_radius, 1.0)
 
@@ -743,14 +751,19 @@ class Viewer:
         self.last_screenshot = path
         self._say(f"wrote {path}")
 
+    def _series_folder(self) -> Path:
+        """A new folder in the checkpoint folder, named by the time, for a series of checkpoints: a
+        reset's or another session's steps start again at 0, and their names would be the same."""
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        names = (f"run-{stamp}" + (f"-{n}" if n > 1 else "") for n in itertools.count(1))
+        return next(self.checkpoint_folder / name for name in names if not (self.checkpoint_folder / name).exists())
+
     def _save_checkpoint(self) -> None:
         from ..io.checkpoint import CheckpointSeries
 
         try:
-            if self._checkpoints is None:  # a series a simulation: a reset starts another
-                self._checkpoints = CheckpointSeries(  # an earlier session's or reset's later ones are kept
-                    self.checkpoint_folder, since=self._last_checkpoint_step, replace_later=False
-                )
+            if self._checkpoints is None:  # a series a simulation: a reset starts another, in a folder of its own
+                self._checkpoints = CheckpointSeries(self._series_folder())
             held = self.sim.brush if self._tool == "push" else None  # the mouse's, not the run's: not saved
             if held is not None:
                 self.sim.set_brush(None)
@@ -785,7 +798,9 @@ class Viewer:
             except (RuntimeError, OSError, ValueError) as exc:  # e.g. a full disk: raised once all is released
                 error = exc if interrupted is None else None
             else:
-                if interrupted is not None:
+                if interrupted is not None and writer.kind == "png":  # each frame was written as it came
+                    self._say(f"interrupted: {self.record_path}/ holds the {writer.frames} frames recorded")
+                elif interrupted is not None:
                     self._say(f"interrupted: {self.record_path} not written")
                 elif writer.frames:
                     self._say(f"wrote {self.record_path}: {writer.frames} frames")

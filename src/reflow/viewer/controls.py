@@ -212,7 +212,9 @@ def window_to_grid(
     grid_size: tuple[int, int],
 ) -> tuple[float, float]:
     """A cursor position (window coordinates) in grid coordinates; outside the grid when the
-    cursor is in the letterbox bars or beyond the window."""
+    cursor is in the letterbox bars or beyond the window, NaN when the window shows no grid."""
+    if 0 in window_size or viewport.width <= 0 or viewport.height <= 0:  # a minimised window shows no grid
+        return (math.nan, math.nan)
     px, py = window_to_framebuffer(position, window_size, framebuffer_size)
     gw, gh = grid_size
     return (px - viewport.x) / viewport.width * gw, (py - viewport.y) / viewport.height * gh

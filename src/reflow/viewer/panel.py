@@ -15,6 +15,7 @@ with a warning (a stiffness whose sound outruns the step) shows it in :attr:`Pan
 from __future__ import annotations
 
 import dataclasses
+import math
 import warnings
 
 from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
@@ -269,6 +270,7 @@ class Panel:
         if changed:
             try:  # as paint() would refuse it, at every stroke
                 host.paint_density = in_range("paint density", density, 0.0, MAX_MAGNITUDE, low_open=True)
+                self.error = None
             except ValueError as error:
                 self.error = str(error)
         imgui.text("dropped images become")
@@ -298,8 +300,10 @@ class Panel:
         if host.scale is not None:
             top = 4.0 * host.sim.default_render_scale(host.mode)
             changed, value = imgui.slider_float("scale", host.scale, top / 400.0, top, "%.4g")
-            if changed and value > 0:
-                host.scale = float(value)
+            if changed and 0 < value < math.inf:
+                host.scale, self.error = float(value), None
+            elif changed:
+                self.error = f"scale = {value} is not allowed: expected a finite number > 0"
 
     def _draw_3d_view(self, imgui) -> None:
         host = self.host
@@ -321,8 +325,11 @@ class Panel:
         camera = host.camera
         # Ctrl+click types any value: clamped to what a Camera allows
         changed, azimuth = imgui.slider_float("azimuth", camera.azimuth, -180.0, 180.0, "%.0f deg")
-        if changed:
+        if changed and math.isfinite(azimuth):
             camera = camera.replace(azimuth=(float(azimuth) + 180.0) % 360.0 - 180.0)
+            self.error = None
+        elif changed:
+            self.error = f"azimuth = {azimuth} is not allowed: expected a finite number of degrees"
         changed, elevation = imgui.slider_float(
             "elevation", camera.elevation, -MAX_ELEVATION, MAX_ELEVATION, "%.0f deg"
         )
