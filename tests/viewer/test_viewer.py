@@ -260,10 +260,11 @@ def test_a_dropped_image_becomes_fluid_or_with_shift_obstacles(still_scene, tmp_
         yield
         v.on_drop([str(path)])
         result["fluid"] = v.sim.read()
+        v.sim.add_source((80.0, 32.0), 3.0)  # where the dark half will be
         v.on_key(KEY_LEFT_SHIFT, 0, PRESS, 0)
-        v.on_drop([str(path)])
+        v.on_drop([str(path), str(path)])
         v.on_key(KEY_LEFT_SHIFT, 0, RELEASE, MOD_SHIFT)
-        result["solid"] = v.sim.obstacles
+        result["solid"], result["warning"], result["status"] = v.sim.obstacles, v.panel.warning, v.status
         v.on_drop([str(tmp_path / "missing.png")])
         result["error"] = v.panel.error
         result["rest"] = v.sim.params.rest_mass
@@ -276,6 +277,8 @@ def test_a_dropped_image_becomes_fluid_or_with_shift_obstacles(still_scene, tmp_
     )
     solid = result["solid"]
     assert solid[:, 50:].all() and not solid[:, :46].any()  # the dark half
+    assert "now covers no fluid cell" in result["warning"]  # in the panel, as every warning
+    assert result["status"] == "drop.png became obstacles (of 2 dropped, the first)"
     assert "missing.png" in result["error"]
 
 
@@ -442,6 +445,9 @@ def test_bad_arguments_are_refused_before_a_window_opens(still_scene, tmp_path):
         Viewer(still_scene, size=(48, 32, 16))
     with pytest.raises(ValueError, match=r"size = '40x20' is not allowed: grid = 'window' sizes the grid"):
         Viewer(still_scene, grid="window", size=(40, 20))
+    Image.new("RGB", (8, 8)).save(tmp_path / "photo.png")
+    with pytest.raises(ValueError, match=r"width = 40 is not allowed: the size gives the grid, and the width"):
+        Viewer(tmp_path / "photo.png", size=(30, 20), width=40)
 
 
 def test_a_typed_steps_per_frame_is_bounded_by_the_slider(still_scene, tmp_path, monkeypatch):

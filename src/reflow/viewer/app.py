@@ -73,6 +73,8 @@ def scene_for(source, *, size=None, width: int | None = None, obstacles: bool = 
     if is_image(source):
         from ..scene.pictures import fluid_picture_scene, obstacle_picture_scene, picture_grid
 
+        if size is not None and width is not None:
+            raise fail("width", width, "the size gives the grid, and the width one of its sides: give one or the other")
         if size is not None and len(size) != 2:
             raise fail(
                 "size", "x".join(map(str, size)), f"an image {str(source)!r} makes a 2D scene: give WIDTHxHEIGHT"
@@ -441,10 +443,14 @@ class Viewer:
             self.panel.error = "dropped images become fluid or obstacles of 2D grids only"
             return
         as_obstacles = self._shift or self.drop_as == "obstacles"
+        warned = None  # of a source that the obstacles now cover
         try:
             size = (self.sim.width, self.sim.height)
             if as_obstacles:
-                self.sim.set_obstacles(obstacle_mask(load_image(paths[0], size)))
+                mask = obstacle_mask(load_image(paths[0], size))
+                if not self.panel.taken(lambda: self.sim.set_obstacles(mask)):
+                    return
+                warned = self.panel.warning
             else:
                 mass, colour = load_fluid(paths[0], size, "uniform", self.sim.params.rest_mass)
                 mass[self.sim.obstacles] = 0.0
@@ -452,7 +458,9 @@ class Viewer:
         except ValueError as error:
             self.panel.error = str(error)
             return
-        self._say(f"{Path(paths[0]).name} became {'obstacles' if as_obstacles else 'fluid'}")
+        more = f" (of {len(paths)} dropped, the first)" if len(paths) > 1 else ""
+        self._say(f"{Path(paths[0]).name} became {'obstacles' if as_obstacles else 'fluid'}{more}")
+        self.panel.warning = warned
 
     # --- commands ------------------------------------------------------------------------
 
@@ -578,7 +586,7 @@ class Viewer:
             solid = sim.obstacles
             new = solid | mask if self._tool == "obstacle" else solid & ~mask
             if (new != solid).any():
-                sim.set_obstacles(new)
+                self.panel.taken(lambda: sim.set_obstacles(new))  # a source they cover is warned of in the panel
         self._last_point = point
 
     # --- the loop ------------------------------------------------------------------------

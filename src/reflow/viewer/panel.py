@@ -61,7 +61,7 @@ class Panel:
 
     # --- change handlers -------------------------------------------------------------
 
-    def _taken(self, change) -> bool:
+    def taken(self, change) -> bool:
         """Run ``change()``: False (and :attr:`error` set) if refused; what it is warned of goes to
         :attr:`warning`, not to the terminal (a slider would say it once a value)."""
         try:
@@ -77,7 +77,7 @@ class Panel:
 
     def apply(self, **changes) -> bool:
         """``sim.set_params(**changes)``; False (and :attr:`error` set) if refused."""
-        return self._taken(lambda: self.host.sim.set_params(**changes))
+        return self.taken(lambda: self.host.sim.set_params(**changes))
 
     def emitters(self) -> list:
         """The simulation's sources and sinks in the panel's order."""
@@ -103,7 +103,7 @@ class Panel:
             sim.remove_emitter(old)
             self._slots[index] = new
 
-        return self._taken(replace)
+        return self.taken(replace)
 
     # --- drawing ---------------------------------------------------------------------
 
