@@ -53,7 +53,7 @@ KEY_COMMANDS = {KEY_ESCAPE: "quit", KEY_TAB: "panel"}
 KEY_HELP = (
     ("Space", "pause / resume"),
     (".", "one step (while paused)"),
-    ("R", "reset: rebuild the scene (the panel's parameters are kept)"),
+    ("R", "reset: rebuild the scene (the panel's parameters are kept, its sources are the scene's)"),
     ("S", "screenshot (PNG)"),
     ("V", "next view mode"),
     ("C", "periodic checkpoints on / off"),
