@@ -355,7 +355,9 @@ def test_news_replaces_an_earlier_refusal(still_scene, tmp_path):
     assert shown[1] == (None, "blob.png became fluid")
 
 
-def test_checkpoints_are_saved_while_switched_on(still_scene, tmp_path):
+def test_checkpoints_are_saved_while_switched_on_each_series_in_a_folder_of_its_own(still_scene, tmp_path):
+    """A reset's or another session's steps start again at 0: each series writes a folder of its
+    own, and none touches another's."""
     folder = tmp_path / "checkpoints"
 
     def script(v):
@@ -363,30 +365,16 @@ def test_checkpoints_are_saved_while_switched_on(still_scene, tmp_path):
         yield 6  # 12 steps, a checkpoint every 4
         typed(v, "c")
         yield 4
-
-    open_viewer(still_scene, tmp_path, script, checkpoints=folder, checkpoint_every=4).run()
-    (series,) = folder.iterdir()  # a folder of its own a series
-    assert series.name.startswith("run-") and sorted(p.name for p in series.iterdir()) == [
-        "checkpoint_0000000004.npz",
-        "checkpoint_0000000008.npz",
-        "checkpoint_0000000012.npz",
-    ]
-
-
-def test_a_reset_or_another_session_keeps_the_earlier_checkpoints(still_scene, tmp_path):
-    """Their steps start again at 0: each series writes a folder of its own, and none is touched."""
-    folder = tmp_path / "checkpoints"
-
-    def script(v):
-        typed(v, "c")
-        yield 4  # 8 steps, a checkpoint every 4
         typed(v, "r")
+        typed(v, "c")
         yield 4
 
     for _ in range(2):
         open_viewer(still_scene, tmp_path, script, checkpoints=folder, checkpoint_every=4).run()
-    series = sorted(folder.iterdir())
-    assert len(series) == 4 and all(len(list(s.glob("checkpoint_*.npz"))) == 2 for s in series)
+    series = sorted(folder.iterdir())  # run-<date>-<time>, then -2, -3 ... within a second
+    assert len(series) == 4 and all(s.name.startswith("run-") for s in series)
+    names = [sorted(p.name for p in s.iterdir()) for s in series]
+    assert names == [[f"checkpoint_{step:010d}.npz" for step in steps] for steps in ((4, 8, 12), (4, 8)) * 2]
 
 
 def test_the_grid_follows_the_window_when_asked(still_scene, tmp_path, monkeypatch):
