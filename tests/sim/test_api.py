@@ -489,3 +489,64 @@ def test_an_emitter_with_no_fluid_cell_says_why():
         sim.add_source((1.5, 6.0), 1.0, rate=1.0)
     with pytest.raises(ValueError, match=r"covers no fluid cell of the 16 x 12 grid: it covers no cell"):
         sim.add_sink((40.0, 6.0), 1.0)
+
+
+def test_a_simulation_is_not_copied_and_lives_in_its_own_thread(rng):
+    """A copy would share the GPU buffers; another thread has no current context (its steps did
+    nothing, unsaid), but makes simulations of its own on a context of its own."""
+    import copy
+    import pickle
+    import threading
+
+    sim = reflow.Simulation(16, 12)
+    sim.add_source((4.0, 6.0), 2.0, velocity=(0.2, 0.0))
+    for duplicate in (copy.copy, copy.deepcopy, pickle.dumps):
+        with pytest.raises(TypeError, match=r"Simulation\(16, 12\) is not copied: .*from_snapshot"):
+            duplicate(sim)
+    seen = {}
+
+    def elsewhere():
+        try:
+            sim.step(3)
+        except RuntimeError as error:
+            seen["error"] = str(error)
+        own = reflow.Simulation(16, 12)
+        own.add_source((4.0, 6.0), 2.0, velocity=(0.2, 0.0))
+        own.step(5)
+        seen["mass"] = own.total_mass()
+
+    worker = threading.Thread(target=elsewhere)
+    worker.start()
+    worker.join()
+    assert "was made in another thread: its OpenGL context is current only in the thread" in seen["error"]
+    assert sim.step_count == 0
+    sim.step(5)
+    assert seen["mass"] == sim.total_mass() > 0  # the same step on the worker's own context
+
+
+def test_a_simulation_collected_unreleased_frees_its_buffers():
+    import gc
+
+    import moderngl
+
+    sim = reflow.Simulation(16, 12)
+    buffer = sim._motion[0]
+    del sim
+    gc.collect()
+    assert isinstance(buffer.mglo, moderngl.InvalidObject)
+
+
+def test_a_process_forked_after_opengl_started_is_told_to_spawn():
+    """The driver's threads are not forked: a context in the child would hang."""
+    import os
+
+    reflow.Simulation(8, 8).step(1)
+    child = os.fork()
+    if child == 0:  # pragma: no cover - the child's outcome is its exit status
+        try:
+            reflow.Simulation(8, 8)
+        except reflow.GLUnavailableError as error:
+            os._exit(3 if "'spawn' or 'forkserver'" in str(error) else 1)
+        os._exit(2)
+    _, status = os.waitpid(child, 0)
+    assert os.waitstatus_to_exitcode(status) == 3

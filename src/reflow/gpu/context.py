@@ -1,4 +1,4 @@
-"""One headless OpenGL >= 4.3 core context through EGL, shared by the process.
+"""One headless OpenGL >= 4.3 core context through EGL a thread, shared by the thread's simulations.
 
 Where several EGL devices exist a hardware GPU is preferred over a software
 rasteriser (Mesa's llvmpipe); ``REFLOW_DEVICE=<index>`` picks one explicitly.
@@ -10,13 +10,15 @@ import ctypes
 import ctypes.util
 import os
 import sys
+import threading
 
 import moderngl
 
 REQUIRED_GL = 430
 SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "swiftshader", "lavapipe")
 _MAX_DEVICES = 16
-_context: moderngl.Context | None = None
+_made = threading.local()  # this thread's context, with the process that made it
+_driver_pid: int | None = None  # the process whose contexts started the driver
 
 
 class GLUnavailableError(RuntimeError):
@@ -60,6 +62,13 @@ def _create(device_index: int) -> moderngl.Context:
 
 def create_context(device: int | None = None) -> moderngl.Context:
     """A new context on EGL device ``device``, or on the best device when ``None``."""
+    global _driver_pid
+    if _driver_pid not in (None, os.getpid()):  # a driver's threads are not forked: its contexts would hang
+        raise GLUnavailableError(
+            "this process was forked from one that had started OpenGL, whose driver it cannot use: start it "
+            "with multiprocessing's 'spawn' or 'forkserver' method, or fork before reflow makes a context"
+        )
+    _driver_pid = os.getpid()
     if device is None and chosen_devices():
         device = chosen_devices()[0]  # a process alone is its host's local rank 0 (reflow.parallel)
     try:
@@ -90,11 +99,12 @@ def create_context(device: int | None = None) -> moderngl.Context:
 
 
 def get_context() -> moderngl.Context:
-    """The process-wide context, created on first use."""
-    global _context
-    if _context is None:
-        _context = create_context()
-    return _context
+    """This thread's context, created on its first use: a GL context is current only in the thread
+    that made it, and a process forked from another cannot use the other's."""
+    made = getattr(_made, "context", None)
+    if made is None or made[0] != os.getpid():
+        _made.context = (os.getpid(), create_context())
+    return _made.context[1]
 
 
 _EGL_DRAW, _EGL_READ = 0x3059, 0x305A

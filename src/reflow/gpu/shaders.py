@@ -91,6 +91,6 @@ def set_uniforms(programs, values: dict[str, object]) -> None:
 
 
 def forget(ctx: moderngl.Context) -> None:
-    """Drop the cached programs of ``ctx`` (before releasing a context that is not the process-wide one)."""
+    """Drop the cached programs of ``ctx`` (before releasing a context that is not a thread's own, get_context's)."""
     for key in [key for key in _cache if key[0] is ctx]:
         del _cache[key]

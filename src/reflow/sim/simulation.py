@@ -7,9 +7,13 @@ allocated when the simulation is built or its discrete options change.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import difflib
 import math
+import os
+import sys
+import threading
 import warnings
 
 import moderngl
@@ -154,6 +158,7 @@ class Simulation(Clocked):
         if isinstance(depth, (Params, dict)):  # Simulation(w, h, Params(...)): a 2D grid
             depth, params = None, depth
         self.ctx = ctx or get_context()
+        self._home = (os.getpid(), threading.current_thread())  # where its GL context is current
         info = self.ctx.info
         self.dimensions = 2 if depth is None else 3
         workgroup = WORKGROUP[self.dimensions]
@@ -1050,9 +1055,35 @@ class Simulation(Clocked):
             if buffer is not None:
                 buffer.release()
 
+    def __del__(self):
+        # collected unreleased: free the buffers where the context is current (not at exit, when it may be gone)
+        home = getattr(self, "_home", None)
+        if getattr(self, "_released", True) or sys.is_finalizing() or home != (os.getpid(), threading.current_thread()):
+            return
+        with contextlib.suppress(Exception):  # nothing can be raised from a collection
+            self.release()
+
+    def __copy__(self):
+        raise TypeError(
+            f"{self._called()} is not copied: it holds GPU buffers, which a copy would share; "
+            "Simulation.from_snapshot(sim.snapshot()) makes an independent one (save() and load() a file)"
+        )
+
+    def __deepcopy__(self, memo):
+        return self.__copy__()
+
+    def __reduce__(self):
+        return self.__copy__()
+
     def _require_live(self):
         if self._released:
             raise RuntimeError(f"{self._called()} was released: its GPU buffers are gone; make a new one")
+        if self._home != (os.getpid(), threading.current_thread()):
+            where = "process" if self._home[0] != os.getpid() else "thread"
+            raise RuntimeError(
+                f"{self._called()} was made in another {where}: its OpenGL context is current only in the "
+                f"thread that made it; make a simulation in this {where} (save() and load() carry a state over)"
+            )
 
     def _called(self) -> str:
         """What the user made, for messages."""
