@@ -529,6 +529,9 @@ def test_a_simulation_collected_unreleased_frees_its_buffers():
 
     import moderngl
 
+    released = reflow.Simulation(8, 8)
+    released.release()
+    assert repr(released).endswith(", released)")
     sim = reflow.Simulation(16, 12)
     buffer = sim._motion[0]
     del sim

@@ -1091,4 +1091,5 @@ class Simulation(Clocked):
 
     def __repr__(self) -> str:
         sides = ", ".join(map(str, self.grid_size))
-        return f"Simulation({sides}, step={self.step_count}, params={self._params})"
+        released = ", released" if self._released else ""
+        return f"Simulation({sides}, step={self.step_count}, params={self._params}{released})"
