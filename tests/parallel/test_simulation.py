@@ -118,3 +118,13 @@ def test_a_warning_made_an_error_stops_every_rank(tmp_path):
         assert "pressure outruns the step" in (tmp_path / f"rank{rank}").read_text()
         assert (tmp_path / f"emitters{rank}").read_text() == "0"  # the source that warned was not added
         assert (tmp_path / f"solid{rank}").read_text() == "0"  # every rank raised, and no mask was applied
+
+
+def test_a_distributed_simulation_is_not_copied():
+    """A copy would share its slab's GPU buffers (one rank, in this process)."""
+    import copy
+
+    from reflow.parallel import DistributedSimulation
+
+    with pytest.raises(TypeError, match=r"DistributedSimulation\(16, 12\) is not copied: .* save\(\) and load\(\)"):
+        copy.copy(DistributedSimulation(16, 12))

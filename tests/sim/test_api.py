@@ -501,7 +501,10 @@ def test_a_simulation_is_not_copied_and_lives_in_its_own_thread(rng):
     sim = reflow.Simulation(16, 12)
     sim.add_source((4.0, 6.0), 2.0, velocity=(0.2, 0.0))
     for duplicate in (copy.copy, copy.deepcopy, pickle.dumps):
-        with pytest.raises(TypeError, match=r"Simulation\(16, 12\) is not copied: .*from_snapshot"):
+        with pytest.raises(
+            TypeError,
+            match=r"Simulation\(16, 12\) is not copied: .*from_snapshot\(sim.snapshot\(\)\), or save\(\) and load\(\), make",
+        ):
             duplicate(sim)
     seen = {}
 

@@ -20,7 +20,7 @@ from ..sim.clock import Clocked
 from ..sim.emitters import Emitter, covered_fluid_cells, fluid_cells_under, uncovered_warnings
 from ..sim.params import stability_warning
 from ..sim.reference import cell_centres
-from ..sim.simulation import MAX_SPEED, diagnostics_of, make_params
+from ..sim.simulation import MAX_SPEED, NotCopied, diagnostics_of, make_params
 from ..sim.state import checked_fields, state_fields
 from .decomposition import halo_rows, split
 from .devices import rank_context
@@ -62,7 +62,7 @@ def _portable(error: Exception | None) -> Exception | None:
     return error
 
 
-class DistributedSimulation(Clocked):
+class DistributedSimulation(Clocked, NotCopied):
     """A :class:`~reflow.sim.Simulation` of a ``width`` x ``height`` (x ``depth``) grid whose rows
     along the slowest axis (y in 2D, z in 3D) are split into slabs, one an MPI rank of ``comm``
     (default: ``MPI.COMM_WORLD``). Its owned cells step exactly as the whole grid's would: see
@@ -130,6 +130,9 @@ class DistributedSimulation(Clocked):
     @property
     def params(self) -> Params:
         return self._params
+
+    def _called(self) -> str:
+        return f"DistributedSimulation({', '.join(map(str, self.grid_size))})"
 
     # --- moving data between the ranks -----------------------------------------------
 

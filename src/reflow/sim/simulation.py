@@ -99,6 +99,25 @@ def step_halo(params: Params) -> int:
     return params.stencil_radius * (3 if params.density_estimator == "kernel" else 2)
 
 
+class NotCopied:
+    """A simulation holds GPU buffers, which a copy (or a pickle) would share: refused, saying what
+    makes an independent one."""
+
+    independent = "save() and load()"
+
+    def __copy__(self):
+        raise TypeError(
+            f"{self._called()} is not copied: it holds GPU buffers, which a copy would share; "
+            f"{self.independent} make an independent one"
+        )
+
+    def __deepcopy__(self, memo):
+        return self.__copy__()
+
+    def __reduce__(self):
+        return self.__copy__()
+
+
 class UnknownParameterError(TypeError, ValueError):
     """A parameter name that :class:`Params` does not have."""
 
@@ -129,7 +148,7 @@ def make_params(params: Params | dict | None, changes: dict, dims: int) -> Param
     return params
 
 
-class Simulation(Clocked):
+class Simulation(Clocked, NotCopied):
     """A reintegration-tracking SPH fluid on a ``width`` x ``height`` grid, or in 3D on a
     ``width`` x ``height`` x ``depth`` grid of voxels.
 
@@ -144,6 +163,8 @@ class Simulation(Clocked):
     ``step_count`` and ``time`` (advanced by :meth:`step`), ``ctx`` (the moderngl context) and
     ``scene`` (the scene it was built from, or None).
     """
+
+    independent = "Simulation.from_snapshot(sim.snapshot()), or save() and load(),"
 
     def __init__(
         self,
@@ -1062,18 +1083,6 @@ class Simulation(Clocked):
             return
         with contextlib.suppress(Exception):  # nothing can be raised from a collection
             self.release()
-
-    def __copy__(self):
-        raise TypeError(
-            f"{self._called()} is not copied: it holds GPU buffers, which a copy would share; "
-            "Simulation.from_snapshot(sim.snapshot()) makes an independent one (save() and load() a file)"
-        )
-
-    def __deepcopy__(self, memo):
-        return self.__copy__()
-
-    def __reduce__(self):
-        return self.__copy__()
 
     def _require_live(self):
         if self._released:
