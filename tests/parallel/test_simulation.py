@@ -2,6 +2,7 @@
 bit for bit, the same diagnostics to rounding, mass conserved across the rank borders, and a
 rank that cannot start stops every rank with its reason."""
 
+import subprocess
 import sys
 
 import numpy as np
@@ -121,10 +122,11 @@ def test_a_warning_made_an_error_stops_every_rank(tmp_path):
 
 
 def test_a_distributed_simulation_is_not_copied():
-    """A copy would share its slab's GPU buffers (one rank, in this process)."""
-    import copy
-
-    from reflow.parallel import DistributedSimulation
-
-    with pytest.raises(TypeError, match=r"DistributedSimulation\(16, 12\) is not copied: .* save\(\) and load\(\)"):
-        copy.copy(DistributedSimulation(16, 12))
+    """A copy would share its slab's GPU buffers (one rank, in a process of its own: its context
+    would become the current one of this process's thread)."""
+    program = (
+        "import copy\nfrom reflow.parallel import DistributedSimulation\n"
+        "try:\n    copy.copy(DistributedSimulation(16, 12))\nexcept TypeError as error:\n    print(error)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", program], check=True, capture_output=True, text=True, timeout=120)
+    assert "DistributedSimulation(16, 12) is not copied: " in done.stdout and "save() and load()" in done.stdout
