@@ -45,3 +45,37 @@ def test_includes_are_expanded_once():
     assert "#include" not in source
     assert source.count("uint cell_index(ivecD cell)") == 1
     assert "#define STENCIL_RADIUS 1" in source
+
+
+def test_contexts_of_one_thread_take_turns():
+    """A context made in a thread becomes its current one; each simulation makes its own current
+    again before its work, so two on different contexts step as they would alone."""
+    import numpy as np
+
+    import reflow
+    from reflow.gpu.shaders import forget
+
+    mass = np.zeros((16, 16))
+    mass[4:12, 4:12] = 1.0
+    first = reflow.Simulation(16, 16, gravity=(0.0, -0.01))
+    first.write(mass=mass)
+    other = context.create_context()
+    try:
+        second = reflow.Simulation(16, 16, gravity=(0.0, -0.01), ctx=other)
+        second.write(mass=0.5 * mass)
+        for _ in range(10):
+            first.step()
+            second.step()
+        alone = [reflow.Simulation(16, 16, gravity=(0.0, -0.01)) for _ in range(2)]
+        for sim, scale in zip(alone, (1.0, 0.5)):
+            sim.write(mass=scale * mass)
+            sim.step(10)
+        for sim, reference in zip((first, second), alone):
+            for key, value in reference.read().items():
+                np.testing.assert_array_equal(sim.read()[key], value, err_msg=key)
+        second.release()
+    finally:
+        forget(other)
+        other.release()
+    first.step()  # the thread's own context is made current again after the other is gone
+    assert abs(first.total_mass() - mass.sum()) < 1e-5 * mass.sum()

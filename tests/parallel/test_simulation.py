@@ -2,7 +2,6 @@
 bit for bit, the same diagnostics to rounding, mass conserved across the rank borders, and a
 rank that cannot start stops every rank with its reason."""
 
-import subprocess
 import sys
 
 import numpy as np
@@ -75,6 +74,15 @@ def test_a_second_simulation_in_the_process_leaves_the_first_alone(tmp_path):
     assert_same(run_worker(tmp_path, 2, "beside"), one_grid("2d"))
 
 
+def test_a_simulation_and_a_distributed_one_take_turns_in_a_thread(tmp_path):
+    """Each makes its own context current before its work (a rank's context is its thread's second)."""
+    found = run_worker(tmp_path, 2, "after-a-simulation")
+    alone = one_grid("2d")
+    assert_same(found, alone)
+    for key, value in alone.read().items():
+        np.testing.assert_array_equal(found[f"one/{key}"], value, err_msg=key)
+
+
 def test_a_field_written_between_exchanges_keeps_the_others_halos(tmp_path):
     sim = make(reflow.Simulation, "2d")
     rewrite_mass(sim)
@@ -122,11 +130,10 @@ def test_a_warning_made_an_error_stops_every_rank(tmp_path):
 
 
 def test_a_distributed_simulation_is_not_copied():
-    """A copy would share its slab's GPU buffers (one rank, in a process of its own: its context
-    would become the current one of this process's thread)."""
-    program = (
-        "import copy\nfrom reflow.parallel import DistributedSimulation\n"
-        "try:\n    copy.copy(DistributedSimulation(16, 12))\nexcept TypeError as error:\n    print(error)\n"
-    )
-    done = subprocess.run([sys.executable, "-c", program], check=True, capture_output=True, text=True, timeout=120)
-    assert "DistributedSimulation(16, 12) is not copied: " in done.stdout and "save() and load()" in done.stdout
+    """A copy would share its slab's GPU buffers (one rank, in this process)."""
+    import copy
+
+    from reflow.parallel import DistributedSimulation
+
+    with pytest.raises(TypeError, match=r"DistributedSimulation\(16, 12\) is not copied: .* save\(\) and load\(\)"):
+        copy.copy(DistributedSimulation(16, 12))

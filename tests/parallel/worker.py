@@ -64,6 +64,19 @@ def beside(output):
     return found
 
 
+def after_a_simulation(output):
+    """The "2d" case on a Simulation made first and on a DistributedSimulation made after it (whose
+    rank's context is the thread's second), stepped in turns."""
+    import reflow
+
+    sim = make(reflow.Simulation, "2d")
+    distributed = make(DistributedSimulation, "2d")
+    for _ in range(CASES["2d"][2]):
+        sim.step()
+        distributed.step()
+    return {**results(distributed, ""), **{f"one/{key}": value for key, value in sim.read().items()}}
+
+
 def rewritten(output, steps_per_exchange):
     """The "2d" case, its mass written anew between two halo exchanges (see rewrite_mass)."""
     sim = make(DistributedSimulation, "2d", steps_per_exchange=int(steps_per_exchange))
@@ -98,6 +111,7 @@ COMMANDS = {
     "cases": cases,
     "exchange-every": exchange_every,
     "beside": beside,
+    "after-a-simulation": after_a_simulation,
     "rewritten": rewritten,
     "save": save,
     "resume": resume,

@@ -1,16 +1,20 @@
 """One headless OpenGL >= 4.3 core context through EGL a thread, shared by the thread's simulations.
 
 Where several EGL devices exist a hardware GPU is preferred over a software
-rasteriser (Mesa's llvmpipe); ``REFLOW_DEVICE=<index>`` picks one explicitly.
+rasteriser (Mesa's llvmpipe); ``REFLOW_DEVICE=<index>`` picks one explicitly. A thread may hold
+more headless contexts (a DistributedSimulation's rank beside its Simulations): each user of one
+calls :func:`make_current` before its GL work, since GL calls go to whichever context is current.
 """
 
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import os
 import sys
 import threading
+import weakref
 
 import moderngl
 
@@ -19,6 +23,7 @@ SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "swiftshader", "lavapipe
 _MAX_DEVICES = 16
 _made = threading.local()  # this thread's context, with the process that made it
 _driver_pid: int | None = None  # the process whose contexts started the driver
+_egl_handles: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # headless context -> its EGLContext
 
 
 class GLUnavailableError(RuntimeError):
@@ -57,7 +62,11 @@ def is_software(renderer: str) -> bool:
 
 
 def _create(device_index: int) -> moderngl.Context:
-    return moderngl.create_context(standalone=True, backend="egl", require=REQUIRED_GL, device_index=device_index)
+    ctx = moderngl.create_context(standalone=True, backend="egl", require=REQUIRED_GL, device_index=device_index)
+    egl = _egl()
+    if egl is not None:  # a new context is current in the thread that made it
+        _egl_handles[ctx] = egl.eglGetCurrentContext()
+    return ctx
 
 
 def create_context(device: int | None = None) -> moderngl.Context:
@@ -99,15 +108,43 @@ def create_context(device: int | None = None) -> moderngl.Context:
 
 
 def get_context() -> moderngl.Context:
-    """This thread's context, created on its first use: a GL context is current only in the thread
-    that made it, and a process forked from another cannot use the other's."""
+    """This thread's context, created on its first use and made current: a GL context is current
+    only in the thread that made it, and a process forked from another cannot use the other's."""
     made = getattr(_made, "context", None)
     if made is None or made[0] != os.getpid():
         _made.context = (os.getpid(), create_context())
+    make_current(_made.context[1])
     return _made.context[1]
 
 
 _EGL_DRAW, _EGL_READ = 0x3059, 0x305A
+
+
+@functools.cache
+def _egl():
+    """libEGL's context calls through ctypes, or None where there is no libEGL."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+    except OSError:
+        return None
+    egl.eglGetCurrentContext.restype = ctypes.c_void_p
+    egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
+    egl.eglGetCurrentSurface.restype = ctypes.c_void_p
+    egl.eglGetCurrentSurface.argtypes = [ctypes.c_int]
+    egl.eglMakeCurrent.restype = ctypes.c_uint
+    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    return egl
+
+
+def make_current(ctx: moderngl.Context) -> None:
+    """Make the headless context ``ctx`` this thread's current one if another is (a check of a
+    fraction of a microsecond otherwise). A window's context is left to its toolkit."""
+    handle = _egl_handles.get(ctx)
+    if handle is None or _egl().eglGetCurrentContext() == handle:
+        return
+    ctx.__enter__()  # glcontext's make-current; there is no matching exit: the context stays current
 
 
 def suspend_egl():
@@ -117,19 +154,8 @@ def suspend_egl():
     libglvnd lets a thread have a context of one API current at a time, so a window's GLX
     context (the viewer's) cannot become current while the EGL one is: X refuses it with
     BadAccess. The viewer holds the EGL context aside while its window is open."""
-    if not sys.platform.startswith("linux"):
-        return lambda: None
-    try:
-        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
-    except OSError:
-        return lambda: None
-    egl.eglGetCurrentContext.restype = ctypes.c_void_p
-    egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
-    egl.eglGetCurrentSurface.restype = ctypes.c_void_p
-    egl.eglGetCurrentSurface.argtypes = [ctypes.c_int]
-    egl.eglMakeCurrent.restype = ctypes.c_uint
-    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
-    context = egl.eglGetCurrentContext()
+    egl = _egl()
+    context = egl.eglGetCurrentContext() if egl is not None else None
     if not context:
         return lambda: None
     display = egl.eglGetCurrentDisplay()
@@ -178,6 +204,7 @@ def gpu_info(ctx: moderngl.Context | None = None) -> dict:
     """Renderer, vendor, version, software or not, the memory (and where that figure comes from)
     and the largest storage buffer."""
     ctx = ctx or get_context()
+    make_current(ctx)
     memory, source = _memory(ctx)
     return {
         "renderer": ctx.info["GL_RENDERER"],

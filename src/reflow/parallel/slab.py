@@ -48,6 +48,7 @@ class Slab(Simulation):
 
     def set_fluid_cells(self, counts: list[int]) -> None:
         """The whole grid's fluid cells under each emitter, which the per-cell rates divide by."""
+        self._require_live()
         self._whole_fluid_cells = list(counts)
         self._upload_emitters()
 
@@ -80,6 +81,7 @@ class Slab(Simulation):
     def restore_records(self, totals, retired: dict[str, float], removed_by_obstacles: float) -> None:
         """Put a checkpoint's ledger totals (one an emitter), retired totals and mass removed by
         obstacles into this slab's records."""
+        self._require_live()
         if self._emitters:
             ledger = np.zeros(sum(count for _, count in self._emitter_slots), np.float64)
             for (first, _), total in zip(self._emitter_slots, totals):
@@ -104,6 +106,7 @@ class Slab(Simulation):
 
     def restore(self, motion: np.ndarray, matter: np.ndarray, solid: np.ndarray) -> None:
         """Raw state and obstacles of a checkpoint, as they were (see Simulation.from_snapshot)."""
+        self._require_live()
         self._solid = solid.astype(bool)
         if self._params.storage == "fp32":
             self._solid_buffer.write(self._solid.astype(np.uint32).tobytes())
@@ -119,6 +122,7 @@ class Slab(Simulation):
     def exchange_halos(self, comm, below: int, above: int) -> None:
         """Copy the owned border rows of the state into the neighbours' halos and theirs into this
         slab's: ranks ``below`` and ``above`` (MPI.PROC_NULL at the grid's border)."""
+        self._require_live()
         p, b = self._params, self.bounds
         row_cells = self.cells // self.bounds.local_rows
         motion_bytes = storage.motion_bytes(p.storage, self.dimensions)

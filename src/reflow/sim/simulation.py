@@ -20,7 +20,7 @@ import moderngl
 import numpy as np
 
 from ..gpu import compute_program, get_context, read_buffer
-from ..gpu.context import is_software
+from ..gpu.context import is_software, make_current
 from ..gpu.shaders import linear_groups, set_uniforms
 from ..gpu.timing import pass_seconds
 from ..render import shading
@@ -179,6 +179,7 @@ class Simulation(Clocked, NotCopied):
         if isinstance(depth, (Params, dict)):  # Simulation(w, h, Params(...)): a 2D grid
             depth, params = None, depth
         self.ctx = ctx or get_context()
+        make_current(self.ctx)
         self._home = (os.getpid(), threading.current_thread())  # where its GL context is current
         info = self.ctx.info
         self.dimensions = 2 if depth is None else 3
@@ -556,6 +557,7 @@ class Simulation(Clocked, NotCopied):
     def timed_step(self) -> dict[str, float]:
         """One step, with the GPU time of each pass in milliseconds (GL timer queries; see
         :mod:`reflow.gpu.timing` for renderers without them)."""
+        self._require_live()
         (seconds,), _ = pass_seconds(self.ctx, self.passes(), 1)
         times = {name: value * 1e3 for name, value in seconds.items()}
         self._advance(1)
@@ -657,6 +659,7 @@ class Simulation(Clocked, NotCopied):
     def set_force_field(self, field) -> None:
         """An acceleration field (H, W, 2) (3D: (D, H, W, 3)), added to gravity in every cell, or None
         to remove it."""
+        self._require_live()
         checked = None
         if field is not None:  # checked before anything changes, so that a refused field loses nothing
             shape = self.shape + (self.dimensions,)
@@ -1061,6 +1064,8 @@ class Simulation(Clocked, NotCopied):
         refuses any further use."""
         if self._released:
             return
+        if self._home == (os.getpid(), threading.current_thread()):
+            make_current(self.ctx)
         self._released = True
         for buffer in (
             self._force_buffer,
@@ -1093,6 +1098,7 @@ class Simulation(Clocked, NotCopied):
                 f"{self._called()} was made in another {where}: its OpenGL context is current only in the "
                 f"thread that made it; make a simulation in this {where} (save() and load() carry a state over)"
             )
+        make_current(self.ctx)
 
     def _called(self) -> str:
         """What the user made, for messages."""
