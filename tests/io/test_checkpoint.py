@@ -376,11 +376,16 @@ def test_snapshots_hold_what_a_restart_needs_and_others_are_refused(rng):
     sim = busy_simulation(rng)
     snapshot = sim.snapshot()
     assert set(snapshot) == SNAPSHOT_KEYS
+    source, sink = snapshot["emitters"]
     for bad, message in (
-        ({"a": 1}, "snapshot = 'missing brush, emitters, force_field, "),
-        ([1, 2], "expected a table made by Simulation.snapshot"),
+        ({"a": 1}, "snapshot = a dict without brush, emitters, force_field, "),
+        ([1, 2], r"snapshot = \[1, 2\] is not allowed: expected the dict of Simulation.snapshot"),
         (snapshot | {"solid": np.zeros(5, bool)}, "solid = 'shape \\(5,\\)'"),
         (snapshot | {"emitters": [{"kind": "source"}]}, "each with colour, density, kind, position"),
+        (snapshot | {"params": {k: v for k, v in snapshot["params"].items() if k != "dt"}}, "params = 'without dt'"),
+        (snapshot | {"emitters": [source | {"rate": None}, sink]}, "density = None is not allowed: a source takes"),
+        (snapshot | {"emitters": [source | {"density": 1.0}, sink]}, "rate = 2.0 is not allowed: give either rate"),
+        (snapshot | {"emitters": [source, sink | {"density": 1.0}]}, "density = 1.0 is not allowed: a sink has none"),
         (snapshot | {"force_field": np.zeros((3, 3, 2))}, "force_field = .* expected shape \\(32, 40, 2\\)"),
     ):
         with pytest.raises(ValueError, match=message):

@@ -229,6 +229,15 @@ def test_resuming_keeps_the_earlier_rows_and_refuses_a_damaged_log(tmp_path):
     kept = DiagnosticsLog.read(path)
     assert list(kept["step"]) == [0, 5, 20]
     assert abs(kept["accounting_error"][-1]) < 1e-5 * kept["mass"][-1]  # against the first row's baseline
+    before = path.read_text()
+    with (
+        pytest.raises(ValueError, match=r"the log resumed at .*run.csv records a 2D simulation"),
+        DiagnosticsLog(path, resume_at=10) as log,
+    ):
+        log.record(reflow.Simulation(4, 4, 4))
+    assert path.read_text() == before
+    with pytest.raises(TypeError, match="sim = 'x' is not allowed: expected a Simulation"), DiagnosticsLog(path) as log:
+        log.record("x")
     path.write_text("not,a,log\n1,2,3\n")
     with pytest.raises(ValueError, match="run.csv"):
         DiagnosticsLog(path, resume_at=10)

@@ -535,6 +535,10 @@ def test_a_simulation_collected_unreleased_frees_its_buffers():
     released = reflow.Simulation(8, 8)
     released.release()
     assert repr(released).endswith(", released)")
+    for refused in (lambda: released.set_params(dt=0.5), lambda: released.set_brush((1.0, 1.0), 2.0)):
+        with pytest.raises(RuntimeError, match=r"Simulation\(8, 8\) was released"):
+            refused()
+    assert released.params.dt == 1.0 and released.brush is None
     sim = reflow.Simulation(16, 12)
     buffer = sim._motion[0]
     del sim
@@ -556,3 +560,14 @@ def test_a_process_forked_after_opengl_started_is_told_to_spawn():
         os._exit(2)
     _, status = os.waitpid(child, 0)
     assert os.waitstatus_to_exitcode(status) == 3
+
+
+def test_steps_keep_the_step_count_within_its_bound():
+    """A checkpoint keeps the step count as an int64, whose bound 2**62 a step must not pass."""
+    sim = reflow.Simulation(8, 8)
+    sim.step_count = 2**62 - 1
+    sim.step(1)
+    with pytest.raises(ValueError, match=r"n = 1 is not allowed: expected an integer number of steps from 0 to 0"):
+        sim.step(1)
+    assert sim.step_count == 2**62
+    assert reflow.Simulation.from_snapshot(sim.snapshot()).step_count == 2**62

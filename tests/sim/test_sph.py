@@ -36,12 +36,9 @@ def gpu_equation_of_state(rho: np.ndarray, params: reflow.Params) -> np.ndarray:
     )
     ctx = get_context()
     program = ctx.compute_shader(source)
-    for name, value in (
-        ("rest_density", params.rest_density),
-        ("stiffness", params.stiffness),
-        ("exponent", params.exponent),
-    ):
-        program[name].value = value
+    uniforms = sim.uniform_values()
+    for name in ("rest_density", "stiffness", "exponent", "max_pressure"):
+        program[name].value = uniforms[name]
     values = ctx.buffer(rho.astype(np.float32).tobytes())
     values.bind_to_storage_buffer(0)
     program.run(rho.size // 64)
@@ -60,6 +57,29 @@ def test_a_linear_equation_of_state_is_exact():
     so must the shader's be: a ``pow(ratio, 1.0)`` is not on llvmpipe (up to 2.6e-7 of the ratio)."""
     params = reflow.Params(stiffness=0.25, exponent=1.0, negative_pressure="keep")
     np.testing.assert_array_equal(gpu_equation_of_state(RHO, params), np.float32(0.25) * (RHO - np.float32(1.0)))
+
+
+def test_pressure_is_capped_inside_float32():
+    """The stiffest equation of state allowed, on the lightest fluid: ``k (rho/rho0)^10`` would
+    overflow float32 and its stencil sums break the step's mirror symmetry."""
+    params = reflow.Params(rest_density=1e-6, stiffness=1e6, exponent=10.0, negative_pressure="keep")
+    rho = np.geomspace(1e-7, 1e3, 64 * 16).astype(np.float32)
+    found = gpu_equation_of_state(rho, params)
+    expected = reference.equation_of_state(rho.astype(np.float64), params)
+    np.testing.assert_allclose(
+        found, expected, rtol=2e-6, atol=1e-6 * params.stiffness
+    )  # k (r^10 - 1) cancels near r = 1
+    assert found.max() == np.float32(reference.max_pressure(params)) == np.float32(1e18)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the speed of sound is far beyond the step
+        sim = reflow.Simulation(8, 8, params)
+    mass = np.zeros((8, 8))
+    mass[2:6, 1:7] = 0.5  # half a million rest densities
+    sim.write(mass=mass)
+    sim.step(5)
+    state = sim.read()
+    np.testing.assert_array_equal(state["mass"], state["mass"][:, ::-1])
+    assert sim.momentum()[0] == 0.0
 
 
 @pytest.mark.parametrize("exponent", [7.0, 2.5])

@@ -16,6 +16,7 @@ from typing import Self
 import numpy as np
 
 from ..sim.checks import fail, integer, number
+from ..sim.clock import MAX_STEPS
 from .atomic import commit, named_as, temporary_beside
 
 COLUMNS = (
@@ -89,7 +90,7 @@ class DiagnosticsLog:
         #: The earlier log's header and rows before ``resume_at``, written ahead of the new rows.
         self._earlier: tuple[list[str], list[list[str]]] | None = None
         if resume_at is not None:
-            resume_at = integer("resume_at", resume_at, 0, 2**62)
+            resume_at = integer("resume_at", resume_at, 0, MAX_STEPS)
         if resume_at is not None and self.path.is_file():
             earlier = self.read(self.path)  # checked: a damaged log is refused, not overwritten
             with open(self.path, newline="", encoding="utf-8") as file:
@@ -127,13 +128,21 @@ class DiagnosticsLog:
         """Append a row from ``sim.diagnostics()``, check the mass ledger, and return the row."""
         if self._file is None:
             raise RuntimeError("DiagnosticsLog.record() needs an open log: use `with DiagnosticsLog(path) as log:`")
+        if not callable(getattr(sim, "diagnostics", None)):
+            raise TypeError(f"sim = {sim!r} is not allowed: expected a Simulation or DistributedSimulation")
         d = sim.diagnostics()
         mass, injected, removed = d["mass"], d["injected"], d["removed"]
         columns = COLUMNS if len(d["momentum"]) == 2 else COLUMNS_3D
+        if self._columns is None and self._earlier is not None and self._earlier[0] != list(columns):
+            dims = 3 if self._earlier[0] == list(COLUMNS_3D) else 2
+            raise ValueError(
+                f"sim = {sim!r} is not allowed: the log resumed at {self.path} records a {dims}D simulation "
+                "(it is kept as it is)"
+            )
         if self._columns is None:
             self._write(columns)  # the header, once the simulation's dimensions are known
             self._columns = columns
-            if self._earlier is not None and self._earlier[0] == list(columns) and self._earlier[1]:
+            if self._earlier is not None and self._earlier[1]:
                 for earlier_row in self._earlier[1]:
                     self._write(earlier_row)
                 first = dict(zip(columns, self._earlier[1][0]))

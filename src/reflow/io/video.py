@@ -22,13 +22,14 @@ import numpy as np
 from PIL import Image
 
 from ..sim.checks import fail, in_range, integer
+from ..sim.clock import MAX_STEPS
 from .atomic import atomic_path, atomic_write, unwritable_folder
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: The longest side of a frame each kind of video holds: libx264's, and a GIF's 16-bit sides.
 LARGEST_SIDE = {"mp4": 16384, "gif": 65535}
 MP4_PIXEL_LIMIT = 2**31 // 8  # ffmpeg's bound on (width + 128) * (height + 128)
-MAX_FRAME = 2**62  # the largest frame number (a step count's bound)
+MAX_FRAME = MAX_STEPS  # the largest frame number (a step count's bound)
 FULL_DISK = 1 << 20  # bytes free below which a video that could not be finished is put down to a full disk
 
 

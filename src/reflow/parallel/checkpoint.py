@@ -28,7 +28,7 @@ from ..io.checkpoint import MANIFEST, check_version, continued_checkpoints, corr
 from ..io.numpy_files import DAMAGED_FILE_ERRORS, load_npz
 from ..sim import Params
 from ..sim.checks import array
-from ..sim.clock import restored_clock
+from ..sim.clock import MAX_STEPS, restored_clock
 from ..sim.params import MAX_MAGNITUDE
 from ..sim.state import check_state, restored_emitters, restored_retired
 from .simulation import ROOT, DistributedSimulation, agree
@@ -160,7 +160,7 @@ def _manifest_problem(manifest: dict) -> str | None:
         return f"ledger_totals = {totals!r}: sources add mass (>= 0), sinks take it (<= 0)"
     if not _number(manifest["removed_by_obstacles"], 0.0) or not _number(manifest["time"], 0.0):
         return "removed_by_obstacles and time must be numbers >= 0"
-    if not _whole(manifest["step_count"], 0, 2**62):
+    if not _whole(manifest["step_count"], 0, MAX_STEPS):
         return f"step_count = {manifest['step_count']!r}, expected a whole number >= 0"
     scene = manifest["scene"]
     if scene is not None and not (isinstance(scene, dict) and all(isinstance(scene.get(k), str) for k in SCENE_KEYS)):

@@ -20,7 +20,7 @@ from ..sim.clock import Clocked
 from ..sim.emitters import Emitter, covered_fluid_cells, fluid_cells_under, uncovered_warnings
 from ..sim.params import stability_warning
 from ..sim.reference import cell_centres
-from ..sim.simulation import MAX_SPEED, NotCopied, diagnostics_of, make_params
+from ..sim.simulation import MAX_SPEED, NotCopied, diagnostics_of, grid_arguments, make_params
 from ..sim.state import checked_fields, state_fields
 from .decomposition import halo_rows, split
 from .devices import rank_context
@@ -80,8 +80,9 @@ class DistributedSimulation(Clocked, NotCopied):
         steps_per_exchange: int = 1,
         **kwargs,
     ):
-        if isinstance(depth, (Params, dict)):  # DistributedSimulation(w, h, Params(...)): a 2D grid
-            depth, params = None, depth
+        depth, params = grid_arguments(depth, params)
+        if comm is not None and not isinstance(comm, MPI.Comm):
+            raise TypeError(f"comm = {comm!r} is not allowed: expected an mpi4py communicator, or None for COMM_WORLD")
         self.comm = MPI.COMM_WORLD if comm is None else comm
         self.rank, self.ranks = self.comm.rank, self.comm.size
         self.grid_size = grid_sides(width, height, depth)
@@ -166,9 +167,7 @@ class DistributedSimulation(Clocked, NotCopied):
 
     def step(self, n: int = 1) -> None:
         """Advance ``n`` steps, exchanging halos every ``steps_per_exchange`` steps."""
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise fail("n", n, "expected an integer number of steps >= 0")
-        n = left = int(n)
+        n = left = self._checked_steps(n)
         while left:
             chunk = min(left, self.steps_per_exchange - self._steps_since_exchange)
             self._slab.step(chunk)

@@ -5,7 +5,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .checks import fail, in_range, integer
+
+MAX_STEPS = 2**62  # the largest step count, which checkpoints keep as an int64
 
 
 @dataclass(frozen=True)
@@ -52,7 +56,7 @@ class Clocked:
 
     @step_count.setter
     def step_count(self, value: int) -> None:
-        value = integer("step_count", value, 0, 2**62)
+        value = integer("step_count", value, 0, MAX_STEPS)
         self._clock, self._steps = Clock(self.time, value), value
 
     @property
@@ -63,6 +67,14 @@ class Clocked:
     @time.setter
     def time(self, value: float) -> None:
         self._clock = Clock(in_range("time", value, 0.0, math.inf), self._steps)
+
+    def _checked_steps(self, n) -> int:
+        """``n`` of ``step(n)``: a whole number >= 0 that keeps :attr:`step_count` within MAX_STEPS."""
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 0 <= n <= MAX_STEPS - self._steps:
+            raise fail(
+                "n", n, f"expected an integer number of steps from 0 to {MAX_STEPS - self._steps} (step_count <= 2**62)"
+            )
+        return int(n)
 
     def _advance(self, steps: int) -> None:
         self._steps += steps

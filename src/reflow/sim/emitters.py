@@ -72,14 +72,20 @@ class Emitter:
             rate = in_range("rate", rate, 0.0, 1e9, low_open=True)
         if density is not None:
             density = in_range("density", density, 0.0, 1e6, low_open=True)
+        if kind == "source" and rate is not None and density is not None:
+            raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
+        if kind == "source" and rate is None and density is None:
+            raise fail("density", density, "a source takes rate (mass per step) or density (fill to this mass)")
+        if kind == "sink":  # it takes mass and gives none: no fill, and no velocity or colour for it
+            for name, value in (("density", density), ("velocity", velocity), ("colour", colour)):
+                if value is not None and any(np.atleast_1d(value)):
+                    raise fail(name, value, "a sink has none (it takes a rate, or none to empty its cells)")
         return Emitter(kind, position, radius, size, velocity, colour, rate, density)
 
     @staticmethod
     def source(position, radius, size, velocity, colour, rate, density, params) -> Emitter:
         """The source of ``Simulation.add_source``: ``rate`` or ``density``, not both; with neither, it fills
         to ``params.rest_mass``."""
-        if rate is not None and density is not None:
-            raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
         if rate is None and density is None:
             density = params.rest_mass
         return Emitter.make("source", position, radius, size, velocity, colour, rate, density, params.dim)

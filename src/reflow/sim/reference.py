@@ -29,6 +29,11 @@ DENSITY_FLOOR = 1e-3
 #: ``rho / rest_density`` is capped here before the equation of state, so that
 #: ``pow`` can never overflow float32.
 MAX_DENSITY_RATIO = 1e3
+#: Pressure is capped at this times ``rest_density**2`` (and at :data:`MAX_PRESSURE`): where it is
+#: positive ``rho > rest_density``, so ``p / rho**2`` stays below this, and its sums over a stencil
+#: inside float32, whatever the stiffness and exponent (an overflow would break the step's symmetry).
+MAX_PRESSURE_OVER_RHO2 = 1e30
+MAX_PRESSURE = 1e36
 #: Squared softening (in units of ``h^2``) of Morris's viscosity ``1/(r^2 + eta^2)``.
 VISCOSITY_SOFTENING = 0.01
 #: Pairs closer than this are coincident: their kernel gradient has no direction.
@@ -108,7 +113,13 @@ def equation_of_state(rho, p: Params):
         pressure = p.stiffness * (tait_power(ratio, p) - 1.0)
     else:
         pressure = p.stiffness * rho * (ratio - 1.0)
+    pressure = np.minimum(pressure, max_pressure(p))
     return np.maximum(pressure, 0.0) if p.negative_pressure == "clip" else pressure
+
+
+def max_pressure(p: Params) -> float:
+    """The cap on pressure (:data:`MAX_PRESSURE_OVER_RHO2`), a uniform of the passes."""
+    return min(MAX_PRESSURE_OVER_RHO2 * p.rest_density**2, MAX_PRESSURE)
 
 
 def pair_factors(rho, p: Params):

@@ -27,8 +27,8 @@ from ..render import shading
 from ..render.camera import Camera
 from ..render.colormap import SAMPLES_EACH, glsl_samples
 from . import checks, reference, storage
-from .checks import GRID_SIDES, array, choice, fail, grid_sides, in_range, integer, vector
-from .clock import Clocked, restored_clock
+from .checks import GRID_SIDES, array, choice, fail, grid_sides, in_range, integer, shown, vector
+from .clock import MAX_STEPS, Clocked, restored_clock
 from .emitters import (
     CIRCLE,
     WORKGROUP,
@@ -134,6 +134,23 @@ def check_parameter_names(changes: dict) -> None:
         )
 
 
+def check_context(ctx) -> None:
+    if ctx is not None and not isinstance(ctx, moderngl.Context):
+        raise TypeError(f"ctx = {shown(ctx)} is not allowed: expected a moderngl.Context, or None for this thread's")
+
+
+def grid_arguments(depth, params) -> tuple:
+    """``(depth, params)`` of ``Simulation(w, h, depth, params)``, where a :class:`Params` or dict
+    third is a 2D grid's parameters."""
+    if not isinstance(depth, (Params, dict)):
+        return depth, params
+    if params is not None:
+        raise TypeError(
+            f"params = {shown(params)} is not allowed: the third argument (a 2D grid's parameters) gave them already"
+        )
+    return None, depth
+
+
 def make_params(params: Params | dict | None, changes: dict, dims: int) -> Params:
     """The parameters of ``Simulation(..., params, **changes)`` on a grid of ``dims`` dimensions."""
     if isinstance(params, dict):
@@ -176,8 +193,8 @@ class Simulation(Clocked, NotCopied):
         ctx: moderngl.Context | None = None,
         **kwargs,
     ):
-        if isinstance(depth, (Params, dict)):  # Simulation(w, h, Params(...)): a 2D grid
-            depth, params = None, depth
+        depth, params = grid_arguments(depth, params)
+        check_context(ctx)
         self.ctx = ctx or get_context()
         make_current(self.ctx)
         self._home = (os.getpid(), threading.current_thread())  # where its GL context is current
@@ -309,6 +326,7 @@ class Simulation(Clocked, NotCopied):
         The state is kept; the packed storage holds velocities up to ``R / dt``, so a longer step
         clips faster components to the new bound (the step's own clamp, ``max_speed``, is tighter).
         A ``dt`` beyond what the brush's strength allows (:meth:`set_brush`) is refused."""
+        self._require_live()
         new = self._make_params(params or self._params, changes)
         old = self._params
         strength = self._brush[1][1]
@@ -416,6 +434,7 @@ class Simulation(Clocked, NotCopied):
             "rest_density": p.rest_density,
             "stiffness": p.stiffness,
             "exponent": p.exponent,
+            "max_pressure": reference.max_pressure(p),
             "viscosity": p.viscosity,
             "gravity": p.gravity,
             "max_reach": p.max_reach,
@@ -537,9 +556,7 @@ class Simulation(Clocked, NotCopied):
 
         The "blocked" pipeline runs two steps a dispatch and the remainder in one more; with
         sources or sinks, which act between every two steps, it runs one step a dispatch."""
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise fail("n", n, "expected an integer number of steps >= 0")
-        n = int(n)
+        n = self._checked_steps(n)
         per_dispatch = STEPS_PER_DISPATCH.get(self._params.pipeline, 1)
         if per_dispatch > 1 and not self._emitters:
             blocks, rest = divmod(n, per_dispatch)
@@ -683,6 +700,7 @@ class Simulation(Clocked, NotCopied):
         """The mouse brush: within ``radius`` of ``position`` the velocity relaxes towards
         ``velocity`` (default: at rest) at ``strength`` per unit time (smooth falloff);
         ``position=None`` lifts it. Checkpoints keep it, as they keep the force field."""
+        self._require_live()
         if position is None:
             self._brush = self._no_brush()
         else:
@@ -977,9 +995,13 @@ class Simulation(Clocked, NotCopied):
     @classmethod
     def from_snapshot(cls, snapshot: dict, *, ctx: moderngl.Context | None = None) -> Simulation:
         """The simulation of a :meth:`snapshot`: stepping it gives bit for bit what the original would."""
-        if not isinstance(snapshot, dict) or not REQUIRED_KEYS <= set(snapshot):
-            missing = sorted(REQUIRED_KEYS - set(snapshot)) if isinstance(snapshot, dict) else sorted(REQUIRED_KEYS)
-            raise fail("snapshot", f"missing {', '.join(missing)}", "expected a table made by Simulation.snapshot()")
+        check_context(ctx)
+        if not isinstance(snapshot, dict):
+            raise fail("snapshot", snapshot, "expected the dict of Simulation.snapshot()")
+        if missing := sorted(REQUIRED_KEYS - set(snapshot)):
+            raise ValueError(
+                f"snapshot = a dict without {', '.join(missing)} is not allowed: expected the dict of Simulation.snapshot()"
+            )
         solid = np.asarray(snapshot["solid"])
         if solid.ndim not in (2, 3):
             raise fail(
@@ -988,13 +1010,15 @@ class Simulation(Clocked, NotCopied):
         sides = solid.shape[::-1]  # (width, height[, depth])
         if not isinstance(snapshot["params"], dict):
             raise fail("params", snapshot["params"], "expected a table of parameters")
-        unknown = sorted(set(snapshot["params"]) - {f.name for f in dataclasses.fields(Params)})
-        if unknown:
+        names = {f.name for f in dataclasses.fields(Params)}
+        if unknown := sorted(set(snapshot["params"]) - names):
             raise fail("params", unknown, "not parameters of reflow.Params")
+        if missing := sorted(names - set(snapshot["params"])):  # a default may not be what the run had
+            raise fail("params", f"without {', '.join(missing)}", "expected every parameter of reflow.Params")
         params = Params(**snapshot["params"])
         motion, matter = (np.asarray(snapshot[key]) for key in ("motion", "matter"))
         check_state(solid, motion, matter, len(sides), params)
-        step_count = integer("step_count", snapshot["step_count"], 0, 2**62)
+        step_count = integer("step_count", snapshot["step_count"], 0, MAX_STEPS)
         clock = restored_clock(snapshot["time"], step_count, snapshot.get("time_origin"), params.dt)
         removed = in_range("removed_by_obstacles", snapshot["removed_by_obstacles"], 0.0, math.inf)
         retired = restored_retired(snapshot["retired"])
@@ -1057,6 +1081,7 @@ class Simulation(Clocked, NotCopied):
         """The simulation saved in a checkpoint."""
         from ..io.checkpoint import load
 
+        check_context(ctx)
         return load(path, ctx=ctx)
 
     def release(self) -> None:

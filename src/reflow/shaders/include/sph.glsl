@@ -29,6 +29,7 @@ float kernel_dw(float dist, float h) {
 uniform float rest_density;
 uniform float stiffness;
 uniform float exponent;
+uniform float max_pressure;  // reference.max_pressure: p / rho^2 and its stencil sums stay in float32
 
 // ratio^exponent. A whole exponent (Tait's usual 1 and 7) by multiplication: exact for 1 and within
 // a few roundings for 7, where pow's exp2(exponent * log2(ratio)) is not (llvmpipe's: up to 2.6e-7
@@ -49,6 +50,7 @@ float equation_of_state(float rho) {
 #else
     float pressure = stiffness * rho * (ratio - 1.0);
 #endif
+    pressure = min(pressure, max_pressure);
 #if CLIP_NEGATIVE_PRESSURE
     pressure = max(pressure, 0.0);
 #endif
