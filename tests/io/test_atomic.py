@@ -4,7 +4,7 @@ import os
 
 import pytest
 
-from reflow.io.atomic import atomic_path, atomic_write
+from reflow.io.atomic import NAME_MAX, atomic_path, atomic_write, check_output_file
 
 
 def test_a_written_file_replaces_the_target_with_the_usual_mode(tmp_path):
@@ -50,3 +50,33 @@ def test_a_folder_is_refused_and_left_alone(tmp_path):
             pass
     assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.txt"]
     assert sorted(p.name for p in tmp_path.parent.iterdir() if p.name.startswith(f".{tmp_path.name}-")) == []
+
+
+def test_a_link_keeps_pointing_at_the_file_written_which_keeps_its_mode(tmp_path):
+    target = tmp_path / "target.png"
+    target.write_bytes(b"old")
+    target.chmod(0o600)
+    link = tmp_path / "link.png"
+    link.symlink_to(target)
+    with atomic_write(link) as file:
+        file.write(b"new")
+    assert link.is_symlink() and target.read_bytes() == b"new"
+    assert target.stat().st_mode & 0o777 == 0o600
+
+
+def test_a_pipe_is_not_replaced_and_a_long_name_is_written_or_refused(tmp_path):
+    pipe = tmp_path / "pipe.csv"
+    os.mkfifo(pipe)
+    with pytest.raises(OSError, match="Not a regular file"), atomic_write(pipe):
+        pass
+    with pytest.raises(ValueError, match=r"out = '.*pipe.csv' is not allowed: it is not a regular file"):
+        check_output_file("out", pipe)
+    assert pipe.is_fifo()
+    longest = tmp_path / ("n" * (NAME_MAX - 4) + ".png")  # its temporary's name is cut short
+    with atomic_write(longest) as file:
+        file.write(b"png")
+    assert longest.read_bytes() == b"png"
+    for too_long in (tmp_path / ("n" * NAME_MAX + ".png"), tmp_path / ("n" * 300) / "x.png"):
+        with pytest.raises(ValueError, match=f"is not allowed: a name in it is longer than {NAME_MAX} bytes"):
+            check_output_file("out", too_long, ".png")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["pipe.csv", longest.name])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import errno
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -18,27 +19,69 @@ def os_error_text(error: OSError) -> str:
     return f"{error.strerror or error}{where}"
 
 
+NAME_MAX = 255  # bytes in a file's name (Linux, macOS and Windows alike)
+_RANDOM_PART = 8 + 1  # tempfile's random characters, and the "-" before them
+
+
+def target_of(path: Path) -> Path:
+    """The file a write of ``path`` replaces: the end of a symbolic link, which stays a link."""
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
+def name_too_long(path: Path) -> str | None:
+    """Why ``path`` cannot be a file's or folder's path, a name in it being too long, or None (ask
+    first: Python 3.11's ``Path.exists()`` raises for such a path)."""
+    long = next((part for part in path.parts if len(os.fsencode(part)) > NAME_MAX), None)
+    return None if long is None else f"a name in it is longer than {NAME_MAX} bytes ({long[:24]}...)"
+
+
 def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
-    """Create a hidden temporary file in ``path``'s folder (the same file system, so the
-    rename is atomic); returns its open descriptor and its path."""
+    """Create a hidden temporary file in the folder of the file that ``path`` names (the same file
+    system, so the rename is atomic), with that file's mode if it exists; returns its open
+    descriptor and its path."""
+    if problem := name_too_long(path):
+        raise OSError(errno.ENAMETOOLONG, f"File name too long: {problem}", str(path))
+    path = target_of(path)
     if path.is_dir():
         raise IsADirectoryError(errno.EISDIR, "Is a directory (where a file is to be written)", str(path))
+    if path.exists() and not path.is_file():
+        raise OSError(errno.EINVAL, "Not a regular file (a device, pipe or socket, which a write would replace)", str(path))
     in_the_way = next((parent for parent in path.parents if parent.exists() and not parent.is_dir()), None)
     if in_the_way is not None:  # mkdir would say "File exists" of the file being written
         raise OSError(errno.ENOTDIR, "Not a directory (a file is in the way of the folder)", str(in_the_way))
+    prefix = f".{path.name}"
+    while len(os.fsencode(prefix + suffix)) > NAME_MAX - _RANDOM_PART:  # a long name's temporary is cut short
+        prefix = prefix[:-1]
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        handle, name = tempfile.mkstemp(prefix=f".{path.name}-", suffix=suffix, dir=path.parent)
+        handle, name = tempfile.mkstemp(prefix=f"{prefix}-", suffix=suffix, dir=path.parent)
     except OSError as error:  # named as the file it would have written, not its temporary
         raise OSError(error.errno, error.strerror, str(path)) from None
-    os.chmod(name, 0o666 & ~_umask())  # mkstemp makes it private; give the mode open() would
+    # mkstemp makes it private: give it the mode of the file it replaces, or the mode open() would
+    os.chmod(name, stat.S_IMODE(path.stat().st_mode) if path.exists() else 0o666 & ~_umask())
     return handle, Path(name)
+
+
+def unwritable_file(path: Path) -> str | None:
+    """Why a file could not be written at ``path`` by replacing it, or None: a folder there, a
+    device or pipe there (replacing it would not write it), a name too long, or a folder on its
+    way that cannot be (:func:`unwritable_folder`)."""
+    if problem := name_too_long(path):
+        return problem
+    target = target_of(path)
+    if target.is_dir():
+        return "it is a folder; give the file's name"
+    if target.exists() and not target.is_file():
+        return "it is not a regular file (a device, pipe or socket), which a write would replace"
+    return unwritable_folder(target.parent)
 
 
 def unwritable_folder(folder: Path) -> str | None:
     """Why no file could be made in ``folder`` (made as needed, with the folders on its way), or
-    None: a file in the way, or a first existing folder on the way that takes no new file (found by
-    making one there, and removing it at once). Nothing is left behind."""
+    None: a name too long, a file in the way, or a first existing folder on the way that takes no
+    new file (found by making one there, and removing it at once). Nothing is left behind."""
+    if problem := name_too_long(folder):
+        return problem
     existing = next((p for p in (folder, *folder.parents) if p.exists()), None)
     if existing is None:
         return None
@@ -58,10 +101,8 @@ def check_output_file(name: str, path: str | os.PathLike, suffix: str | None = N
     target = Path(path)
     if suffix and target.suffix.lower() != suffix:
         raise ValueError(f"{name} = {str(path)!r} is not allowed: expected a {suffix} file")
-    if target.is_dir():
-        raise ValueError(f"{name} = {str(path)!r} is not allowed: it is a folder; give the {what}'s name")
-    if problem := unwritable_folder(target.parent):
-        raise ValueError(f"{name} = {str(path)!r} is not allowed: {problem}")
+    if problem := unwritable_file(target):
+        raise ValueError(f"{name} = {str(path)!r} is not allowed: {problem.replace('the file', f'the {what}')}")
 
 
 def _umask() -> int:
@@ -75,7 +116,7 @@ def commit(file: IO, temporary: Path, path: Path) -> None:
     file.flush()
     os.fsync(file.fileno())
     file.close()
-    os.replace(temporary, path)
+    os.replace(temporary, target_of(path))
 
 
 @contextmanager

@@ -23,7 +23,7 @@ from PIL import Image
 
 from ..sim.checks import fail, in_range, integer
 from ..sim.clock import MAX_STEPS
-from .atomic import atomic_path, atomic_write, unwritable_folder
+from .atomic import atomic_path, atomic_write, name_too_long, unwritable_file, unwritable_folder
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: The longest side of a frame each kind of video holds: libx264's, and a GIF's 16-bit sides.
@@ -50,9 +50,11 @@ def check_video_path(name: str, path: str | os.PathLike) -> str:
     if str(path) == "":
         raise fail(name, "", "give a .mp4 or .gif file, or a folder for PNG frames")
     kind = video_kind(name, path)
+    if problem := name_too_long(Path(path)):
+        raise fail(name, str(path), problem)
     if kind != "png" and Path(path).is_dir():
         raise fail(name, str(path), "it is a folder; give the video file's name, or end the path with / for PNG frames")
-    if problem := unwritable_folder(Path(path) if kind == "png" else Path(path).parent):
+    if problem := unwritable_folder(Path(path)) if kind == "png" else unwritable_file(Path(path)):
         raise fail(name, str(path), problem)
     return kind
 

@@ -16,7 +16,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..io.atomic import unwritable_folder
+from ..io.atomic import name_too_long, unwritable_file, unwritable_folder
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
 from ..io.images import MASS_SOURCES, OBSTACLE_SELECTIONS
 from ..io.video import MAX_GIF_FPS, video_kind
@@ -587,13 +587,15 @@ def _folder_problem(folder: Path, names: re.Pattern, users: dict[Path, str], fol
 def _path_problem(target: Path, folder: bool, users: dict[Path, str], files: dict[Path, str]) -> str | None:
     """Why an output cannot write ``target`` (a folder if ``folder``), or None; ``users`` are the
     paths already taken and what takes them, ``files`` the outputs' file paths and their keys."""
+    if problem := name_too_long(target):
+        return problem
     if not folder and target.is_dir():
         return "it is a folder; give the file's name"
     on_its_way = [target, *target.parents] if folder else list(target.parents)
     existing = next((p for p in on_its_way if p.exists()), None)
     if existing is not None and not existing.is_dir():
         return f"{'it' if existing == target else repr(str(existing))} is a file; give a folder"
-    if problem := unwritable_folder(target if folder else target.parent):
+    if problem := unwritable_folder(target) if folder else unwritable_file(target):
         return problem
     through = next((p for p in target.parents if p.resolve() in files), None)  # a file another output writes
     if through is not None:
