@@ -1,6 +1,8 @@
 """reflow run, reflow scenes and reflow animate."""
 
 import shutil
+from pathlib import Path
+from xml.etree import ElementTree
 
 import imageio.v3 as iio
 import numpy as np
@@ -94,6 +96,35 @@ def test_a_resumed_run_continues_its_diagnostics_log(tmp_path, monkeypatch):
     assert iio.imread("out/run-from-step-60.mp4", index=None).shape[0] == 6
     listed = (tmp_path / "out/vti/reflow.pvd").read_text()
     assert "frame_00000.vti" in listed and "frame_00001.vti" in listed
+
+
+def test_a_resume_that_changes_the_steps_between_frames_keeps_the_earlier_frames_in_order(tmp_path, monkeypatch):
+    """The frames up to the checkpoint's step are kept, the later ones replaced, whatever either
+    run's steps between frames (scenes.md: a resume may change [output])."""
+    monkeypatch.chdir(tmp_path)
+    frames = "[[output.frames]]\nformat = '{}'\nfolder = 'out/{}'\nevery = {}\n"
+    scene = "[grid]\nwidth = 24\nheight = 16\n[run]\nsteps = 60\n[[sources]]\nposition = [6, 8]\nradius = 2\n"
+    scene += "[output.checkpoints]\nfolder = 'ckpt'\nevery = 30\n"
+
+    def steps_of_frames():
+        npz = sorted((tmp_path / "out/npz").glob("*.npz"))
+        listed = ElementTree.parse(tmp_path / "out/vti/reflow.pvd").getroot().iter("DataSet")
+        vti = [(entry.get("file"), float(entry.get("timestep"))) for entry in listed]
+        assert [Path(name).name for name, _ in vti] == [path.with_suffix(".vti").name for path in npz]
+        assert sorted(path.name for path in (tmp_path / "out/vti").glob("*.vti")) == [Path(p).name for p, _ in vti]
+        return [int(np.load(path)["step"]) for path in npz], [time for _, time in vti]
+
+    for first, then, expected in (
+        (10, 4, [10, 20, 30, 32, 36, 40, 44, 48]),
+        (4, 10, [4, 8, 12, 16, 20, 24, 28, 40, 50]),
+    ):
+        shutil.rmtree(tmp_path / "out", ignore_errors=True)
+        every = lambda e: frames.format("npz", "npz", e) + frames.format("vti", "vti", e)
+        (tmp_path / "s.toml").write_text(scene + every(first))
+        assert main(["run", "s.toml", "--quiet"]) == 0
+        (tmp_path / "s.toml").write_text(scene.replace("steps = 60", "steps = 50") + every(then))
+        assert main(["run", "s.toml", "--resume", "ckpt/checkpoint_0000000030.npz", "--quiet"]) == 0
+        assert steps_of_frames() == (expected, [float(step) for step in expected])  # dt = 1
 
 
 def test_resume_without_a_scene_file_uses_the_saved_scene(tmp_path, monkeypatch, capsys):

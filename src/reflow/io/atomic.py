@@ -45,7 +45,9 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     if path.is_dir():
         raise IsADirectoryError(errno.EISDIR, "Is a directory (where a file is to be written)", str(path))
     if path.exists() and not path.is_file():
-        raise OSError(errno.EINVAL, "Not a regular file (a device, pipe or socket, which a write would replace)", str(path))
+        raise OSError(
+            errno.EINVAL, "Not a regular file (a device, pipe or socket, which a write would replace)", str(path)
+        )
     in_the_way = next((parent for parent in path.parents if parent.exists() and not parent.is_dir()), None)
     if in_the_way is not None:  # mkdir would say "File exists" of the file being written
         raise OSError(errno.ENOTDIR, "Not a directory (a file is in the way of the folder)", str(in_the_way))

@@ -22,6 +22,7 @@ from pyevtk.vtk import VtkGroup
 from ..render.fields import compute, field_names
 from ..sim.checks import fail, integer
 from .atomic import atomic_path, unwritable_folder
+from .numpy_files import DAMAGED_FILE_ERRORS
 from .video import MAX_FRAME, frame_number, remove_later_frames
 
 DEFAULT_FIELDS = ("mass", "velocity", "colour")
@@ -48,6 +49,20 @@ class _Frames:
 
     def __exit__(self, kind, error, traceback) -> None:
         return None
+
+    @classmethod
+    def resumed_first(cls, folder: str | os.PathLike, sim) -> int:
+        """The number of the first frame that a run resumed at ``sim``'s step writes in ``folder``
+        (0 at step 0): one past the last frame there of that step or an earlier one, whatever the
+        steps between the earlier run's frames were."""
+        if sim.step_count == 0:
+            return 0
+        return max(cls._numbers_up_to(Path(folder), sim), default=-1) + 1
+
+    @classmethod
+    def _numbers_up_to(cls, folder: Path, sim) -> list[int]:
+        """The numbers of the frames in ``folder`` of ``sim``'s step or an earlier one."""
+        raise NotImplementedError
 
     def write(self, sim) -> Path:
         """Write the next frame of ``sim`` (a :class:`reflow.Simulation`) and return its path.
@@ -80,6 +95,19 @@ class NpzFrames(_Frames):
         with atomic_path(path) as temporary, open(temporary, "wb") as file:
             np.savez_compressed(file, step=np.int64(step), time=np.float64(time), **data)
 
+    @classmethod
+    def _numbers_up_to(cls, folder, sim):
+        numbers = []
+        for path in folder.glob(f"frame_*{cls.suffix}"):
+            try:
+                with np.load(path, allow_pickle=False) as frame:
+                    step = int(frame["step"])
+            except DAMAGED_FILE_ERRORS:  # a damaged frame is replaced
+                continue
+            if frame_number(path.name, cls.suffix) >= 0 and step <= sim.step_count:
+                numbers.append(frame_number(path.name, cls.suffix))
+        return numbers
+
 
 def _vtk_cells(field: np.ndarray, dims: int):
     """A [y, x] or [z, y, x] field as pyevtk cell data: (W, H, D) arrays (D = 1 in 2D), which it
@@ -110,24 +138,15 @@ class VtkFrames(_Frames):
         self._listed = self._earlier(first)  # (file name, time) of each frame in the .pvd
 
     def _earlier(self, first: int) -> list[tuple[str, float]]:
-        """The frames before number ``first`` that the folder's ``.pvd`` lists (none if there is none);
-        a damaged one is refused, since the series rewritten from it would lose the frames it lists."""
+        """The frames before number ``first`` that the folder's ``.pvd`` lists."""
         if first == 0:
             return []
-        series = self.folder / PVD_NAME
-        try:
-            entries = ElementTree.parse(series).getroot().iter("DataSet")
-            listed = [(e.get("file", ""), float(e.get("timestep", "nan"))) for e in entries]
-        except FileNotFoundError:
-            return []
-        except (OSError, ElementTree.ParseError, ValueError) as error:
-            raise fail(
-                "folder",
-                str(self.folder),
-                f"its {PVD_NAME} cannot be read ({error}), and a resumed series would lose the frames it lists: "
-                "repair or remove it",
-            ) from None
-        return [(name, time) for name, time in listed if -1 < frame_number(name, self.suffix) < first]
+        return [(name, time) for name, time in _listed(self.folder) if -1 < frame_number(name, self.suffix) < first]
+
+    @classmethod
+    def _numbers_up_to(cls, folder, sim):
+        listed = [(frame_number(name, cls.suffix), time) for name, time in _listed(folder)]
+        return [number for number, time in listed if number >= 0 and time <= sim.time]
 
     def _write(self, path, data, step, time, dims):
         with atomic_path(path) as temporary:
@@ -144,3 +163,20 @@ class VtkFrames(_Frames):
                 group.addFile(str(self.folder / name), sim_time=frame_time)
             group.save()
         self._listed = listed
+
+
+def _listed(folder: Path) -> list[tuple[str, float]]:
+    """(file name, time) of each frame that ``folder``'s ``.pvd`` lists (none if there is none); a
+    damaged one is refused, since the series rewritten from it would lose the frames it lists."""
+    try:
+        entries = ElementTree.parse(folder / PVD_NAME).getroot().iter("DataSet")
+        return [(e.get("file", ""), float(e.get("timestep", "nan"))) for e in entries]
+    except FileNotFoundError:
+        return []
+    except (OSError, ElementTree.ParseError, ValueError) as error:
+        raise fail(
+            "folder",
+            str(folder),
+            f"its {PVD_NAME} cannot be read ({error}), and a resumed series would lose the frames it lists: "
+            "repair or remove it",
+        ) from None

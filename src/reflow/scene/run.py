@@ -52,9 +52,8 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             what = f"output.frames[{i}].folder = {str(frames.folder)!r} gets no frame"
             warn_if_never(scene, what, frames.every, sim.step_count, target)
             kind = NpzFrames if frames.format == "npz" else VtkFrames
-            writer_of_frames = stack.enter_context(
-                kind(frames.folder, frames.fields, first=sim.step_count // frames.every)
-            )
+            first = kind.resumed_first(frames.folder, sim)  # a resumed run continues the earlier frames
+            writer_of_frames = stack.enter_context(kind(frames.folder, frames.fields, first=first))
             every.append((frames.every, lambda w=writer_of_frames: w.write(sim)))
         if outputs.diagnostics is not None:
             log = stack.enter_context(
