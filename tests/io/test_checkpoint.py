@@ -324,6 +324,13 @@ def test_a_second_run_keeps_its_own_checkpoints_and_replaces_another_runs_later_
     assert steps_in_folder() == [2, 4]
     run(12, reflow.Simulation.load(folder / "checkpoint_0000000002.npz"))
     assert steps_in_folder() == [8, 10, 12]
+    # a run on several GPUs left its later checkpoints (folders with a manifest) there too
+    for step in (14, 16):
+        (folder / f"checkpoint_{step:010d}").mkdir()
+        (folder / f"checkpoint_{step:010d}" / "manifest.json").write_text("{}")
+    (folder / "checkpoint_0000000018").mkdir()  # not a checkpoint: kept
+    run(14, reflow.Simulation.load(folder / "checkpoint_0000000012.npz"))
+    assert steps_in_folder() == [10, 12, 14, 18] and (folder / "checkpoint_0000000014.npz").is_file()
 
 
 def busy_simulation_3d(rng, **params):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import warnings
 from pathlib import Path
 
@@ -200,6 +201,22 @@ def continued_checkpoints(folder: Path, pattern: str, since: int) -> tuple[list[
     return [path for step, path in found if step <= since], [path for step, path in found if step > since]
 
 
+def later_checkpoints(folder: Path, since: int) -> list[Path]:
+    """The checkpoints of steps after ``since`` in ``folder`` of one GPU (``.npz``) and of several
+    (folders with a manifest): a series of either kind replaces both, or its folder's newest
+    checkpoint would resume another run."""
+    later = continued_checkpoints(folder, "checkpoint_*", since)[1]
+    return [path for path in later if path.suffix == ".npz" and path.is_file() or (path / MANIFEST).is_file()]
+
+
+def remove_checkpoint(path: Path) -> None:
+    """Remove a checkpoint of :func:`later_checkpoints`: a file, or a folder of several GPUs'."""
+    if path.is_dir():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
+
+
 class CheckpointSeries:
     """Periodic checkpoints ``checkpoint_<step>.npz`` in ``folder``, keeping the newest ``keep`` of
     the series: the ones it writes, after those already there of steps at or before ``since``
@@ -208,14 +225,15 @@ class CheckpointSeries:
 
     def __init__(self, folder, keep: int = 3, *, since: int = 0):
         self.folder, self.keep = Path(folder), keep
-        self.kept, self._later = continued_checkpoints(self.folder, "checkpoint_*.npz", since)
+        self.kept = continued_checkpoints(self.folder, "checkpoint_*.npz", since)[0]
+        self._later = later_checkpoints(self.folder, since)
 
     def save(self, sim: Simulation) -> Path:
         path = self.folder / f"checkpoint_{sim.step_count:010d}.npz"
         save(sim, path)
         for later in self._later:
-            if later != path and later.is_file():
-                later.unlink(missing_ok=True)
+            if later != path:
+                remove_checkpoint(later)
         self._later = []
         self.kept = [kept for kept in self.kept if kept != path] + [path]
         while len(self.kept) > self.keep:

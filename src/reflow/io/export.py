@@ -51,13 +51,15 @@ class _Frames:
         return None
 
     @classmethod
-    def resumed_first(cls, folder: str | os.PathLike, sim) -> int:
-        """The number of the first frame that a run resumed at ``sim``'s step writes in ``folder``
-        (0 at step 0): one past the last frame there of that step or an earlier one, whatever the
-        steps between the earlier run's frames were."""
+    def resumed_first(cls, folder: str | os.PathLike, sim, every: int) -> int:
+        """The number of the first frame that a run resumed at ``sim``'s step, with a frame every
+        ``every`` steps, writes in ``folder``: one past the last frame there of that step or an
+        earlier one, whatever the steps between the earlier run's frames were; where there is
+        none, the number it would have in a run that never stopped (step // every)."""
         if sim.step_count == 0:
             return 0
-        return max(cls._numbers_up_to(Path(folder), sim), default=-1) + 1
+        earlier = cls._numbers_up_to(Path(folder), sim)
+        return max(earlier) + 1 if earlier else sim.step_count // every
 
     @classmethod
     def _numbers_up_to(cls, folder: Path, sim) -> list[int]:

@@ -17,14 +17,22 @@ import json
 import math
 import re
 import secrets
-import shutil
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
 from ..io.atomic import atomic_write
-from ..io.checkpoint import MANIFEST, check_version, continued_checkpoints, corrupt, restored_scene, scene_record
+from ..io.checkpoint import (
+    MANIFEST,
+    check_version,
+    continued_checkpoints,
+    corrupt,
+    later_checkpoints,
+    remove_checkpoint,
+    restored_scene,
+    scene_record,
+)
 from ..io.numpy_files import DAMAGED_FILE_ERRORS, load_npz
 from ..sim import Params
 from ..sim.checks import array
@@ -263,9 +271,8 @@ class CheckpointFolders:
 
     def __init__(self, folder, keep: int = 3, *, since: int = 0):
         self.folder, self.keep = Path(folder), keep
-        kept, later = continued_checkpoints(self.folder, "checkpoint_*", since)
-        self.kept = [path for path in kept if path.is_dir()]
-        self._later = [path for path in later if path.is_dir()]
+        self.kept = [path for path in continued_checkpoints(self.folder, "checkpoint_*", since)[0] if path.is_dir()]
+        self._later = later_checkpoints(self.folder, since)
 
     def save(self, sim: DistributedSimulation) -> None:
         path = self.folder / f"checkpoint_{sim.step_count:010d}"
@@ -277,8 +284,7 @@ class CheckpointFolders:
             old.append(self.kept.pop(0))
 
         def remove():  # the root's folders: the ranks' own lists may differ where they see other files
-            for folder in old if sim.rank == 0 else ():
-                if folder.is_dir():
-                    shutil.rmtree(folder)
+            for checkpoint in old if sim.rank == 0 else ():
+                remove_checkpoint(checkpoint)
 
         agree(sim.comm, remove)  # once a save, on every rank; a failure on the root stops them all

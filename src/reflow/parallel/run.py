@@ -62,7 +62,7 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
                 what = f"output.frames[{i}].folder = {str(frames.folder)!r} gets no frame"
                 warn_if_never(scene, what, frames.every, sim.step_count, target)
             kind = NpzFrames if frames.format == "npz" else VtkFrames
-            first = kind.resumed_first(frames.folder, sim)  # a resumed run continues the earlier frames
+            first = kind.resumed_first(frames.folder, sim, frames.every)  # a resumed run continues the earlier frames
             writer = _opened_on_root(sim, stack, partial(kind, frames.folder, frames.fields, first=first))
             every.append((frames.every, lambda w=writer: _on_root(sim, w, _Gathered(sim, state=True))))
         if outputs.diagnostics is not None:

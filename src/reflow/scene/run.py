@@ -52,7 +52,7 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             what = f"output.frames[{i}].folder = {str(frames.folder)!r} gets no frame"
             warn_if_never(scene, what, frames.every, sim.step_count, target)
             kind = NpzFrames if frames.format == "npz" else VtkFrames
-            first = kind.resumed_first(frames.folder, sim)  # a resumed run continues the earlier frames
+            first = kind.resumed_first(frames.folder, sim, frames.every)  # a resumed run continues the earlier frames
             writer_of_frames = stack.enter_context(kind(frames.folder, frames.fields, first=first))
             every.append((frames.every, lambda w=writer_of_frames: w.write(sim)))
         if outputs.diagnostics is not None:
