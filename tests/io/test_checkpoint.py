@@ -117,7 +117,7 @@ def test_a_checkpoint_path_must_be_a_path(tmp_path):
     sim.save(tmp_path / "kept.npz")
     with open(tmp_path / "kept.npz", "rb") as file:
         for call in (lambda: checkpoint.load(file.fileno()), lambda: sim.save(file.fileno())):
-            with pytest.raises(TypeError, match=r"checkpoint = \d+ is not allowed: expected a file path"):
+            with pytest.raises(TypeError, match=r"checkpoint = \d+ is not allowed: expected a path"):
                 call()
         assert file.read(4) == b"PK\x03\x04"  # its descriptor was not taken for a path, and closed
 

@@ -32,3 +32,9 @@ def test_shader_draws_the_twin(name):
     expected = np.round(colormap(name, ramp / 2.0) * 255)
     assert np.abs(image[1].astype(float) - expected).max() <= 1
     assert np.array_equal(sim.render("density", colormap=name), image)  # the default scale: 2 rest densities
+
+
+def test_an_unknown_map_is_named_and_nan_is_the_low_end():
+    with pytest.raises(ValueError, match=r"colormap = 'jet' is not allowed: choose one of 'inferno'"):
+        colormap("jet", 0.5)
+    np.testing.assert_array_equal(colormap("inferno", np.nan), colormap("inferno", 0.0))

@@ -99,7 +99,7 @@ def test_modes_and_opacity():
         ("azimuth", 400.0, "[-360, 360]"),
         ("elevation", 90.0, "[-89, 89]"),
         ("elevation", float("nan"), "finite"),
-        ("zoom", 0.0, "(0, 100]"),
+        ("zoom", 0.0, "[0.001, 100]"),
         ("field_of_view", 150, "[1, 120]"),
         ("target", (1.0, 2.0), "3 numbers"),
         ("azimuth", "left", "real number"),

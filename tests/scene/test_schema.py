@@ -360,3 +360,23 @@ def test_a_picture_scene_is_kept_in_its_checkpoints(tmp_path, monkeypatch, obsta
     resumed = checkpoint.load(tmp_path / "c.npz")
     assert resumed.scene is not None and resumed.scene.grid_size == (32, 24)
     assert resumed.scene.text == scene.text and str(tmp_path / "photo.png") in scene.text
+
+
+def test_what_is_no_scene_or_no_size_is_named():
+    for refused, error, message in (
+        (lambda: parse_scene(None), SceneError, "scene: text = NoneType is not allowed: expected the scene's TOML"),
+        (lambda: build("dam-break"), TypeError, "scene = 'dam-break' is not allowed: expected a Scene"),
+        (
+            lambda: build(resolve("dam-break"), size=3),
+            SceneError,
+            r"dam-break: size = 3 is not allowed: expected \(w, h\)",
+        ),
+        (lambda: build(resolve("dam-break"), size="8x8"), SceneError, "dam-break: size = '8x8' is not allowed"),
+        (
+            lambda: parse_scene("[grid]\nwidth = 8\nheight = 8\n[params]\na = " + "[" * 600 + "]" * 600),
+            SceneError,
+            "scene: not a scene: its arrays or tables are nested too deeply to read",
+        ),
+    ):
+        with pytest.raises(error, match=message):
+            refused()

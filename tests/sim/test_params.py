@@ -301,3 +301,10 @@ def test_at_the_largest_viscosity_allowed_a_free_blob_only_loses_kinetic_energy(
         sim.step()
         energy.append(sim.kinetic_energy())
     assert (np.diff(energy) <= 0).all()
+
+
+def test_a_dimension_or_speed_that_float32_cannot_hold_is_refused():
+    with pytest.raises(ValueError, match=r"dim = \(2\+0j\) is not allowed"):
+        Params(dim=2 + 0j)
+    with pytest.raises(ValueError, match=r"max_speed = 1e-300 is not allowed: must be > 0 \(at least 1.17549e-38"):
+        Params(max_speed=1e-300)  # 0 in float32: the fluid would never move

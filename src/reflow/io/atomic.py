@@ -19,6 +19,16 @@ def os_error_text(error: OSError) -> str:
     return f"{error.strerror or error}{where}"
 
 
+def checked_path(name: str, path) -> Path:
+    """``path`` as a Path, refused, naming ``name``, where it is no path (an int would be opened as
+    a file descriptor) or an empty one."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"{name} = {path!r} is not allowed: expected a path (a str or os.PathLike)")
+    if not os.fspath(path):
+        raise ValueError(f"{name} = '' is not allowed: give a path")
+    return Path(path)
+
+
 NAME_MAX = 255  # bytes in a file's name (Linux, macOS and Windows alike)
 _RANDOM_PART = 8 + 1  # tempfile's random characters, and the "-" before them
 

@@ -10,7 +10,6 @@ written atomically: an interrupted write leaves the previous checkpoint intact.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import warnings
 from pathlib import Path
@@ -19,7 +18,7 @@ import numpy as np
 
 from .. import __version__
 from ..sim import Simulation
-from .atomic import atomic_write
+from .atomic import atomic_write, checked_path
 from .numpy_files import DAMAGED_FILE_ERRORS, load_npz
 
 FORMAT = "reflow-checkpoint"
@@ -31,9 +30,7 @@ RECORDS = ("params", "emitters", "step_count", "time", "removed_by_obstacles", "
 
 
 def _require_path(path) -> None:
-    # an int would be opened as a file descriptor, and closed
-    if not isinstance(path, (str, os.PathLike)):
-        raise TypeError(f"checkpoint = {path!r} is not allowed: expected a file path (a str or os.PathLike)")
+    checked_path("checkpoint", path)
 
 
 def save(sim: Simulation, path) -> None:

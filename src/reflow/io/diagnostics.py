@@ -17,7 +17,7 @@ import numpy as np
 
 from ..sim.checks import fail, integer, number
 from ..sim.clock import MAX_STEPS
-from .atomic import commit, named_as, temporary_beside
+from .atomic import checked_path, commit, named_as, temporary_beside
 
 COLUMNS = (
     "step",
@@ -83,7 +83,7 @@ class DiagnosticsLog:
     ``.<name>-*.partial`` beside ``path``."""
 
     def __init__(self, path: str | os.PathLike, *, tolerance: float = 1e-5, resume_at: int | None = None):
-        self.path = Path(path)
+        self.path = checked_path("path", path)
         self.tolerance = number("tolerance", tolerance)
         if self.tolerance <= 0:
             raise fail("tolerance", tolerance, "must be > 0 (the accounting error allowed, relative to the mass)")

@@ -21,7 +21,7 @@ from pyevtk.vtk import VtkGroup
 
 from ..render.fields import compute, field_names
 from ..sim.checks import fail, integer
-from .atomic import atomic_path, unwritable_folder
+from .atomic import atomic_path, checked_path, unwritable_folder
 from .numpy_files import DAMAGED_FILE_ERRORS
 from .video import MAX_FRAME, frame_number, remove_later_frames
 
@@ -37,7 +37,7 @@ class _Frames:
     suffix = ""
 
     def __init__(self, folder: str | os.PathLike, fields=DEFAULT_FIELDS, *, first: int = 0):
-        self.folder = Path(folder)
+        self.folder = checked_path("folder", folder)
         self.fields = field_names(fields)
         self.first = integer("first", first, 0, MAX_FRAME)  # a resumed run continues its numbers
         self.frames = self.first  # the next frame's number

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..io.atomic import atomic_write
+from ..io.atomic import atomic_write, checked_path
 from ..io.checkpoint import (
     MANIFEST,
     check_version,
@@ -61,7 +61,7 @@ SLAB_ARRAYS = ("motion", "matter", "solid")
 
 def save(sim: DistributedSimulation, path) -> None:
     """Write ``sim`` into the folder ``path`` (collective)."""
-    folder, bounds, slab = Path(path), sim.bounds, sim._slab
+    folder, bounds, slab = checked_path("checkpoint", path), sim.bounds, sim._slab
     motion, matter = sim._owned_raw()
     arrays = {"motion": motion, "matter": matter, "solid": slab._solid[bounds.owned]}
     if slab.force_field is not None:
@@ -111,8 +111,10 @@ def save(sim: DistributedSimulation, path) -> None:
 
 def read_manifest(path) -> dict:
     """The manifest of the checkpoint folder ``path``, checked."""
-    if Path(path).is_file():
-        raise corrupt(path, "it is a file, a checkpoint of one GPU: resume it without mpiexec")
+    if checked_path("checkpoint", path).is_file():
+        if Path(path).suffix == ".npz":
+            raise corrupt(path, "it is a file, a checkpoint of one GPU: resume it without mpiexec")
+        raise corrupt(path, "it is a file; a checkpoint of several GPUs is a folder")
     file = Path(path) / MANIFEST
     try:
         manifest = json.loads(file.read_text(encoding="utf-8"))

@@ -18,6 +18,7 @@ import numpy as np
 from ..sim.checks import in_range, vector
 
 MAX_ELEVATION = 89.0  # degrees: straight above or below, the camera's up direction is undefined
+SMALLEST_ZOOM = 1e-3  # the grid a thousandth of the picture: nothing to see, and no overflow of the eye's distance
 MAX_ZOOM = 100.0
 
 
@@ -27,7 +28,7 @@ class Camera:
 
     - ``azimuth``: about the y axis, any angle in [-360, 360] (0: from the front, +z);
     - ``elevation``: above the horizontal, in [-89, 89];
-    - ``zoom``: > 0, at most 100; 1 frames the whole grid, 2 shows it twice as large;
+    - ``zoom``: in [0.001, 100]; 1 frames the whole grid, 2 shows it twice as large;
     - ``target``: the point looked at, ``(x, y, z)`` in grid coordinates, or None for the grid's centre;
     - ``field_of_view``: the vertical opening angle, in [1, 120].
     """
@@ -42,7 +43,7 @@ class Camera:
         checked = {
             "azimuth": in_range("azimuth", self.azimuth, -360.0, 360.0),
             "elevation": in_range("elevation", self.elevation, -MAX_ELEVATION, MAX_ELEVATION),
-            "zoom": in_range("zoom", self.zoom, 0.0, MAX_ZOOM, low_open=True),
+            "zoom": in_range("zoom", self.zoom, SMALLEST_ZOOM, MAX_ZOOM),
             "target": None if self.target is None else vector("target", self.target, 3, -1e6, 1e6),
             "field_of_view": in_range("field_of_view", self.field_of_view, 1.0, 120.0),
         }

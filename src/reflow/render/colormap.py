@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..sim.checks import choice
+
 #: Each map sampled at 9 evenly spaced points and interpolated linearly between them;
 #: the order is the shader's map index. Viridis and coolwarm are matplotlib's (coolwarm
 #: is K. Moreland's diverging map: blue, a near-white grey at 0.5, red).
@@ -58,8 +60,8 @@ def glsl_samples() -> str:
 
 
 def colormap(name: str, t) -> np.ndarray:
-    """RGB in [0, 1] of map ``name`` at ``t`` (clamped to [0, 1]); shape ``t.shape + (3,)``."""
-    samples = np.asarray(COLORMAPS[name], np.float64)
-    x = np.clip(np.asarray(t, np.float64), 0.0, 1.0) * (SAMPLES_EACH - 1)
+    """RGB in [0, 1] of map ``name`` at ``t`` (clamped to [0, 1], NaN taken as 0); shape ``t.shape + (3,)``."""
+    samples = np.asarray(COLORMAPS[choice("colormap", name, COLORMAP_NAMES)], np.float64)
+    x = np.clip(np.nan_to_num(np.asarray(t, np.float64), nan=0.0), 0.0, 1.0) * (SAMPLES_EACH - 1)
     i = np.minimum(x.astype(int), SAMPLES_EACH - 2)
     return samples[i] + (x - i)[..., None] * (samples[i + 1] - samples[i])

@@ -179,8 +179,12 @@ def stir_field(force: Force, grid_shape: tuple[int, ...], length_scale: float) -
 
 def grid_size_of(scene: Scene, size) -> tuple[int, ...]:
     """The grid a run of ``scene`` at ``size`` has: ``size``, refused if not of the scene's dimensions, or the scene's."""
+    if not isinstance(scene, Scene):
+        raise TypeError(f"scene = {scene!r} is not allowed: expected a Scene, such as reflow.scene.resolve(name) gives")
     if size is None:
         return scene.grid_size
+    if isinstance(size, (str, bytes)) or not isinstance(size, (tuple, list, np.ndarray)):
+        raise SceneError(f"{scene.name}: size = {size!r} is not allowed: expected (w, h) or (w, h, d) as integers")
     sides = tuple(size)
     if len(sides) != scene.dimensions:
         wanted = "WxH" if scene.dimensions == 2 else "WxHxD"

@@ -659,6 +659,8 @@ def _params(t: _Table | None, dims: int) -> Params:
 
 def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene:
     """A validated Scene from TOML text; errors are :class:`SceneError` naming ``name`` and the key."""
+    if not isinstance(text, str):
+        raise SceneError(f"{name}: text = {type(text).__name__} is not allowed: expected the scene's TOML as a str")
     top = None
     try:
         data = tomllib.loads(text)
@@ -697,6 +699,8 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
         return scene
     except tomllib.TOMLDecodeError as error:
         raise SceneError(f"{name}: not valid TOML: {error}") from None
+    except RecursionError:  # tomllib reads nested arrays and tables by recursion
+        raise SceneError(f"{name}: not a scene: its arrays or tables are nested too deeply to read") from None
     except ValueError as error:
         # the table being read when the error came is the last one made
         tables = [] if top is None else reversed(top.tables_read)  # (tomllib's own ValueErrors come first)

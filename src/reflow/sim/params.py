@@ -37,6 +37,7 @@ MAX_EXPONENT = 10.0
 #: blew up just past the lattice's limit, and at 0.97 of it with ``r = 0.25``; on the 3x3 stencil, where
 #: ``h^2/8`` is the tighter, a free blob's kinetic energy rose in some steps from 0.95 of it on.
 VISCOSITY_MARGIN = 0.9
+FLOAT32_TINY = 1.1754943508222875e-38  # float32's smallest normal number
 MAX_MAGNITUDE = 1e6  # bound on gravity, densities and speeds: beyond it float32 physics is meaningless
 MAX_MASS = 2.0**100  # the most mass write() puts in a cell (1.3e30, exact in float32); the step may gather more
 
@@ -134,7 +135,7 @@ class Params:
                 self.gravity, "shape", None
             ) == (3,)
             set_("dim", 3 if three else 2)
-        if isinstance(self.dim, bool) or self.dim not in DIMENSIONS:
+        if isinstance(self.dim, bool) or not isinstance(self.dim, numbers.Real) or self.dim not in DIMENSIONS:
             raise fail("dim", self.dim, "the grid has 2 or 3 dimensions")
         set_("dim", int(self.dim))
         radius = self.stencil_radius  # a whole number, as a scene's other counts are: not 2.0 nor True
@@ -164,8 +165,9 @@ class Params:
             raise fail(
                 "viscosity",
                 self.viscosity,
-                f"must lie in [0, {at_most(largest_viscosity)}] at dt = {self.dt:g}: the explicit step is unstable "
-                f"beyond {VISCOSITY_MARGIN:g} x min(kernel_radius^2 / 8, the lattice's limit) / dt",
+                f"must lie in [0, {at_most(largest_viscosity)}] at dt = {self.dt:g} and kernel_radius = "
+                f"{self.kernel_radius:g}: the explicit step is unstable beyond {VISCOSITY_MARGIN:g} x "
+                "min(kernel_radius^2 / 8, the lattice's limit) / dt",
             )
         set_("viscosity", float(self.viscosity))
         gravity = self.gravity
@@ -194,8 +196,10 @@ class Params:
             set_("max_speed", largest)
         else:
             speed = number("max_speed", self.max_speed)
-            if speed <= 0.0:
-                raise fail("max_speed", self.max_speed, "must be > 0")
+            if speed < FLOAT32_TINY:  # below it the shaders' float32 holds 0, or a denormal they may flush to 0
+                raise fail(
+                    "max_speed", self.max_speed, f"must be > 0 (at least {FLOAT32_TINY:g}, float32's smallest normal)"
+                )
             if speed > largest * (1 + 1e-12):
                 raise ValueError(
                     f"max_speed = {self.max_speed!r} with dt = {self.dt:g} and diffusion_radius = "
