@@ -243,6 +243,8 @@ def test_a_narrow_box_bounds_the_speed_of_sound_and_the_exponent():
         # sound within reach at rest, beyond it in a clump: 1.25 rho0 gives 10 ^ 4.5 = 2.7 times c
         ({"stencil_radius": 2, "diffusion_radius": 0.1, "exponent": 10.0, "stiffness": 0.064}, "1.25 times as dense"),
         ({"density_estimator": "cell", "negative_pressure": "keep", "stencil_radius": 2}, "clip the negative"),
+        ({"density_estimator": "cell", "stencil_radius": 2, "exponent": 7.0, "stiffness": 0.05}, "exponent <= 4"),
+        ({"density_estimator": "cell", "stencil_radius": 2, "dt": 0.25, "viscosity": 1.0}, "viscosity <= 0.191837 settled"),
     ):
         assert settled in stability_warning(Params(**params)), params
 
@@ -282,6 +284,34 @@ def test_sound_within_reach_in_the_clumps_keeps_fluid_settling(stiffness, settle
         sim.step(100)
         energy.append(sim.kinetic_energy() / fall)
     assert (max(energy) < 0.1) == settles, energy
+
+
+@pytest.mark.parametrize(
+    "changes, settles",
+    [
+        ({"exponent": 3.0}, True),
+        ({"exponent": 7.0}, False),
+        ({"dt": 0.25, "viscosity": 0.19}, True),
+        ({"dt": 0.25, "viscosity": 1.7}, False),
+    ],
+)
+def test_the_cell_estimator_settles_within_the_warnings(changes, settles):
+    """The measurements behind :data:`CELL_SETTLED_EXPONENT` and :data:`CELL_VISCOSITY_SHARE`: a block
+    settling under gravity on 5x5 (k = 0.05), for the same time of 1 500 units."""
+    params = Params(density_estimator="cell", stencil_radius=2, stiffness=0.05, **changes)
+    assert (stability_warning(params) is None) == settles
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = reflow.Simulation(20, 20, params)
+    mass = np.zeros(sim.shape)
+    mass[:10, :10] = sim.params.rest_mass
+    sim.write(mass=mass)
+    fall = mass.sum() * 0.004 * 5
+    energy = []
+    for _ in range(6):
+        sim.step(round(250 / params.dt))
+        energy.append(sim.kinetic_energy() / fall)
+    assert (max(energy[1:]) < 0.1) == settles, energy
 
 
 def test_at_the_largest_viscosity_allowed_a_free_blob_only_loses_kinetic_energy():
