@@ -62,7 +62,7 @@ def test_demo_writes_gif_and_png_folders(tmp_path, out, count):
     [
         (["demo", "--size", "12"], "WIDTHxHEIGHT"),
         (["demo", "--size", "0x10"], ">= 1"),
-        (["demo", "--frames", "-3"], "integer >= 1"),
+        (["demo", "--frames", "-3"], "expected an integer in [1, 1000000000]"),
         (["demo", "--scale", "100000"], "argument --scale: '100000' is not allowed: expected an integer in [1, 64]"),
         (["demo", "--fps", "1000"], "argument --fps: '1000' is not allowed: expected an integer in [1, 240]"),
         (["animate", "x.png", "--stir", "-1"], "argument --stir: '-1' is not allowed"),
@@ -73,7 +73,8 @@ def test_demo_writes_gif_and_png_folders(tmp_path, out, count):
             "argument --stir: '1e9' is not allowed: expected a number in [0, 1e+06]",
         ),
         (["animate", "x.png", "--width", "8", "--size", "8x8"], "not allowed with argument --width"),
-        (["demo", "--frames", "²"], "argument --frames: '²' is not allowed: expected an integer >= 1"),
+        (["demo", "--frames", "²"], "argument --frames: '²' is not allowed: expected an integer in [1, 1000000000]"),
+        (["demo", "--bogus"], "unrecognized arguments: --bogus (see reflow demo --help)"),
         (["run", "x", "--steps=--5"], "argument --steps: '--5' is not allowed: expected an integer in [1, "),
     ],
 )

@@ -1,6 +1,7 @@
 """Videos and folders of PNG frames: checked frames, and failed writes that keep the previous file."""
 
 import errno
+import re
 
 import imageio.v2 as imageio
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 from PIL import Image, ImageSequence
 
 from reflow.io import FrameWriter, video
-from reflow.io.video import letterbox
+from reflow.io.video import check_video_path, letterbox
 
 
 def frames(rng, count=6, size=(24, 16)):
@@ -145,3 +146,13 @@ def test_a_folder_of_png_frames_replaces_an_earlier_runs_later_frames(tmp_path):
         assert len(list((tmp_path / "frames").glob("*.png"))) == 5  # nothing goes before the first frame
         writer.append(frame)
     assert sorted(p.name for p in (tmp_path / "frames").iterdir()) == ["frame_00000.png", "frame_00001.png"]
+
+
+def test_no_video_goes_to_standard_output_or_to_a_name_that_is_only_a_suffix():
+    for path, message in (
+        ("-", "a video is not written to standard output"),
+        (".gif", "give the .gif file a name before its suffix"),
+    ):
+        with pytest.raises(ValueError, match=f"out = '{re.escape(path)}' is not allowed: {message}"):
+            check_video_path("out", path)
+    assert check_video_path("out", "frames/.gif/") == "png"  # a folder of that name, asked for as one

@@ -32,7 +32,7 @@ def test_builtin_scene_parses_and_runs(name):
 
 BAD_SCENES = [
     ("", "a scene needs a [grid] table"),
-    ("[grid]\nwidth = 32\n", "grid.height = None is not allowed: this key is required"),
+    ("[grid]\nwidth = 32\n", "grid.height is missing: this key is required"),
     ("[grid]\nwidth = 0\nheight = 8\n", "grid.width = 0 is not allowed: must be an integer in [1,"),
     ("[grid]\nwidth = 32.5\nheight = 8\n", "grid.width = 32.5 is not allowed"),
     ("[grid]\nwidht = 32\nheight = 8\n", "did you mean 'width'?"),
@@ -66,7 +66,7 @@ BAD_SCENES = [
         MINIMAL + "[[sources]]\nposition = [4]\nradius = 2\n",
         "sources[0].position = [4] is not allowed: expected 2 numbers",
     ),
-    (MINIMAL + "[[sinks]]\nradius = 2\n", "sinks[0].position = None is not allowed: this key is required"),
+    (MINIMAL + "[[sinks]]\nradius = 2\n", "sinks[0].position is missing: this key is required"),
     ("sources = 3\n" + MINIMAL, "sources = 3 is not allowed: expected an array of tables, written [[sources]]"),
     (MINIMAL + "[[fluid]]\nshape = 'blob'\n", "fluid[0].shape = 'blob' is not allowed: choose one of"),
     (

@@ -217,7 +217,7 @@ BAD_3D_SCENES = [
     ),
     (
         "[[obstacles]]\nshape = 'torus'\nposition = [4, 4, 4]\nradius = 2\n",
-        "obstacles[0].tube = None is not allowed: this key is required",
+        "obstacles[0].tube is missing: this key is required",
     ),
     (
         "[[obstacles]]\nshape = 'sphere'\nposition = [4, 4, 4]\nradius = 2\nlength = 3\n",

@@ -571,3 +571,17 @@ def test_steps_keep_the_step_count_within_its_bound():
         sim.step(1)
     assert sim.step_count == 2**62
     assert reflow.Simulation.from_snapshot(sim.snapshot()).step_count == 2**62
+
+
+def test_a_masked_array_is_refused_not_read_without_its_mask():
+    sim = reflow.Simulation(8, 8)
+    masked = np.ma.masked_array(np.ones((8, 8)), mask=np.eye(8))
+    with pytest.raises(ValueError, match=r"mass = 'a masked array' is not allowed: .*fill the masked cells first"):
+        sim.write(mass=masked)
+    assert sim.total_mass() == 0.0
+
+
+def test_painting_faster_than_the_step_keeps_is_warned_of_as_a_source_is():
+    sim = reflow.Simulation(16, 16)
+    with pytest.warns(UserWarning, match=r"velocity = \[5.0, 0.0\] is beyond max_speed"):
+        sim.paint((8.0, 8.0), 3.0, velocity=(5.0, 0.0))

@@ -244,7 +244,10 @@ def test_a_narrow_box_bounds_the_speed_of_sound_and_the_exponent():
         ({"stencil_radius": 2, "diffusion_radius": 0.1, "exponent": 10.0, "stiffness": 0.064}, "1.25 times as dense"),
         ({"density_estimator": "cell", "negative_pressure": "keep", "stencil_radius": 2}, "clip the negative"),
         ({"density_estimator": "cell", "stencil_radius": 2, "exponent": 7.0, "stiffness": 0.05}, "exponent <= 4"),
-        ({"density_estimator": "cell", "stencil_radius": 2, "dt": 0.25, "viscosity": 1.0}, "viscosity <= 0.191837 settled"),
+        (
+            {"density_estimator": "cell", "stencil_radius": 2, "dt": 0.25, "viscosity": 1.0},
+            "viscosity <= 0.191837 settled",
+        ),
     ):
         assert settled in stability_warning(Params(**params)), params
 

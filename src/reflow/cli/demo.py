@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..render.shading import MAX_PICTURE_SIDE, RENDER_MODES, VOLUME_MODES
-from .arguments import grid_size, int_in, positive_int, scene_size
+from .arguments import grid_size, int_in, scene_size
 
 SCENES_2D = ("two-sources",)
 SCENES_3D = ("two-sources-3d", "dam-break-3d")
@@ -27,8 +27,8 @@ def register(commands) -> None:
         metavar="WxH[xD]",
         help="grid size (default 256x192; in 3D each scene's own, 48x40x32)",
     )
-    parser.add_argument("--frames", type=positive_int, help="frames to render (default 300; 100 a scene in 3D)")
-    parser.add_argument("--steps-per-frame", type=positive_int, help="steps between frames (default 6)")
+    parser.add_argument("--frames", type=int_in(1, 10**9), help="frames to render (default 300; 100 a scene in 3D)")
+    parser.add_argument("--steps-per-frame", type=int_in(1, 10**6), help="steps between frames (default 6)")
     parser.add_argument(
         "--out",
         help="output: .mp4, .gif, or a folder for PNG frames (default reflow-demo.mp4, reflow-demo-3d.mp4 in 3D)",

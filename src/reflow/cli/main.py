@@ -22,6 +22,8 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     for command in COMMANDS:
         command.register(commands)
+    for sub in commands.choices.values():
+        sub.set_defaults(parser=sub)  # whose usage an unknown option is said against
     return parser
 
 
@@ -40,7 +42,9 @@ def _terminate(signum, frame):
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        getattr(args, "parser", parser).error(f"unrecognized arguments: {' '.join(unknown)}")
     if args.command is None:  # as argparse answers a missing argument
         parser.print_help(sys.stderr)
         print("reflow: error: give a COMMAND (reflow demo runs the default demo)", file=sys.stderr)

@@ -31,7 +31,7 @@ def register(commands) -> None:
 
 def _check(args) -> None:
     if args.scene is None and args.resume is None:
-        raise ValueError("scene = None is not allowed: give a scene file or built-in name, or --resume CHECKPOINT")
+        raise ValueError("a scene is missing: give a scene file or built-in name, or --resume CHECKPOINT")
     if args.resume is not None and not args.resume.strip():
         raise ValueError(
             f"resume = {args.resume!r} is not allowed: give a checkpoint file (.npz), or a checkpoint folder of an MPI run"

@@ -38,9 +38,11 @@ def target_of(path: Path) -> Path:
     return Path(os.path.realpath(path)) if path.is_symlink() else path
 
 
-def name_too_long(path: Path) -> str | None:
-    """Why ``path`` cannot be a file's or folder's path, a name in it being too long, or None (ask
-    first: Python 3.11's ``Path.exists()`` raises for such a path)."""
+def unusable_name(path: Path) -> str | None:
+    """Why ``path`` cannot be a file's or folder's path, or None: a NUL character in it, or a name
+    in it too long (ask first: Python 3.11's ``Path.exists()`` raises for either)."""
+    if "\0" in str(path):
+        return "it holds a NUL character, which no file name can"
     long = next((part for part in path.parts if len(os.fsencode(part)) > NAME_MAX), None)
     return None if long is None else f"a name in it is longer than {NAME_MAX} bytes ({long[:24]}...)"
 
@@ -49,8 +51,8 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     """Create a hidden temporary file in the folder of the file that ``path`` names (the same file
     system, so the rename is atomic), with that file's mode if it exists; returns its open
     descriptor and its path."""
-    if problem := name_too_long(path):
-        raise OSError(errno.ENAMETOOLONG, f"File name too long: {problem}", str(path))
+    if problem := unusable_name(path):
+        raise OSError(errno.EINVAL, f"Invalid file name: {problem}", str(path))
     path = target_of(path)
     if path.is_dir():
         raise IsADirectoryError(errno.EISDIR, "Is a directory (where a file is to be written)", str(path))
@@ -78,7 +80,7 @@ def unwritable_file(path: Path) -> str | None:
     """Why a file could not be written at ``path`` by replacing it, or None: a folder there, a
     device or pipe there (replacing it would not write it), a name too long, or a folder on its
     way that cannot be (:func:`unwritable_folder`)."""
-    if problem := name_too_long(path):
+    if problem := unusable_name(path):
         return problem
     target = target_of(path)
     if target.is_dir():
@@ -92,7 +94,7 @@ def unwritable_folder(folder: Path) -> str | None:
     """Why no file could be made in ``folder`` (made as needed, with the folders on its way), or
     None: a name too long, a file in the way, or a first existing folder on the way that takes no
     new file (found by making one there, and removing it at once). Nothing is left behind."""
-    if problem := name_too_long(folder):
+    if problem := unusable_name(folder):
         return problem
     existing = next((p for p in (folder, *folder.parents) if p.exists()), None)
     if existing is None:

@@ -23,7 +23,7 @@ from PIL import Image
 
 from ..sim.checks import fail, in_range, integer
 from ..sim.clock import MAX_STEPS
-from .atomic import atomic_path, atomic_write, name_too_long, unwritable_file, unwritable_folder
+from .atomic import atomic_path, atomic_write, unusable_name, unwritable_file, unwritable_folder
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: The longest side of a frame each kind of video holds: libx264's, and a GIF's 16-bit sides.
@@ -37,6 +37,10 @@ def video_kind(name: str, path: str | os.PathLike) -> str:
     """What ``path`` asks for: "mp4", "gif", or "png" (a folder of frames: no suffix, or a trailing
     ``/``); any other suffix is refused, naming the field ``name``."""
     suffix = Path(path).suffix.lower()
+    if str(path) == "-":
+        raise fail(name, "-", "a video is not written to standard output: give a .mp4 or .gif file, or a folder")
+    if Path(path).name.lower() in VIDEO_SUFFIXES and not str(path).endswith(("/", os.sep)):
+        raise fail(name, str(path), f"give the {Path(path).name.lower()} file a name before its suffix")
     if str(path).endswith(("/", os.sep)) or suffix == "":
         return "png"
     if suffix in VIDEO_SUFFIXES:
@@ -50,7 +54,7 @@ def check_video_path(name: str, path: str | os.PathLike) -> str:
     if str(path) == "":
         raise fail(name, "", "give a .mp4 or .gif file, or a folder for PNG frames")
     kind = video_kind(name, path)
-    if problem := name_too_long(Path(path)):
+    if problem := unusable_name(Path(path)):
         raise fail(name, str(path), problem)
     if kind != "png" and Path(path).is_dir():
         raise fail(name, str(path), "it is a folder; give the video file's name, or end the path with / for PNG frames")

@@ -62,6 +62,7 @@ def shading_uniforms(
         "rest_density": params.rest_density,
         "stiffness": params.stiffness,
         "exponent": params.exponent,
+        "max_pressure": reference.max_pressure(params),
         "kernel_radius": params.kernel_radius,
         # the packed storage's, for programs of one's own
         "velocity_scale": storage.velocity_scale(params.stencil_radius, params.dt),

@@ -16,7 +16,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..io.atomic import name_too_long, unwritable_file, unwritable_folder
+from ..io.atomic import unusable_name, unwritable_file, unwritable_folder
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
 from ..io.images import MASS_SOURCES, OBSTACLE_SELECTIONS
 from ..io.video import MAX_GIF_FPS, video_kind
@@ -80,7 +80,7 @@ class _Table:
             if default is dataclasses.MISSING:
                 for typo in difflib.get_close_matches(key, list(self.data), n=1, cutoff=0.6):
                     raise fail(self.name(typo), self.data[typo], f"unknown key; did you mean {key!r}?")
-                raise fail(self.name(key), None, "this key is required")
+                raise ValueError(f"{self.name(key)} is missing: this key is required")
             self.absent.add(key)
             return default
         return check(self.name(key), self.data[key])
@@ -587,7 +587,7 @@ def _folder_problem(folder: Path, names: re.Pattern, users: dict[Path, str], fol
 def _path_problem(target: Path, folder: bool, users: dict[Path, str], files: dict[Path, str]) -> str | None:
     """Why an output cannot write ``target`` (a folder if ``folder``), or None; ``users`` are the
     paths already taken and what takes them, ``files`` the outputs' file paths and their keys."""
-    if problem := name_too_long(target):
+    if problem := unusable_name(target):
         return problem
     if not folder and target.is_dir():
         return "it is a folder; give the file's name"
@@ -667,7 +667,7 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
         top = _Table(data, "")
         grid = top.table("grid")
         if grid is None:
-            raise fail("grid", None, "a scene needs a [grid] table with width and height (and depth in 3D)")
+            raise ValueError("grid is missing: a scene needs a [grid] table with width and height (and depth in 3D)")
         width = grid.take("width", _int(1, MAX_SIDE))
         height = grid.take("height", _int(1, MAX_SIDE))
         depth = grid.take("depth", _int(1, MAX_SIDE), None)

@@ -816,6 +816,8 @@ class Simulation(Clocked, NotCopied):
         at zero pressure) now; returns the mass added, which :meth:`injected_mass` counts."""
         density = self._params.rest_mass if density is None else density
         emitter = Emitter.make("source", position, radius, None, velocity, colour, None, density, self.dimensions)
+        if message := emitter.too_fast(self._params):  # before: a warning made an error paints nothing
+            self._warn(message, 2)
         self._add_emitter(emitter, "painted disc" if self.dimensions == 2 else "painted ball")
         before = self._retired["source"]
         self._emit(only=len(self._emitters) - 1)
