@@ -246,7 +246,7 @@ def test_a_narrow_box_bounds_the_speed_of_sound_and_the_exponent():
         ({"density_estimator": "cell", "stencil_radius": 2, "exponent": 7.0, "stiffness": 0.05}, "exponent <= 4"),
         (
             {"density_estimator": "cell", "stencil_radius": 2, "dt": 0.25, "viscosity": 1.0},
-            "viscosity <= 0.191837 settled",
+            "viscosity <= 0.383674 settled",
         ),
     ):
         assert settled in stability_warning(Params(**params)), params
@@ -294,8 +294,10 @@ def test_sound_within_reach_in_the_clumps_keeps_fluid_settling(stiffness, settle
     [
         ({"exponent": 3.0}, True),
         ({"exponent": 7.0}, False),
-        ({"dt": 0.25, "viscosity": 0.19}, True),
+        ({"dt": 0.25, "viscosity": 0.38}, True),
         ({"dt": 0.25, "viscosity": 1.7}, False),
+        ({"viscosity": 0.15}, True),
+        ({"viscosity": 0.34}, False),
     ],
 )
 def test_the_cell_estimator_settles_within_the_warnings(changes, settles):

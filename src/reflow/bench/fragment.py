@@ -19,6 +19,7 @@ class FragmentPipeline:
             raise ValueError(
                 f"storage = {sim.params.storage!r} is not allowed: the fragment pipeline keeps fp32 textures"
             )
+        sim._require_live()  # its context current: the pipeline's textures and programs are made on it
         self.sim, self.ctx = sim, sim.ctx
         width, height = sim.width, sim.height
         defines = {
@@ -72,6 +73,7 @@ class FragmentPipeline:
 
     def passes(self):
         """(name, run) of the passes of one step, as Simulation.passes()."""
+        self.sim._require_live()
         self.sim._solid_buffer.bind_to_storage_buffer(4)
         steps = [("forces", self._forces), ("reintegrate", self._reintegrate)]
         return ([("density", self._density)] if "density" in self.programs else []) + steps
@@ -84,12 +86,14 @@ class FragmentPipeline:
 
     def read(self) -> tuple[np.ndarray, np.ndarray]:
         """(motion, matter) as (H, W, 4) float32 arrays."""
+        self.sim._require_live()
         shape = (self.sim.height, self.sim.width, 4)
         motion = np.frombuffer(self.motion[0].read(), np.float32).reshape(shape)
         matter = np.frombuffer(self.matter[self.now].read(), np.float32).reshape(shape)
         return motion, matter
 
     def release(self) -> None:
+        self.sim._require_live()
         targets = (self.density_target, self.forces_target, *self.reintegrate_target)
         for thing in (*self.arrays.values(), *targets, *self.motion, *self.matter, self.density):
             thing.release()

@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..gpu import compute_program
+from ..gpu.context import make_current
 from ..gpu.shaders import linear_groups
 from ..gpu.timing import TIMER_QUERY, gpu_seconds, pass_seconds
 from ..scene import build, resolve
@@ -175,6 +176,7 @@ def queued_gpu_seconds(ctx, work, submit_seconds: float) -> float | None:
     included, however slow the host (a query a pass instead adds a few microseconds to each).
     None where the copies themselves are not timed by queries (llvmpipe runs compute work as
     it is issued, so nothing queues behind it); ``work`` has then not run."""
+    make_current(ctx)
     copier = _Copier(ctx, LEAD_COPY_BYTES)
     try:
         one_copy, method = gpu_seconds(ctx, copier.run)

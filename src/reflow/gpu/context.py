@@ -8,6 +8,7 @@ calls :func:`make_current` before its GL work, since GL calls go to whichever co
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import functools
@@ -15,6 +16,7 @@ import os
 import sys
 import threading
 import weakref
+from collections.abc import Iterator
 
 import moderngl
 
@@ -140,11 +142,36 @@ def _egl():
 
 def make_current(ctx: moderngl.Context) -> None:
     """Make the headless context ``ctx`` this thread's current one if another is (a check of a
-    fraction of a microsecond otherwise). A window's context is left to its toolkit."""
+    fraction of a microsecond otherwise); RuntimeError if it was released or is current in another
+    thread, where EGL refuses it. A window's context is left to its toolkit."""
     handle = _egl_handles.get(ctx)
-    if handle is None or _egl().eglGetCurrentContext() == handle:
+    if handle is None:
+        return
+    if isinstance(ctx.mglo, moderngl.InvalidObject):  # a state, not a type, that is wrong
+        raise RuntimeError("its OpenGL context was released")  # noqa: TRY004
+    egl = _egl()
+    if egl.eglGetCurrentContext() == handle:
         return
     ctx.__enter__()  # glcontext's make-current; there is no matching exit: the context stays current
+    if egl.eglGetCurrentContext() != handle:
+        raise RuntimeError("its OpenGL context is current in another thread, and a context is current in one at a time")
+
+
+@contextlib.contextmanager
+def current(ctx: moderngl.Context) -> Iterator[None]:
+    """``ctx`` current in the block, and the context that was current before it current again
+    after: for work that may come in the middle of another's, such as a collected simulation's."""
+    egl = _egl()
+    before = None
+    if egl is not None and egl.eglGetCurrentContext():
+        before = (egl.eglGetCurrentDisplay(), egl.eglGetCurrentSurface(_EGL_DRAW), egl.eglGetCurrentSurface(_EGL_READ))
+        before += (egl.eglGetCurrentContext(),)
+    make_current(ctx)
+    try:
+        yield
+    finally:
+        if before is not None and egl.eglGetCurrentContext() != before[3]:
+            egl.eglMakeCurrent(*before)
 
 
 def suspend_egl():

@@ -11,6 +11,8 @@ from importlib import resources
 
 import moderngl
 
+from .context import make_current
+
 GLSL_VERSION = "#version 430 core"
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
 MIN_GROUPS_PER_AXIS = 65535  # GL_MAX_COMPUTE_WORK_GROUP_COUNT is at least this on every axis
@@ -43,6 +45,7 @@ def compute_program(
     ctx: moderngl.Context, name: str, defines: dict[str, object] | None = None
 ) -> moderngl.ComputeShader:
     """The compiled compute shader ``name`` with ``defines``."""
+    make_current(ctx)  # compiled on ``ctx``, and cached under it
     key = (ctx, name, tuple(sorted((defines or {}).items())))
     program = _cache.get(key)
     if program is None:
@@ -59,6 +62,7 @@ def draw_program(
     ctx: moderngl.Context, vertex: str, fragment: str, defines: dict[str, object] | None = None
 ) -> moderngl.Program:
     """The linked vertex + fragment program of shader files ``vertex`` and ``fragment``, both with ``defines``."""
+    make_current(ctx)
     key = (ctx, vertex, fragment, tuple(sorted((defines or {}).items())))
     program = _cache.get(key)
     if program is None:

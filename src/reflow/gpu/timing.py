@@ -5,12 +5,15 @@ from __future__ import annotations
 
 import time
 
+from .context import make_current
+
 TIMER_QUERY = "GL_TIME_ELAPSED"
 WALL_CLOCK = "wall clock to glFinish"
 
 
 def _query_and_wall(ctx, work) -> tuple[float, float]:
     """(timer query's seconds, wall-clock seconds) of ``work()``, the GPU idle before and after."""
+    make_current(ctx)
     ctx.finish()
     query = ctx.query(time=True)
     start = time.perf_counter()
@@ -50,6 +53,7 @@ def pass_seconds(ctx, passes, steps: int) -> tuple[list[dict[str, float]], str]:
     NVIDIA's driver (the 3D reintegration pass: 7 to 14 times). Without them, and in the first
     step of a kind of work (which finds out whether the queries time it), each pass is timed on
     its own."""
+    make_current(ctx)
     kind = (ctx, tuple(getattr(run, "__qualname__", type(run).__name__) for _, run in passes))
     times = []
     if kind not in _queries_time and steps > 0:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 
 from ..gpu.context import GLUnavailableError, chosen_devices, create_context, is_software
 
@@ -31,9 +32,9 @@ def launched_rank() -> int:
     return _launcher_number(RANK_VARIABLES, 0)
 
 
-#: The context of this process's rank, made once: every DistributedSimulation of the process
-#: draws on it, as every Simulation draws on reflow.gpu.get_context()'s.
-_contexts: dict[int, object] = {}
+#: The context of this process's rank, made once a thread: every DistributedSimulation of the
+#: thread draws on it, as every Simulation draws on reflow.gpu.get_context()'s.
+_contexts = threading.local()
 
 
 def rank_context(local_rank: int):
@@ -41,9 +42,11 @@ def rank_context(local_rank: int):
     a comma-separated list gives local rank i the device ``list[i % len(list)]`` (one index: every
     rank); unset, local rank i takes EGL device i if that is a GPU, else the device reflow picks by
     itself (so a software renderer is shared by all the ranks of a host)."""
-    if local_rank not in _contexts:
-        _contexts[local_rank] = _new_context(local_rank)
-    return _contexts[local_rank]
+    if getattr(_contexts, "pid", None) != os.getpid():  # a thread's own, and a forked process's own
+        _contexts.pid, _contexts.by_rank = os.getpid(), {}
+    if local_rank not in _contexts.by_rank:
+        _contexts.by_rank[local_rank] = _new_context(local_rank)
+    return _contexts.by_rank[local_rank]
 
 
 def _new_context(local_rank: int):

@@ -163,10 +163,15 @@ class DistributedSimulation(Clocked, NotCopied):
         self._slab.exchange_halos(self.comm, self._below, self._above)
         self._steps_since_exchange = 0
 
+    def _require_live(self) -> None:
+        """Refuse, before anything changes, a released simulation or another thread's call."""
+        self._slab._require_live()
+
     # --- the step -----------------------------------------------------------------
 
     def step(self, n: int = 1) -> None:
         """Advance ``n`` steps, exchanging halos every ``steps_per_exchange`` steps."""
+        self._require_live()
         n = left = self._checked_steps(n)
         while left:
             chunk = min(left, self.steps_per_exchange - self._steps_since_exchange)
@@ -197,6 +202,7 @@ class DistributedSimulation(Clocked, NotCopied):
     def write(self, *, mass=None, velocity=None, colour=None, position=None) -> None:
         """Replace any subset of the fields, given as whole-grid arrays on the root (see
         :meth:`Simulation.write`); every rank writes its rows, halo included."""
+        self._require_live()
         fields = {"mass": mass, "velocity": velocity, "colour": colour, "position": position}
         self._on_root(lambda: checked_fields(self._root_obstacles, self.params, **fields))
         local = {}
@@ -217,6 +223,7 @@ class DistributedSimulation(Clocked, NotCopied):
     def set_obstacles(self, mask) -> None:
         """Mark solid cells from the root's boolean array of the whole grid's shape (see
         :meth:`Simulation.set_obstacles`)."""
+        self._require_live()
 
         self._on_root(lambda: checks.mask("mask", mask, self.shape, indexed=checks.index_name(self.dimensions)))
         whole = np.asarray(mask).astype(bool) if self.rank == ROOT else None  # checked above
@@ -238,6 +245,7 @@ class DistributedSimulation(Clocked, NotCopied):
 
     def set_force_field(self, field) -> None:
         """An acceleration field of the whole grid from the root (see :meth:`Simulation.set_force_field`), or None."""
+        self._require_live()
         shape = self.shape + (self.dimensions,)
         indexed = checks.index_name(self.dimensions)
         self._on_root(lambda: None if field is None else array("force_field", field, shape, -1e6, 1e6, indexed=indexed))
@@ -267,6 +275,7 @@ class DistributedSimulation(Clocked, NotCopied):
 
     def _add_emitter(self, emitter: Emitter, warning: str | None = None) -> Emitter:
         """Add ``emitter``, having warned of ``warning``: a warning made an error adds nothing."""
+        self._require_live()
         cells = agree(self.comm, lambda: covered_fluid_cells(emitter, self._root_obstacles) if self.rank == ROOT else 0)
         cells = self.comm.bcast(cells, root=ROOT)
         self._warn(warning, below=1)
@@ -280,6 +289,7 @@ class DistributedSimulation(Clocked, NotCopied):
 
     def remove_emitter(self, emitter: Emitter) -> None:
         """Stop a source or sink; what it added or removed stays counted."""
+        self._require_live()
         index = next((i for i, e in enumerate(self._emitters) if e is emitter), None)
         if index is None:
             raise fail("emitter", emitter, "not an emitter of this simulation")

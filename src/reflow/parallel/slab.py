@@ -112,10 +112,8 @@ class Slab(Simulation):
             self._solid_buffer.write(self._solid.astype(np.uint32).tobytes())
         self._write_raw(motion, matter)
 
-    def release(self) -> None:
-        super().release()
-        if self._halo_staging is not None:
-            self._halo_staging.release()
+    def _buffers(self):
+        return (*super()._buffers(), self._halo_staging)
 
     # --- halo exchange ------------------------------------------------------------
 

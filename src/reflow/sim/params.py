@@ -316,11 +316,13 @@ SETTLED_EXPONENT = {1: ((0.0, 1.0), (0.2, 2.0), (0.3, 4.0)), 2: ((0.0, 7.0), (0.
 #: With the ``"cell"`` estimator the same block on 5x5 (``r = 0.49``, ``k`` 0.05 and 0.18, 3 000 steps)
 #: settled up to Tait's exponent 4 (noisier than with the kernel estimator from 2 on) and ran away with 7.
 CELL_SETTLED_EXPONENT = 4.0
-#: The share of :func:`viscosity_limit` within which the ``"cell"`` estimator's block settled at
-#: ``dt`` 0.25 and 0.065 (on both stencils); at half the limit it gained 1.5 to 17 times the energy
-#: its fall frees, at 0.9 of it up to 170 times (a light cell's density is its own mass alone, so
-#: its viscous coupling is strong). At ``dt = 1`` it settled up to the limit.
-CELL_VISCOSITY_SHARE = 0.1
+#: The share of :func:`viscosity_limit` (that is, of ``nu dt``) within which the ``"cell"``
+#: estimator's block settled (k = 0.05, 1 500 time units): on 5x5 at ``dt = 1`` up to 0.4 of the
+#: limit (with 0.5 and more it gained up to 1.35 times the energy its fall frees), at ``dt`` 0.25
+#: and 0.065 up to 0.2 (0.3 and more: up to 170 times); on 3x3 at ``dt = 0.25`` up to 0.2 (with 0.5:
+#: 0.35 times), at ``dt = 1`` up to 0.9. A light cell's density is its own mass alone, so its
+#: viscous coupling is strong. By stencil radius, at ``dt >= 1`` and below it.
+CELL_VISCOSITY_SHARE = {1: (1.0, 0.2), 2: (0.4, 0.2)}
 
 
 #: How dense the fluid's clumps get, by stencil radius ``R``: ``1 + CLUMPING[R] / r`` times the rest
@@ -335,7 +337,7 @@ def stability_warning(p: Params) -> str | None:
     fluid's densest clumps (:data:`CLUMPING`; at the rest density with Tait's ``lambda = 1``), an
     exponent too stiff for the box (:data:`SETTLED_EXPONENT`, where Moroz's equation counts as
     ``lambda = 2``; :data:`CELL_SETTLED_EXPONENT` with Moroz's cell density), Moroz's cell density
-    with the tension kept, or with a strong viscosity at ``dt < 1`` (:data:`CELL_VISCOSITY_SHARE`). A step moves mass at most ``R - r``
+    with the tension kept, or with a strong viscosity (:data:`CELL_VISCOSITY_SHARE`). A step moves mass at most ``R - r``
     cells, the weakly compressible bound on ``c dt`` (less with a narrow box: :data:`NARROW_BOX`);
     measured with ``lambda = 1`` and ``r = 0.49`` on a block settling under the default gravity (dt 1,
     3 000 steps), from ``c dt`` about 0.9 ``R`` on it never settled on the 3x3 stencil, and between
@@ -363,25 +365,29 @@ def stability_warning(p: Params) -> str | None:
         )
     settled = [exponent for smallest_r, exponent in SETTLED_EXPONENT[radius] if r >= smallest_r][-1]
     cell = p.density_estimator == "cell"
-    if cell:
-        settled = min(settled, CELL_SETTLED_EXPONENT)
+    capped = min(settled, CELL_SETTLED_EXPONENT) if cell else settled
     moroz = p.equation_of_state == "moroz"  # k rho (rho/rho0 - 1) grows as rho^2: Tait's exponent 2
-    if (2.0 if moroz else p.exponent) > settled:
+    if (2.0 if moroz else p.exponent) > capped:
         what = "equation_of_state = 'moroz', whose pressure grows as rho^2," if moroz else f"exponent = {p.exponent:g}"
-        what += " and density_estimator = 'cell'" if cell else ""
+        what += " and density_estimator = 'cell'" if (2.0 if moroz else p.exponent) <= settled else ""
+        settled = capped
         said.append(
             f"{what} with diffusion_radius = {r:g} on the {2 * radius + 1}x{2 * radius + 1} "
             f"stencil: fluid settling under gravity gained energy instead in our tests, since cells clump (the more, "
             f"the narrower the box) and a clump's pressure grows as (rho/rho0)^exponent; Tait's exponent <= "
             f"{settled:g} settled at this diffusion_radius"
-            + (", and on the 5x5 stencil (stencil_radius = 2) up to 7 at any" if radius == 1 and not cell else "")
+            + (
+                f", and on the 5x5 stencil (stencil_radius = 2) up to {CELL_SETTLED_EXPONENT if cell else 7.0:g} at any"
+                if radius == 1
+                else ""
+            )
         )
-    gentle = CELL_VISCOSITY_SHARE * viscosity_limit(p)
-    if cell and p.dt < 1.0 and p.viscosity > gentle * (1 + 1e-5):
+    share = CELL_VISCOSITY_SHARE[radius][0 if p.dt >= 1.0 else 1]
+    if cell and p.viscosity > share * viscosity_limit(p) * (1 + 1e-5):
         said.append(
             f"viscosity = {p.viscosity:g} with density_estimator = 'cell' at dt = {p.dt:g}: fluid settling under "
-            f"gravity gained energy in our tests from half the viscosity's limit on at dt = 0.25 and 0.065 (a light "
-            f"cell's density is its own mass alone); viscosity <= {gentle:.6g} settled"
+            f"gravity gained energy in our tests beyond {share:g} of the viscosity's limit here (a light cell's "
+            f"density is its own mass alone); viscosity <= {share * viscosity_limit(p):.6g} settled"
         )
     if p.density_estimator == "cell" and p.negative_pressure == "keep":
         said.append(

@@ -20,7 +20,7 @@ import moderngl
 import numpy as np
 
 from ..gpu import compute_program, get_context, read_buffer
-from ..gpu.context import is_software, make_current
+from ..gpu.context import current, is_software, make_current
 from ..gpu.shaders import linear_groups, set_uniforms
 from ..gpu.timing import pass_seconds
 from ..render import shading
@@ -196,7 +196,10 @@ class Simulation(Clocked, NotCopied):
         depth, params = grid_arguments(depth, params)
         check_context(ctx)
         self.ctx = ctx or get_context()
-        make_current(self.ctx)
+        try:
+            make_current(self.ctx)
+        except RuntimeError as error:
+            raise RuntimeError(f"ctx = {self.ctx!r} is not allowed: {error}") from None
         self._home = (os.getpid(), threading.current_thread())  # where its GL context is current
         info = self.ctx.info
         self.dimensions = 2 if depth is None else 3
@@ -556,6 +559,7 @@ class Simulation(Clocked, NotCopied):
 
         The "blocked" pipeline runs two steps a dispatch and the remainder in one more; with
         sources or sinks, which act between every two steps, it runs one step a dispatch."""
+        self._require_live()
         n = self._checked_steps(n)
         per_dispatch = STEPS_PER_DISPATCH.get(self._params.pipeline, 1)
         if per_dispatch > 1 and not self._emitters:
@@ -1091,10 +1095,18 @@ class Simulation(Clocked, NotCopied):
         refuses any further use."""
         if self._released:
             return
-        if self._home == (os.getpid(), threading.current_thread()):
-            make_current(self.ctx)
+        self._check_home()  # from another thread it would free that thread's buffers of the same names
         self._released = True
-        for buffer in (
+        if isinstance(self.ctx.mglo, moderngl.InvalidObject):  # its context, released, took the buffers
+            return
+        with current(self.ctx):  # a collection may come in the middle of another simulation's work
+            for buffer in self._buffers():
+                if buffer is not None:
+                    buffer.release()
+
+    def _buffers(self) -> tuple[moderngl.Buffer | None, ...]:
+        """Every GPU buffer it holds (None: not made)."""
+        return (
             self._force_buffer,
             *self._motion,
             *self._matter,
@@ -1104,9 +1116,7 @@ class Simulation(Clocked, NotCopied):
             self._emitter_buffer,
             self._ledger,
             self._pixels,
-        ):
-            if buffer is not None:
-                buffer.release()
+        )
 
     def __del__(self):
         # collected unreleased: free the buffers where the context is current (not at exit, when it may be gone)
@@ -1117,15 +1127,22 @@ class Simulation(Clocked, NotCopied):
             self.release()
 
     def _require_live(self):
+        """Refuse a released simulation or another thread's; make its context current."""
         if self._released:
             raise RuntimeError(f"{self._called()} was released: its GPU buffers are gone; make a new one")
+        self._check_home()
+        try:
+            make_current(self.ctx)
+        except RuntimeError as error:
+            raise RuntimeError(f"{self._called()}: {error}; make a new simulation") from None
+
+    def _check_home(self):
         if self._home != (os.getpid(), threading.current_thread()):
             where = "process" if self._home[0] != os.getpid() else "thread"
             raise RuntimeError(
                 f"{self._called()} was made in another {where}: its OpenGL context is current only in the "
                 f"thread that made it; make a simulation in this {where} (save() and load() carry a state over)"
             )
-        make_current(self.ctx)
 
     def _called(self) -> str:
         """What the user made, for messages."""
