@@ -103,6 +103,7 @@ def test_a_resume_that_changes_the_steps_between_frames_keeps_the_earlier_frames
     run's steps between frames (scenes.md: a resume may change [output])."""
     monkeypatch.chdir(tmp_path)
     frames = "[[output.frames]]\nformat = '{}'\nfolder = 'out/{}'\nevery = {}\n"
+    video = "[output.video]\nfile = 'out/png/'\nevery = {}\n"
     scene = "[grid]\nwidth = 24\nheight = 16\n[run]\nsteps = 60\n[[sources]]\nposition = [6, 8]\nradius = 2\n"
     scene += "[output.checkpoints]\nfolder = 'ckpt'\nevery = 30\n"
 
@@ -119,12 +120,15 @@ def test_a_resume_that_changes_the_steps_between_frames_keeps_the_earlier_frames
         (4, 10, [4, 8, 12, 16, 20, 24, 28, 40, 50]),
     ):
         shutil.rmtree(tmp_path / "out", ignore_errors=True)
-        every = lambda e: frames.format("npz", "npz", e) + frames.format("vti", "vti", e)
+        every = lambda e: frames.format("npz", "npz", e) + frames.format("vti", "vti", e) + video.format(e)
         (tmp_path / "s.toml").write_text(scene + every(first))
         assert main(["run", "s.toml", "--quiet"]) == 0
         (tmp_path / "s.toml").write_text(scene.replace("steps = 60", "steps = 50") + every(then))
         assert main(["run", "s.toml", "--resume", "ckpt/checkpoint_0000000030.npz", "--quiet"]) == 0
         assert steps_of_frames() == (expected, [float(step) for step in expected])  # dt = 1
+        pictures = sorted((tmp_path / "out/png").glob("*.png"))  # a video written as a folder of PNG frames
+        assert [int(Image.open(path).text["step"]) for path in pictures] == expected
+        assert [path.name for path in pictures] == [f"frame_{n:05d}.png" for n in range(len(expected))]
 
 
 def test_resume_without_a_scene_file_uses_the_saved_scene(tmp_path, monkeypatch, capsys):

@@ -20,6 +20,7 @@ import imageio.v2 as imageio
 import imageio_ffmpeg
 import numpy as np
 from PIL import Image
+from PIL.PngImagePlugin import PngInfo
 
 from ..sim.checks import fail, in_range, integer
 from ..sim.clock import MAX_STEPS
@@ -162,6 +163,26 @@ def remove_later_frames(folder: Path, suffix: str, number: int) -> None:
             path.unlink(missing_ok=True)
 
 
+def resumed_first_png(folder: Path, step: int, every: int) -> int:
+    """The number of the first PNG frame that a run resumed at ``step``, with a frame every
+    ``every`` steps, writes in ``folder``: one past the last frame there of that step or an
+    earlier one (as its text says), or where there is none, the number it would have in a run
+    that never stopped (as :meth:`reflow.io.export.NpzFrames.resumed_first` does)."""
+    if step == 0:
+        return 0
+    earlier = []
+    for path in folder.glob("frame_*.png"):
+        number = frame_number(path.name, ".png")
+        try:
+            with Image.open(path) as picture:
+                shown = int(picture.text.get("step", "-1"))
+        except (OSError, ValueError, SyntaxError):  # a damaged frame is replaced
+            continue
+        if number >= 0 and 0 <= shown <= step:
+            earlier.append(number)
+    return max(earlier) + 1 if earlier else step // every
+
+
 class FrameWriter:
     """Writes (H, W, 3) uint8 frames in image order to ``path``: ``.mp4``, ``.gif``, or a folder
     (a path with no suffix, or ending in ``/``) that receives ``frame_00000.png``, ... (each frame
@@ -214,11 +235,16 @@ class FrameWriter:
             )
         return self
 
-    def append(self, frame: np.ndarray) -> None:
+    def append(self, frame: np.ndarray, step: int | None = None) -> None:
+        """Add ``frame``; a PNG frame keeps ``step``, the simulation's step it shows, in its text
+        (:func:`resumed_first_png`)."""
         frame = self._checked(frame)
         if self.kind == "png":
+            text = PngInfo()
+            if step is not None:
+                text.add_text("step", str(int(step)))
             with atomic_write(self.path / f"frame_{self.first + self.frames:05d}.png") as file:
-                Image.fromarray(frame).save(file, format="PNG")
+                Image.fromarray(frame).save(file, format="PNG", pnginfo=text)
             if self.frames == 0:
                 remove_later_frames(self.path, ".png", self.first)
         elif self.kind == "mp4":

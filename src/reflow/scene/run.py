@@ -14,7 +14,7 @@ from ..io import FrameWriter, upscale
 from ..io.checkpoint import CheckpointSeries
 from ..io.diagnostics import DiagnosticsLog
 from ..io.export import NpzFrames, VtkFrames
-from ..io.video import check_frame_size, frame_size, resumed_video_path, video_kind
+from ..io.video import check_frame_size, frame_size, resumed_first_png, resumed_video_path, video_kind
 from ..sim import Simulation
 from .schema import Scene
 
@@ -43,10 +43,13 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             warn_if_never(
                 scene, f"output.video.file = {str(file)!r} gets no frame", video.every, sim.step_count, target
             )
-            first = sim.step_count // video.every
+            first = resumed_first_png(Path(file), sim.step_count, video.every) if kind == "png" else 0
             writer = stack.enter_context(FrameWriter(file, fps=video.fps, name="output.video.file", first=first))
             every.append(
-                (video.every, lambda: writer.append(upscale(sim.render(video.mode, origin="upper"), video.scale)))
+                (
+                    video.every,
+                    lambda: writer.append(upscale(sim.render(video.mode, origin="upper"), video.scale), sim.step_count),
+                )
             )
         for i, frames in enumerate(outputs.frames):
             what = f"output.frames[{i}].folder = {str(frames.folder)!r} gets no frame"
