@@ -43,8 +43,10 @@ def _terminate(signum, frame):
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args, unknown = parser.parse_known_args(argv)
-    if unknown:
-        getattr(args, "parser", parser).error(f"unrecognized arguments: {' '.join(unknown)}")
+    if unknown:  # said against the command's usage, or reflow's where it comes before the command
+        given = sys.argv[1:] if argv is None else list(argv)
+        before = args.command is None or given.index(unknown[0]) < given.index(args.command)
+        (parser if before else args.parser).error(f"unrecognized arguments: {' '.join(unknown)}")
     if args.command is None:  # as argparse answers a missing argument
         parser.print_help(sys.stderr)
         print("reflow: error: give a COMMAND (reflow demo runs the default demo)", file=sys.stderr)

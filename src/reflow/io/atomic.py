@@ -64,7 +64,7 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     if in_the_way is not None:  # mkdir would say "File exists" of the file being written
         raise OSError(errno.ENOTDIR, "Not a directory (a file is in the way of the folder)", str(in_the_way))
     prefix = f".{path.name}"
-    while len(os.fsencode(prefix + suffix)) > NAME_MAX - _RANDOM_PART:  # a long name's temporary is cut short
+    while len(os.fsencode(prefix + suffix)) > NAME_MAX - _RANDOM_PART and len(prefix) > 1:  # cut a long name's
         prefix = prefix[:-1]
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

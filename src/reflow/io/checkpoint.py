@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import __version__
 from ..sim import Simulation
+from ..sim.simulation import check_context
 from .atomic import atomic_write, checked_path
 from .numpy_files import DAMAGED_FILE_ERRORS, load_npz
 
@@ -168,7 +169,7 @@ def describe_grid(sides) -> str:
 
 def load(path, *, ctx=None) -> Simulation:
     """The simulation saved at ``path``, ready to continue; its scene (if any) as ``sim.scene``."""
-
+    check_context(ctx)  # before the file: a bad ctx is not a bad file
     meta, arrays = read(path)
     snapshot = {key: meta[key] for key in RECORDS}
     snapshot.update(arrays)
@@ -200,14 +201,15 @@ def continued_checkpoints(folder: Path, pattern: str, since: int) -> tuple[list[
 
 def later_checkpoints(folder: Path, since: int) -> list[Path]:
     """The checkpoints of steps after ``since`` in ``folder`` of one GPU (``.npz``) and of several
-    (folders with a manifest): a series of either kind replaces both, or its folder's newest
-    checkpoint would resume another run."""
+    (folders): a series of either kind replaces both, or its folder's newest checkpoint would
+    resume another run."""
     later = continued_checkpoints(folder, "checkpoint_*", since)[1]
-    return [path for path in later if path.suffix == ".npz" and path.is_file() or (path / MANIFEST).is_file()]
+    return [path for path in later if path.suffix == ".npz" and path.is_file() or path.is_dir()]
 
 
 def remove_checkpoint(path: Path) -> None:
-    """Remove a checkpoint of :func:`later_checkpoints`: a file, or a folder of several GPUs'."""
+    """Remove a checkpoint of :func:`later_checkpoints`: a file, or a folder of several GPUs' (or an
+    interrupted one's)."""
     if path.is_dir():
         shutil.rmtree(path)
     else:

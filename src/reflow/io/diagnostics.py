@@ -74,7 +74,8 @@ class DiagnosticsLog:
 
     With ``resume_at`` (a run resumed from a checkpoint at that step), the rows of an existing
     log at ``path`` before that step are kept ahead of the new ones, and its first row stays
-    the baseline, so that the accounting error is that of the whole run.
+    the baseline, so that the accounting error is that of the whole run; with ``dimensions``
+    (2 or 3) too, a log of the other dimension is refused at once rather than at the first record.
 
     Use as a context manager. Rows go to a hidden temporary file beside ``path``, flushed one
     by one, which replaces ``path`` when the block exits, also by an exception, so that a
@@ -82,7 +83,14 @@ class DiagnosticsLog:
     the previous file in place. After a hard crash (the process killed) the rows are in
     ``.<name>-*.partial`` beside ``path``."""
 
-    def __init__(self, path: str | os.PathLike, *, tolerance: float = 1e-5, resume_at: int | None = None):
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        *,
+        tolerance: float = 1e-5,
+        resume_at: int | None = None,
+        dimensions: int | None = None,
+    ):
         self.path = checked_path("path", path)
         self.tolerance = number("tolerance", tolerance)
         if self.tolerance <= 0:
@@ -97,6 +105,8 @@ class DiagnosticsLog:
                 header, *rows = list(csv.reader(file))
             kept = [row for row, step in zip(rows, earlier["step"]) if step < resume_at]
             self._earlier = (header, kept)
+            if dimensions is not None:  # known now: refused before a run, not at its first record
+                self._check_resumed(COLUMNS if dimensions == 2 else COLUMNS_3D, f"{dimensions}D simulation")
         #: Rows written so far.
         self.records = 0
         #: Step of the first record whose accounting error exceeded the tolerance, or None.
@@ -114,6 +124,15 @@ class DiagnosticsLog:
         self._file = os.fdopen(handle, "w", newline="", encoding="utf-8")
         self._writer = csv.writer(self._file, lineterminator="\n")
         return self
+
+    def _check_resumed(self, columns: tuple[str, ...], what: str) -> None:
+        """Refuse ``what``, whose log has ``columns``, where the log resumed has others."""
+        if self._earlier is not None and self._earlier[0] != list(columns):
+            dims = 3 if self._earlier[0] == list(COLUMNS_3D) else 2
+            raise ValueError(
+                f"{what} is not allowed: the log resumed at {self.path} records a {dims}D simulation "
+                "(it is kept as it is)"
+            )
 
     def _write(self, row) -> None:
         try:
@@ -133,13 +152,8 @@ class DiagnosticsLog:
         d = sim.diagnostics()
         mass, injected, removed = d["mass"], d["injected"], d["removed"]
         columns = COLUMNS if len(d["momentum"]) == 2 else COLUMNS_3D
-        if self._columns is None and self._earlier is not None and self._earlier[0] != list(columns):
-            dims = 3 if self._earlier[0] == list(COLUMNS_3D) else 2
-            raise ValueError(
-                f"sim = {sim!r} is not allowed: the log resumed at {self.path} records a {dims}D simulation "
-                "(it is kept as it is)"
-            )
         if self._columns is None:
+            self._check_resumed(columns, f"sim = {sim!r}")
             self._write(columns)  # the header, once the simulation's dimensions are known
             self._columns = columns
             if self._earlier is not None and self._earlier[1]:

@@ -101,13 +101,18 @@ class NpzFrames(_Frames):
     def _numbers_up_to(cls, folder, sim):
         numbers = []
         for path in folder.glob(f"frame_*{cls.suffix}"):
+            if (number := frame_number(path.name, cls.suffix)) < 0:
+                continue
             try:
-                with np.load(path, allow_pickle=False) as frame:
+                frame = np.load(path, allow_pickle=False)
+                if not isinstance(frame, np.lib.npyio.NpzFile):  # an array of its own, not a frame
+                    continue
+                with frame:
                     step = int(frame["step"])
             except DAMAGED_FILE_ERRORS:  # a damaged frame is replaced
                 continue
-            if frame_number(path.name, cls.suffix) >= 0 and step <= sim.step_count:
-                numbers.append(frame_number(path.name, cls.suffix))
+            if step <= sim.step_count:
+                numbers.append(number)
         return numbers
 
 

@@ -34,11 +34,10 @@ from ..io.checkpoint import (
     scene_record,
 )
 from ..io.numpy_files import DAMAGED_FILE_ERRORS, load_npz
-from ..sim import Params
 from ..sim.checks import array
 from ..sim.clock import MAX_STEPS, restored_clock
 from ..sim.params import MAX_MAGNITUDE
-from ..sim.state import check_state, restored_emitters, restored_retired
+from ..sim.state import check_state, restored_emitters, restored_params, restored_retired
 from .simulation import ROOT, DistributedSimulation, agree
 
 FORMAT = "reflow-distributed-checkpoint"
@@ -243,7 +242,8 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
     manifest = read_manifest(path)  # the same file for every rank: the same outcome
     dims = len(manifest["grid_size"])
     try:
-        params = Params(**{**manifest["params"], "dim": dims})
+        record = manifest["params"]
+        params = restored_params(record | {"dim": dims} if isinstance(record, dict) else record)
         emitters = restored_emitters(manifest["emitters"], tuple(manifest["grid_size"]))
         clock = restored_clock(manifest["time"], manifest["step_count"], manifest.get("time_origin"), params.dt)
     except (TypeError, ValueError) as error:

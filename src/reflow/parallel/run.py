@@ -62,8 +62,12 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
                 what = f"output.frames[{i}].folder = {str(frames.folder)!r} gets no frame"
                 warn_if_never(scene, what, frames.every, sim.step_count, target)
             kind = NpzFrames if frames.format == "npz" else VtkFrames
-            first = kind.resumed_first(frames.folder, sim, frames.every)  # a resumed run continues the earlier frames
-            writer = _opened_on_root(sim, stack, partial(kind, frames.folder, frames.fields, first=first))
+
+            def opened(kind=kind, frames=frames):  # on the root alone: the folder is the root's
+                first = kind.resumed_first(frames.folder, sim, frames.every)  # a resumed run continues its frames
+                return kind(frames.folder, frames.fields, first=first)
+
+            writer = _opened_on_root(sim, stack, opened)
             every.append((frames.every, lambda w=writer: _on_root(sim, w, _Gathered(sim, state=True))))
         if outputs.diagnostics is not None:
             diagnostics = outputs.diagnostics
@@ -71,7 +75,13 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
             log = _opened_on_root(
                 sim,
                 stack,
-                partial(DiagnosticsLog, diagnostics.file, tolerance=diagnostics.tolerance, resume_at=resume_at),
+                partial(
+                    DiagnosticsLog,
+                    diagnostics.file,
+                    tolerance=diagnostics.tolerance,
+                    resume_at=resume_at,
+                    dimensions=sim.dimensions,
+                ),
             )
 
             def record(log=log):

@@ -64,6 +64,7 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
                     outputs.diagnostics.file,
                     tolerance=outputs.diagnostics.tolerance,
                     resume_at=sim.step_count if sim.step_count > 0 else None,  # a resumed run continues its log
+                    dimensions=sim.dimensions,
                 )
             )
             # a resumed run logs the steps that a run which never stopped logs

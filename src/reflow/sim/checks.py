@@ -107,7 +107,7 @@ def index_name(dims: int) -> str:
 def as_array(name: str, value, expected: str) -> np.ndarray:
     """``np.asarray(value)``, or the error that names ``name`` and what is ``expected`` (ragged lists;
     a masked array, whose mask asarray would drop)."""
-    if isinstance(value, np.ma.MaskedArray):
+    if isinstance(value, np.ma.MaskedArray) and np.ma.is_masked(value):
         raise fail(name, "a masked array", f"{expected}; fill the masked cells first (value.filled(...))")
     try:
         return np.asarray(value)

@@ -75,7 +75,9 @@ class Emitter:
         if kind == "source" and rate is not None and density is not None:
             raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
         if kind == "source" and rate is None and density is None:
-            raise fail("density", density, "a source takes rate (mass per step) or density (fill to this mass)")
+            raise ValueError(
+                "rate and density are missing: a source takes rate (mass per step) or density (fill to this mass)"
+            )
         if kind == "sink":  # it takes mass and gives none: no fill, and no velocity or colour for it
             for name, value in (("density", density), ("velocity", velocity), ("colour", colour)):
                 if value is not None and any(np.atleast_1d(value)):

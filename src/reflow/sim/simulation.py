@@ -46,6 +46,7 @@ from .state import (
     check_state,
     checked_fields,
     restored_emitters,
+    restored_params,
     restored_retired,
     state_fields,
 )
@@ -135,6 +136,7 @@ def check_parameter_names(changes: dict) -> None:
 
 
 def check_context(ctx) -> None:
+    """Refuse a ``ctx`` argument that is no moderngl context."""
     if ctx is not None and not isinstance(ctx, moderngl.Context):
         raise TypeError(f"ctx = {shown(ctx)} is not allowed: expected a moderngl.Context, or None for this thread's")
 
@@ -579,6 +581,7 @@ class Simulation(Clocked, NotCopied):
         """One step, with the GPU time of each pass in milliseconds (GL timer queries; see
         :mod:`reflow.gpu.timing` for renderers without them)."""
         self._require_live()
+        self._checked_steps(1)
         (seconds,), _ = pass_seconds(self.ctx, self.passes(), 1)
         times = {name: value * 1e3 for name, value in seconds.items()}
         self._advance(1)
@@ -1014,14 +1017,7 @@ class Simulation(Clocked, NotCopied):
                 "solid", f"shape {solid.shape}", "expected a mask of shape (height, width) or (depth, height, width)"
             )
         sides = solid.shape[::-1]  # (width, height[, depth])
-        if not isinstance(snapshot["params"], dict):
-            raise fail("params", snapshot["params"], "expected a table of parameters")
-        names = {f.name for f in dataclasses.fields(Params)}
-        if unknown := sorted(set(snapshot["params"]) - names):
-            raise fail("params", unknown, "not parameters of reflow.Params")
-        if missing := sorted(names - set(snapshot["params"])):  # a default may not be what the run had
-            raise fail("params", f"without {', '.join(missing)}", "expected every parameter of reflow.Params")
-        params = Params(**snapshot["params"])
+        params = restored_params(snapshot["params"])
         motion, matter = (np.asarray(snapshot[key]) for key in ("motion", "matter"))
         check_state(solid, motion, matter, len(sides), params)
         step_count = integer("step_count", snapshot["step_count"], 0, MAX_STEPS)
@@ -1087,7 +1083,6 @@ class Simulation(Clocked, NotCopied):
         """The simulation saved in a checkpoint."""
         from ..io.checkpoint import load
 
-        check_context(ctx)
         return load(path, ctx=ctx)
 
     def release(self) -> None:

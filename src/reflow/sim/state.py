@@ -144,3 +144,21 @@ def restored_emitters(records, sides: tuple[int, ...]) -> list[Emitter]:
                 f"the {emitter.kind} covers no cell of the {' x '.join(map(str, sides))} grid",
             )
     return emitters
+
+
+def restored_params(record) -> Params:
+    """The :class:`Params` of a snapshot's (or checkpoint manifest's) ``params``, refused where it
+    has others or lacks one: a default need not be what the run had (an older reflow's checkpoint,
+    written when the defaults were others)."""
+    if not isinstance(record, dict):
+        raise fail("params", record, "expected a table of parameters")
+    names = {f.name for f in dataclasses.fields(Params)}
+    if unknown := sorted(set(record) - names):
+        raise fail("params", unknown, "not parameters of reflow.Params")
+    if missing := sorted(names - set(record)):
+        raise fail(
+            "params",
+            f"without {', '.join(missing)}",
+            "expected every parameter of reflow.Params (a checkpoint of an older reflow, whose defaults may differ?)",
+        )
+    return Params(**record)
