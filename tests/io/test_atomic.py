@@ -72,6 +72,8 @@ def test_a_pipe_is_not_replaced_and_a_long_name_is_written_or_refused(tmp_path):
     with pytest.raises(ValueError, match=r"out = '.*pipe.csv' is not allowed: it is not a regular file"):
         check_output_file("out", pipe)
     assert pipe.is_fifo()
+    with pytest.raises(OSError, match="File name too long"), atomic_path(tmp_path / ("a." + "x" * 250)):
+        pass  # a suffix too long for any temporary: refused, not cut for ever
     longest = tmp_path / ("n" * (NAME_MAX - 4) + ".png")  # its temporary's name is cut short
     with atomic_write(longest) as file:
         file.write(b"png")

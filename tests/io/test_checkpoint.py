@@ -328,9 +328,9 @@ def test_a_second_run_keeps_its_own_checkpoints_and_replaces_another_runs_later_
     for step in (14, 16):
         (folder / f"checkpoint_{step:010d}").mkdir()
         (folder / f"checkpoint_{step:010d}" / "manifest.json").write_text("{}")
-    (folder / "checkpoint_0000000018").mkdir()  # not a checkpoint: kept
+    (folder / "checkpoint_0000000018").mkdir()  # one whose save was interrupted before its manifest
     run(14, reflow.Simulation.load(folder / "checkpoint_0000000012.npz"))
-    assert steps_in_folder() == [10, 12, 14, 18] and (folder / "checkpoint_0000000014.npz").is_file()
+    assert steps_in_folder() == [10, 12, 14] and (folder / "checkpoint_0000000014.npz").is_file()
 
 
 def busy_simulation_3d(rng, **params):
@@ -390,7 +390,7 @@ def test_snapshots_hold_what_a_restart_needs_and_others_are_refused(rng):
         (snapshot | {"solid": np.zeros(5, bool)}, "solid = 'shape \\(5,\\)'"),
         (snapshot | {"emitters": [{"kind": "source"}]}, "each with colour, density, kind, position"),
         (snapshot | {"params": {k: v for k, v in snapshot["params"].items() if k != "dt"}}, "params = 'without dt'"),
-        (snapshot | {"emitters": [source | {"rate": None}, sink]}, "density = None is not allowed: a source takes"),
+        (snapshot | {"emitters": [source | {"rate": None}, sink]}, "rate and density are missing: a source takes"),
         (snapshot | {"emitters": [source | {"density": 1.0}, sink]}, "rate = 2.0 is not allowed: give either rate"),
         (snapshot | {"emitters": [source, sink | {"density": 1.0}]}, "density = 1.0 is not allowed: a sink has none"),
         (snapshot | {"force_field": np.zeros((3, 3, 2))}, "force_field = .* expected shape \\(32, 40, 2\\)"),

@@ -230,6 +230,8 @@ def test_resuming_keeps_the_earlier_rows_and_refuses_a_damaged_log(tmp_path):
     assert list(kept["step"]) == [0, 5, 20]
     assert abs(kept["accounting_error"][-1]) < 1e-5 * kept["mass"][-1]  # against the first row's baseline
     before = path.read_text()
+    with pytest.raises(ValueError, match=r"3D simulation is not allowed: the log resumed at .*run.csv records a 2D"):
+        DiagnosticsLog(path, resume_at=10, dimensions=3)  # before a run, not at its first record
     with (
         pytest.raises(ValueError, match=r"the log resumed at .*run.csv records a 2D simulation"),
         DiagnosticsLog(path, resume_at=10) as log,

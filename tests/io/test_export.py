@@ -317,3 +317,16 @@ def test_a_new_series_replaces_an_earlier_runs_later_frames(sim, tmp_path, write
     assert names() == [f"frame_00000{suffix}", f"frame_00001{suffix}", f"frame_00009{other}"]
     if writer is VtkFrames:
         assert [name for name, _ in read_pvd(tmp_path)] == ["frame_00000.vti", "frame_00001.vti"]
+
+
+def test_a_resumed_series_counts_the_frames_of_its_step_or_before_and_passes_a_stray_array(sim, tmp_path):
+    with NpzFrames(tmp_path, ("mass",)) as frames:
+        for _ in range(3):
+            sim.step(2)
+            frames.write(sim)  # steps 2, 4, 6: frames 0, 1, 2
+    np.save(tmp_path / "frame_00007.npy", np.zeros(3))
+    (tmp_path / "frame_00007.npy").rename(tmp_path / "frame_00007.npz")  # an array named as a frame
+    sim.step_count = 4
+    assert NpzFrames.resumed_first(tmp_path, sim, every=2) == 2  # after frame 1, of step 4
+    sim.step_count = 0
+    assert NpzFrames.resumed_first(tmp_path, sim, every=2) == 0

@@ -569,6 +569,8 @@ def test_steps_keep_the_step_count_within_its_bound():
     sim.step(1)
     with pytest.raises(ValueError, match=r"n = 1 is not allowed: expected an integer number of steps from 0 to 0"):
         sim.step(1)
+    with pytest.raises(ValueError, match=r"n = 1 is not allowed"):
+        sim.timed_step()
     assert sim.step_count == 2**62
     assert reflow.Simulation.from_snapshot(sim.snapshot()).step_count == 2**62
 
