@@ -29,7 +29,7 @@ def checked_path(name: str, path) -> Path:
     return Path(path)
 
 
-NAME_MAX = 255  # bytes in a file's name (Linux, macOS and Windows alike)
+NAME_MAX = 255  # bytes in a file's name on Linux and macOS (Windows counts 255 UTF-16 units)
 _RANDOM_PART = 8 + 1  # tempfile's random characters, and the "-" before them
 
 
@@ -76,15 +76,15 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     return handle, Path(name)
 
 
-def unwritable_file(path: Path) -> str | None:
-    """Why a file could not be written at ``path`` by replacing it, or None: a folder there, a
-    device or pipe there (replacing it would not write it), a name too long, or a folder on its
-    way that cannot be (:func:`unwritable_folder`)."""
+def unwritable_file(path: Path, what: str = "file") -> str | None:
+    """Why a file (``what``, in the message) could not be written at ``path`` by replacing it, or
+    None: a folder there, a device or pipe there (replacing it would not write it), a name too
+    long, or a folder on its way that cannot be (:func:`unwritable_folder`)."""
     if problem := unusable_name(path):
         return problem
     target = target_of(path)
     if target.is_dir():
-        return "it is a folder; give the file's name"
+        return f"it is a folder; give the {what}'s name"
     if target.exists() and not target.is_file():
         return "it is not a regular file (a device, pipe or socket), which a write would replace"
     return unwritable_folder(target.parent)
@@ -115,8 +115,8 @@ def check_output_file(name: str, path: str | os.PathLike, suffix: str | None = N
     target = Path(path)
     if suffix and target.suffix.lower() != suffix:
         raise ValueError(f"{name} = {str(path)!r} is not allowed: expected a {suffix} file")
-    if problem := unwritable_file(target):
-        raise ValueError(f"{name} = {str(path)!r} is not allowed: {problem.replace('the file', f'the {what}')}")
+    if problem := unwritable_file(target, what):
+        raise ValueError(f"{name} = {str(path)!r} is not allowed: {problem}")
 
 
 def _umask() -> int:

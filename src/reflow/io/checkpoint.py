@@ -30,12 +30,8 @@ MANIFEST = "manifest.json"
 RECORDS = ("params", "emitters", "step_count", "time", "removed_by_obstacles", "retired")
 
 
-def _require_path(path) -> None:
-    checked_path("checkpoint", path)
-
-
 def save(sim: Simulation, path) -> None:
-    _require_path(path)
+    checked_path("checkpoint", path)
     snapshot = sim.snapshot()
     scene = sim.scene
     meta = {
@@ -93,7 +89,7 @@ def restored_scene(path, record: dict | None):
 
 def read(path) -> tuple[dict, dict]:
     """(metadata, arrays) of a checkpoint file, checked."""
-    _require_path(path)
+    checked_path("checkpoint", path)
     if Path(path).is_dir():
         if (Path(path) / MANIFEST).is_file():
             raise corrupt(
