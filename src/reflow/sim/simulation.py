@@ -479,7 +479,8 @@ class Simulation(Clocked, NotCopied):
     # --- the step -----------------------------------------------------------------
 
     def _bind_state(self, motion_out: moderngl.Buffer | None = None, matter_out: moderngl.Buffer | None = None):
-        self._require_live()
+        """Bind the state for a pass; the public method that runs it has called :meth:`_require_live`
+        (once a call, not a pass: the step loop pays nothing for it)."""
         self._claim_programs()
         self._motion[self._motion_now].bind_to_storage_buffer(0)
         self._matter[self._matter_now].bind_to_storage_buffer(1)
@@ -496,6 +497,7 @@ class Simulation(Clocked, NotCopied):
         """Bind the current state to the storage-buffer bindings that ``shaders/include/layout.glsl``
         declares (motion 0, matter 1, obstacles 4, density 5, force field 8), for a program of one's
         own that reads it where it lies, e.g. the viewer's fragment shader. Nothing is copied."""
+        self._require_live()
         self._bind_state()
 
     def _barrier(self):
@@ -549,6 +551,7 @@ class Simulation(Clocked, NotCopied):
     def passes(self) -> list[tuple[str, callable]]:
         """The passes of one step, in order, as (name, run) pairs; the "blocked" pipeline's pass
         here runs a single step (:meth:`step` runs two a dispatch where it can)."""
+        self._require_live()
         passes = [("emit", self._emit)] if self._emitters else []
         if self._params.pipeline in STEPS_PER_DISPATCH:
             return passes + [(self._params.pipeline, self._whole_steps)]
@@ -850,6 +853,7 @@ class Simulation(Clocked, NotCopied):
     def moments(self) -> np.ndarray:
         """The reduce pass's row of :data:`MOMENTS` over the cells (a slab's: its owned cells): sums,
         but the largest speed a maximum."""
+        self._require_live()
         self._bind_state()
         self._partials.bind_to_storage_buffer(6)
         self._programs["reduce"].run(self._reduce_groups, 1, 1)
