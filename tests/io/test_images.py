@@ -220,3 +220,13 @@ def test_image_errors_in_a_scene_name_the_key(tmp_path):
     with pytest.raises(ValueError, match=r"obstacles\[0\]\.threshold = 1.5 is not allowed: must lie in \[0, 1\]"):
         parse_scene(text.replace("bad.png", good.name) + "threshold = 1.5\n", "s.toml", tmp_path)
     assert reflow.Simulation(4, 4).total_mass() == 0.0  # the GPU context is fine
+
+
+def test_a_faint_picture_keeps_its_mass_when_shrunk(tmp_path):
+    """The alpha is averaged in float32: in 8 bits one opaque pixel of seven rounded to 36/255."""
+    pixels = np.zeros((1, 7, 4), np.uint8)
+    pixels[..., :3] = 255
+    pixels[0, 0, 3] = 255
+    Image.fromarray(pixels).save(tmp_path / "seven.png")
+    for mass in ("alpha", "brightness"):
+        np.testing.assert_allclose(load_fluid(tmp_path / "seven.png", (1, 1), mass)[0], [[1 / 7]], rtol=1e-6)

@@ -380,3 +380,16 @@ def test_what_is_no_scene_or_no_size_is_named():
     ):
         with pytest.raises(error, match=message):
             refused()
+
+
+def test_a_picture_that_is_no_file_or_has_too_long_a_name_is_named(tmp_path):
+    import os
+
+    os.mkfifo(tmp_path / "pipe.png")
+    long = "a" * 300 + ".png"
+    for file, message in (("pipe.png", "it is not a regular file"), (long, "a name in it is longer than 255 bytes")):
+        text = MINIMAL + f"[[fluid]]\nshape = 'image'\nfile = '{file}'\n"
+        with pytest.raises(SceneError, match=f"fluid\\[0\\].file = .* is not allowed: {message}"):
+            parse_scene(text, "s.toml", tmp_path)
+    with pytest.raises(SceneError, match="scene = 'bbbb.*is not allowed: a name in it is longer than 255 bytes"):
+        resolve("b" * 300 + ".toml")

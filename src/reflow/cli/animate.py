@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..io.atomic import unusable_name
 from ..scene.schema import DEFAULT_STIR
 from ..sim.params import MAX_MAGNITUDE
 from .arguments import float_in, grid_size, int_in, positive_int
@@ -71,6 +72,8 @@ def run(args) -> int:
                     f"{option} = {value} is not allowed with --force: the force field takes the stir's place"
                 )
     image = Path(args.image)
+    if problem := unusable_name(image):
+        raise ValueError(f"image = {args.image[:40]!r}... is not allowed: {problem}")
     if not image.is_file():  # named as typed, before any scene is made of it
         raise ValueError(f"image = {args.image!r} is not allowed: {'not a file' if image.exists() else 'no such file'}")
     width, height = args.size or picture_grid(image, args.width)

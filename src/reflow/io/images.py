@@ -95,15 +95,16 @@ def load_fluid(
     density = in_range("density", density, 0.0, 1e6, low_open=True)
     image = _open(Path(path), name)
     size = tuple(size)
-    alpha = image.getchannel("A")
+    # resampled in float32: in 8 bits a faint picture's averages and products round to nothing
+    alpha = np.asarray(image.getchannel("A"), dtype=np.float32)
     resample = _mass_filter(image, size)
     if mass == "alpha":
-        amount = alpha
-    elif mass == "brightness":  # in float32: in 8 bits a faint picture's products round to nothing
+        amount = Image.fromarray(alpha, "F")
+    elif mass == "brightness":
         luma = np.asarray(image.convert("RGB").convert("L", (*LUMA, 0.0)), dtype=np.float32)
-        amount = Image.fromarray(luma * np.asarray(alpha, dtype=np.float32) / np.float32(255.0), "F")
+        amount = Image.fromarray(luma * alpha / np.float32(255.0), "F")
     else:
-        amount = alpha.point(lambda a: 255 if a else 0)
+        amount = Image.fromarray(np.where(alpha > 0, np.float32(255.0), np.float32(0.0)), "F")
         if resample == Image.Resampling.BILINEAR:
             resample = Image.Resampling.NEAREST  # each cell takes the pixel it lies on, sharp at corners too
     resampled = np.asarray(amount.resize(size, resample), dtype=np.float64) / 255.0

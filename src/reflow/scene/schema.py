@@ -290,12 +290,14 @@ class Picture:
 
 def _existing_file(t: _Table, base: Path, what: str) -> Path:
     file = base / t.take("file", _string)
+    if problem := unusable_name(file):
+        raise fail(t.name("file"), str(file), problem)
     if not file.is_file():
-        raise fail(
-            t.name("file"),
-            str(file),
-            f"it is a folder; give the {what} file" if file.is_dir() else f"no such {what} file",
-        )
+        if file.is_dir():
+            problem = f"it is a folder; give the {what} file"
+        else:
+            problem = f"it is not a regular file; give the {what} file" if file.exists() else f"no such {what} file"
+        raise fail(t.name("file"), str(file), problem)
     return file
 
 
