@@ -450,3 +450,24 @@ def test_a_run_on_one_gpu_neither_needs_nor_starts_mpi(tmp_path):
         [sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, check=True, timeout=120
     )
     assert done.stdout.splitlines()[-1] == "False", done.stdout + done.stderr
+
+
+def test_a_resume_is_refused_where_an_obstacle_picture_changed_since(tmp_path, monkeypatch, capsys):
+    """The scene's text is the same, its picture is not: the resumed run would keep the old walls."""
+    monkeypatch.chdir(tmp_path)
+
+    def walls(rows):
+        pixels = np.zeros((12, 16, 4), np.uint8)
+        pixels[:rows, :, 3] = 255
+        Image.fromarray(pixels).save(tmp_path / "walls.png")
+
+    walls(3)
+    (tmp_path / "s.toml").write_text(
+        "[grid]\nwidth = 16\nheight = 12\n[[obstacles]]\nshape = 'image'\nfile = 'walls.png'\nselect = 'alpha'\n"
+        "[[fluid]]\nposition = [8, 8]\nsize = [4, 4]\n[run]\nsteps = 6\n[output.checkpoints]\nfolder = 'ck'\nevery = 2\n"
+    )
+    assert main(["run", "s.toml", "--quiet"]) == 0
+    assert main(["run", "s.toml", "--resume", "ck/checkpoint_0000000002.npz", "--quiet"]) == 0
+    walls(5)
+    assert main(["run", "s.toml", "--resume", "ck/checkpoint_0000000002.npz", "--quiet"]) == 2
+    assert "its run has other obstacles (their pictures or masks are others now)" in capsys.readouterr().err

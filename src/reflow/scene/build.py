@@ -195,6 +195,20 @@ def grid_size_of(scene: Scene, size) -> tuple[int, ...]:
     return sides
 
 
+def scene_obstacles(scene: Scene, sides: tuple[int, ...], centres: np.ndarray | None = None) -> np.ndarray:
+    """The solid cells of ``scene``'s obstacles on a grid of ``sides`` (``centres``: its
+    :func:`sdf.cell_centres`, if made already)."""
+    units, shape = _Units(scene, sides), tuple(sides[::-1])
+    centres = sdf.cell_centres(shape) if centres is None else centres
+    solid = np.zeros(shape, bool)
+    for i, o in enumerate(scene.obstacles):
+        try:
+            solid |= obstacle_cells(o, units, centres, f"obstacles[{i}]")
+        except ValueError as error:
+            raise SceneError(f"{scene.name}: {error}") from None
+    return solid
+
+
 def obstacle_cells(o: Obstacle, units: _Units, centres: np.ndarray, where: str) -> np.ndarray:
     """The cells an obstacle makes solid (``centres``: :func:`sdf.cell_centres` of the grid)."""
     grid_shape = centres.shape[:-1]
@@ -243,12 +257,7 @@ def build(scene: Scene, size: tuple[int, ...] | None = None, ctx=None, *, simula
     rest = sim.params.rest_mass  # what a cell of fluid holds at rest at zero pressure
     centres = sdf.cell_centres(shape)  # once: every shape is evaluated there
     try:
-        solid = np.zeros(shape, bool)
-        for i, o in enumerate(scene.obstacles):
-            try:
-                solid |= obstacle_cells(o, units, centres, f"obstacles[{i}]")
-            except ValueError as error:
-                raise SceneError(f"{scene.name}: {error}") from None
+        solid = scene_obstacles(scene, sides, centres)
         sim.set_obstacles(solid)
 
         mass = np.zeros(shape)
