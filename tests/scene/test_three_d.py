@@ -187,7 +187,7 @@ def test_voxel_masks(tmp_path, masks):
             "file = 'small.npy'\nposition = [0, 0, 0]\nscale = 1000000",  # refused before it is enlarged
             (
                 "obstacles[0].scale = 1000000 is not allowed: it holds an array of shape (2, 3, 4) and dtype bool "
-                "((2000000, 3000000, 4000000) at scale 1000000), larger than the grid's shape (12, 16, 20)"
+                "((2000000, 3000000, 4000000) at scale 1000000), which does not fit the grid's shape (12, 16, 20)"
             ),
         ),
     ],

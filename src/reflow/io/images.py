@@ -49,7 +49,7 @@ def _as_rgba(image: Image.Image) -> Image.Image:
     """8-bit RGBA; Pillow's own conversion clips 16-bit and float greys to 255 instead of scaling them."""
     if image.mode in WIDE_GREYS:
         values = np.asarray(image)
-        grey = values.astype(np.float64) / WIDE_GREYS[image.mode]
+        grey = np.nan_to_num(values.astype(np.float64) / WIDE_GREYS[image.mode], nan=0.0)  # a NaN pixel is black
         rebuilt = Image.fromarray(np.round(np.clip(grey, 0.0, 1.0) * 255.0).astype(np.uint8)).convert("RGBA")
         transparent = image.info.get("transparency")  # a PNG's tRNS: the one grey that is see-through
         if isinstance(transparent, int):

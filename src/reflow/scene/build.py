@@ -93,7 +93,7 @@ def voxel_mask(mask: VoxelMask, units: _Units, grid_shape: tuple[int, ...], wher
         return resample_mask(_enlarged(data.astype(bool), mask.scale), grid_shape)
     if any(n > side for n, side in zip(scaled_shape, grid_shape)):  # before enlarging it
         key, value = (f"{where}.scale", mask.scale) if mask.scale > 1 else (f"{where}.file", file)
-        raise fail(key, value, f"{holds}{scaled}, larger than the grid's shape {grid_shape} (indexed {index})")
+        raise fail(key, value, f"{holds}{scaled}, which does not fit the grid's shape {grid_shape} (indexed {index})")
     solid = _enlarged(data.astype(bool), mask.scale)
     if mask.position is None:
         if solid.shape != grid_shape:

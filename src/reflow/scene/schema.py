@@ -724,7 +724,8 @@ def load_scene(path: str | Path) -> Scene:
     except FileNotFoundError:
         raise SceneError(f"{path}: no such scene file") from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:
-        raise SceneError(f"{path}: cannot be read as a UTF-8 text file ({error})") from None
+        hint = "; a picture is shown by reflow animate or reflow view" if isinstance(error, UnicodeDecodeError) else ""
+        raise SceneError(f"{path}: cannot be read as a UTF-8 text file of a scene ({error}){hint}") from None
     except OSError as error:  # a device, a broken disk: named, not a bare errno
         raise SceneError(f"{path}: cannot be read ({error.strerror or error})") from None
     return parse_scene(text, str(path), base)
