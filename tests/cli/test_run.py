@@ -332,6 +332,7 @@ def test_animate_refuses_a_bad_image(tmp_path, capsys):
     assert main(["animate", str(tmp_path / "x.jpg"), "--quiet"]) == 2
     assert "not an image Pillow can read" in capsys.readouterr().err
     Image.fromarray(np.full((8, 8, 3), 200, np.uint8)).save(tmp_path / "p.gif")
+    Image.fromarray(np.zeros((8, 8, 3), np.uint8)).save(tmp_path / "black.png")
     for argv, message in (
         (
             ["animate", str(tmp_path / "nope.png"), "--size", "24x16"],
@@ -341,6 +342,11 @@ def test_animate_refuses_a_bad_image(tmp_path, capsys):
         (
             ["animate", str(tmp_path / "p.gif"), "-o", str(tmp_path / "p.gif")],
             "it is the image; give the video another name",
+        ),
+        (  # said in animate's own terms, not those of the scene it makes
+            ["animate", str(tmp_path / "black.png"), "--mass", "brightness", "--width", "8", "--frames", "1"],
+            f"error: image = '{tmp_path / 'black.png'}' is not allowed: the picture is transparent or black "
+            "everywhere, so --mass = 'brightness' gives no fluid",
         ),
     ):
         assert main([*argv, "--quiet"]) == 2

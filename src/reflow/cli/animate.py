@@ -100,13 +100,35 @@ def run(args) -> int:
         steps=args.frames * args.steps_per_frame,
         outputs=Outputs(video=VideoOutput(out, every=args.steps_per_frame, fps=args.fps)),
     )
-    sim = build(scene)
+    try:
+        sim = build(scene)
+    except ValueError as error:  # said of the scene animate made: named by the command's own options
+        raise ValueError(_in_options(str(error), scene.name, args.image)) from None
     if force is not None:
         try:
             sim.set_force_field(force)
         except ValueError as error:
-            raise ValueError(f"--force = {args.force!r} is not allowed: {error}") from None
+            raise ValueError(
+                f"--force = {args.force!r} is not allowed: {str(error).split(' is not allowed: ', 1)[-1]}"
+            ) from None
     run_scene(sim, scene, progress=not args.quiet)
     shown = frame_size(kind, width, height)  # an MP4's sides are even: its last row or column repeated
     print(f"wrote {out}: {args.frames} frames of {shown[0]}x{shown[1]} from {image}")
     return 0
+
+
+#: The keys of the scene animate makes, and the options (or argument) they come from.
+_OPTIONS = (
+    ("fluid[0].file", "image"),
+    ("fluid[0].mass", "--mass"),
+    ("mass =", "--mass ="),
+    ("grid:", "--width or --size:"),
+)
+
+
+def _in_options(message: str, scene_name: str, image: str) -> str:
+    """A message about the scene animate made, in the terms of its command line."""
+    message = message.removeprefix(f"{scene_name}: ")
+    for key, option in _OPTIONS:
+        message = message.replace(key, option)
+    return message.replace(f"image = {str(Path(image).resolve())!r}", f"image = {image!r}")
