@@ -393,3 +393,9 @@ def test_a_picture_that_is_no_file_or_has_too_long_a_name_is_named(tmp_path):
             parse_scene(text, "s.toml", tmp_path)
     with pytest.raises(SceneError, match="scene = 'bbbb.*is not allowed: a name in it is longer than 255 bytes"):
         resolve("b" * 300 + ".toml")
+
+
+def test_an_obstacle_that_covers_no_cell_is_said():
+    scene = parse_scene(MINIMAL + "[[obstacles]]\nposition = [500, 500]\nsize = [4, 4]\n", "s.toml")
+    with pytest.warns(UserWarning, match=r"s.toml: obstacles\[0\] covers no cell of the grid"):
+        build(scene)

@@ -203,9 +203,12 @@ def scene_obstacles(scene: Scene, sides: tuple[int, ...], centres: np.ndarray | 
     solid = np.zeros(shape, bool)
     for i, o in enumerate(scene.obstacles):
         try:
-            solid |= obstacle_cells(o, units, centres, f"obstacles[{i}]")
+            cells = obstacle_cells(o, units, centres, f"obstacles[{i}]")
         except ValueError as error:
             raise SceneError(f"{scene.name}: {error}") from None
+        if not cells.any():  # said, as a fluid region that covers nothing is refused; walls may be optional
+            warnings.warn(f"{scene.name}: obstacles[{i}] covers no cell of the grid", stacklevel=3)
+        solid |= cells
     return solid
 
 
