@@ -458,8 +458,9 @@ def test_a_run_on_one_gpu_neither_needs_nor_starts_mpi(tmp_path):
     assert done.stdout.splitlines()[-1] == "False", done.stdout + done.stderr
 
 
-def test_a_resume_is_refused_where_an_obstacle_picture_changed_since(tmp_path, monkeypatch, capsys):
-    """The scene's text is the same, its picture is not: the resumed run would keep the old walls."""
+def test_a_resumed_run_keeps_the_checkpoints_obstacles_whatever_its_pictures_are_now(tmp_path, monkeypatch):
+    """A picture is compared as it is now (docs/scenes.md): the checkpoint's walls are kept, also where
+    they were edited after the build, as the viewer's tools do."""
     monkeypatch.chdir(tmp_path)
 
     def walls(rows):
@@ -473,7 +474,7 @@ def test_a_resume_is_refused_where_an_obstacle_picture_changed_since(tmp_path, m
         "[[fluid]]\nposition = [8, 8]\nsize = [4, 4]\n[run]\nsteps = 6\n[output.checkpoints]\nfolder = 'ck'\nevery = 2\n"
     )
     assert main(["run", "s.toml", "--quiet"]) == 0
-    assert main(["run", "s.toml", "--resume", "ck/checkpoint_0000000002.npz", "--quiet"]) == 0
     walls(5)
-    assert main(["run", "s.toml", "--resume", "ck/checkpoint_0000000002.npz", "--quiet"]) == 2
-    assert "its run has other obstacles (their pictures or masks are others now)" in capsys.readouterr().err
+    assert main(["run", "s.toml", "--resume", "ck/checkpoint_0000000002.npz", "--quiet"]) == 0
+    _, resumed = read("ck/checkpoint_0000000006.npz")
+    assert resumed["solid"].sum() == 3 * 16

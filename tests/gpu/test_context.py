@@ -73,9 +73,39 @@ def test_contexts_of_one_thread_take_turns():
         for sim, reference in zip((first, second), alone):
             for key, value in reference.read().items():
                 np.testing.assert_array_equal(sim.read()[key], value, err_msg=key)
+        passes = first.passes()
+        second.read()  # the other context current: each pass makes its own current again
+        for _, run in passes:
+            run()
+        alone[0].step(1)
+        np.testing.assert_array_equal(first.read()["mass"], alone[0].read()["mass"])
         second.release()
     finally:
         forget(other)
         other.release()
     first.step()  # the thread's own context is made current again after the other is gone
     assert abs(first.total_mass() - mass.sum()) < 1e-5 * mass.sum()
+
+
+def test_a_released_thread_context_is_made_again():
+    """In a thread of its own, whose context no other test shares."""
+    import threading
+
+    import reflow
+
+    seen = {}
+
+    def worker():
+        released = get_context()
+        released.release()
+        sim = reflow.Simulation(8, 8)  # on a new one
+        sim.step(1)
+        seen["new"] = sim.ctx is get_context() is not released
+        sim.release()
+        get_context().release()
+
+    thread = threading.Thread(target=worker)
+    thread.start()
+    thread.join()
+    assert seen["new"]
+

@@ -329,8 +329,9 @@ def test_a_second_run_keeps_its_own_checkpoints_and_replaces_another_runs_later_
         (folder / f"checkpoint_{step:010d}").mkdir()
         (folder / f"checkpoint_{step:010d}" / "manifest.json").write_text("{}")
     (folder / "checkpoint_0000000018").mkdir()  # one whose save was interrupted before its manifest
+    (folder / "checkpoint_0000000019.notes").mkdir()  # not reflow's: kept
     run(14, reflow.Simulation.load(folder / "checkpoint_0000000012.npz"))
-    assert steps_in_folder() == [10, 12, 14] and (folder / "checkpoint_0000000014.npz").is_file()
+    assert steps_in_folder() == [10, 12, 14, 19] and (folder / "checkpoint_0000000014.npz").is_file()
 
 
 def busy_simulation_3d(rng, **params):

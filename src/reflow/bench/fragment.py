@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..gpu.context import make_current
 from ..gpu.shaders import draw_program, set_uniforms
 from ..sim import Simulation
 
@@ -93,7 +94,7 @@ class FragmentPipeline:
         return motion, matter
 
     def release(self) -> None:
-        self.sim._require_live()
+        make_current(self.ctx)  # its own textures: also after the simulation was released
         targets = (self.density_target, self.forces_target, *self.reintegrate_target)
         for thing in (*self.arrays.values(), *targets, *self.motion, *self.matter, self.density):
             thing.release()

@@ -113,7 +113,7 @@ def get_context() -> moderngl.Context:
     """This thread's context, created on its first use and made current: a GL context is current
     only in the thread that made it, and a process forked from another cannot use the other's."""
     made = getattr(_made, "context", None)
-    if made is None or made[0] != os.getpid():
+    if made is None or made[0] != os.getpid() or isinstance(made[1].mglo, moderngl.InvalidObject):  # or released
         _made.context = (os.getpid(), create_context())
     make_current(_made.context[1])
     return _made.context[1]

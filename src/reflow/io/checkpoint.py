@@ -10,6 +10,7 @@ written atomically: an interrupted write leaves the previous checkpoint intact.
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import warnings
 from pathlib import Path
@@ -200,7 +201,8 @@ def later_checkpoints(folder: Path, since: int) -> list[Path]:
     (folders): a series of either kind replaces both, or its folder's newest checkpoint would
     resume another run."""
     later = continued_checkpoints(folder, "checkpoint_*", since)[1]
-    return [path for path in later if path.suffix == ".npz" and path.is_file() or path.is_dir()]
+    ours = re.compile(r"checkpoint_\d+(\.npz)?")  # a folder named otherwise is not reflow's
+    return [path for path in later if ours.fullmatch(path.name) and (path.is_file() == (path.suffix == ".npz"))]
 
 
 def remove_checkpoint(path: Path) -> None:

@@ -174,8 +174,8 @@ def resumed_first_png(folder: Path, step: int, every: int) -> int:
     for path in folder.glob("frame_*.png"):
         number = frame_number(path.name, ".png")
         try:
-            with Image.open(path) as picture:
-                shown = int(picture.text.get("step", "-1"))
+            with Image.open(path) as picture:  # its text chunk comes before the pixels, which stay unread
+                shown = int(picture.info.get("step", "-1"))
         except (OSError, ValueError, SyntaxError):  # a damaged frame is replaced
             continue
         if number >= 0 and 0 <= shown <= step:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 import threading
 
+import moderngl
+
 from ..gpu.context import GLUnavailableError, chosen_devices, create_context, is_software
 
 #: Variables that the MPI launchers reflow knows set to the number of ranks: MPICH (Hydra's PMI),
@@ -44,7 +46,8 @@ def rank_context(local_rank: int):
     itself (so a software renderer is shared by all the ranks of a host)."""
     if getattr(_contexts, "pid", None) != os.getpid():  # a thread's own, and a forked process's own
         _contexts.pid, _contexts.by_rank = os.getpid(), {}
-    if local_rank not in _contexts.by_rank:
+    made = _contexts.by_rank.get(local_rank)
+    if made is None or isinstance(made.mglo, moderngl.InvalidObject):  # none yet, or released
         _contexts.by_rank[local_rank] = _new_context(local_rank)
     return _contexts.by_rank[local_rank]
 

@@ -8,7 +8,6 @@ import hashlib
 import warnings
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from ..io import FrameWriter, upscale
@@ -17,7 +16,6 @@ from ..io.diagnostics import DiagnosticsLog
 from ..io.export import NpzFrames, VtkFrames
 from ..io.video import check_frame_size, frame_size, resumed_first_png, resumed_video_path, video_kind
 from ..sim import Simulation
-from .build import scene_obstacles
 from .schema import Scene
 
 
@@ -158,12 +156,6 @@ def resumed_scene(sim, scene: Scene | None, checkpoint) -> Scene:
         differ = [name for name in PHYSICS if _same(getattr(scene, name)) != _same(getattr(sim.scene, name))]
     else:  # saved by the API without a scene: only the parameters are known
         differ = ["params"] if scene.params.replace(dim=sim.dimensions) != sim.params else []
-    if not differ and any(o.picture or o.mask for o in scene.obstacles):  # a file may have changed since
-        solid = sim.obstacles  # a distributed simulation's: the root's, None on the other ranks
-        changed = solid is not None and not np.array_equal(solid, scene_obstacles(scene, sim.grid_size))
-        if getattr(sim, "comm", None) is not None:
-            changed = sim.comm.bcast(changed, root=0)  # every rank refuses alike
-        differ = ["obstacles (their pictures or masks are others now)"] if changed else []
     if differ:
         raise ValueError(
             f"checkpoint = {str(checkpoint)!r} is not allowed with {scene.name}: its run has other "

@@ -322,7 +322,7 @@ CELL_SETTLED_EXPONENT = 4.0
 #: and 0.065 up to 0.2 (0.3 and more: up to 170 times); on 3x3 at ``dt = 0.25`` up to 0.2 (with 0.5:
 #: 0.35 times), at ``dt = 1`` up to 0.9. A light cell's density is its own mass alone, so its
 #: viscous coupling is strong. By stencil radius, at ``dt >= 1`` and below it.
-CELL_VISCOSITY_SHARE = {1: (1.0, 0.2), 2: (0.4, 0.2)}
+CELL_VISCOSITY_SHARE = {1: (0.9, 0.2), 2: (0.4, 0.2)}
 
 
 #: How dense the fluid's clumps get, by stencil radius ``R``: ``1 + CLUMPING[R] / r`` times the rest
@@ -382,12 +382,12 @@ def stability_warning(p: Params) -> str | None:
                 else ""
             )
         )
-    share = CELL_VISCOSITY_SHARE[radius][0 if p.dt >= 1.0 else 1]
-    if cell and p.viscosity > share * viscosity_limit(p) * (1 + 1e-5):
+    viscous_share = CELL_VISCOSITY_SHARE[radius][0 if p.dt >= 1.0 else 1]
+    if cell and p.viscosity > viscous_share * viscosity_limit(p) * (1 + 1e-5):
         said.append(
             f"viscosity = {p.viscosity:g} with density_estimator = 'cell' at dt = {p.dt:g}: fluid settling under "
-            f"gravity gained energy in our tests beyond {share:g} of the viscosity's limit here (a light cell's "
-            f"density is its own mass alone); viscosity <= {share * viscosity_limit(p):.6g} settled"
+            f"gravity gained energy in our tests beyond {viscous_share:g} of the viscosity's limit here (a light "
+            f"cell's density is its own mass alone); viscosity <= {viscous_share * viscosity_limit(p):.6g} settled"
         )
     if p.density_estimator == "cell" and p.negative_pressure == "keep":
         said.append(

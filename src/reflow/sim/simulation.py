@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import difflib
+import functools
 import math
 import os
 import sys
@@ -550,8 +551,17 @@ class Simulation(Clocked, NotCopied):
 
     def passes(self) -> list[tuple[str, callable]]:
         """The passes of one step, in order, as (name, run) pairs; the "blocked" pipeline's pass
-        here runs a single step (:meth:`step` runs two a dispatch where it can)."""
+        here runs a single step (:meth:`step` runs two a dispatch where it can). Each run makes
+        the simulation's context current first, as every public call does."""
         self._require_live()
+        return [(name, functools.partial(self._checked_run, run)) for name, run in self._passes()]
+
+    def _checked_run(self, run: callable) -> None:
+        self._require_live()
+        run()
+
+    def _passes(self) -> list[tuple[str, callable]]:
+        """:meth:`passes` unchecked, for :meth:`step`, which checks once a call."""
         passes = [("emit", self._emit)] if self._emitters else []
         if self._params.pipeline in STEPS_PER_DISPATCH:
             return passes + [(self._params.pipeline, self._whole_steps)]
@@ -574,7 +584,7 @@ class Simulation(Clocked, NotCopied):
             if rest:
                 self._whole_steps(rest)
         else:
-            passes = [run for _, run in self.passes()]
+            passes = [run for _, run in self._passes()]
             for _ in range(n):
                 for run in passes:
                     run()
