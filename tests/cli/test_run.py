@@ -345,8 +345,10 @@ def test_animate_refuses_a_bad_image(tmp_path, capsys):
         ),
         (  # said in animate's own terms, not those of the scene it makes
             ["animate", str(tmp_path / "black.png"), "--mass", "brightness", "--width", "8", "--frames", "1"],
-            f"error: image = '{tmp_path / 'black.png'}' is not allowed: the picture is transparent or black "
-            "everywhere, so --mass = 'brightness' gives no fluid",
+            (
+                f"error: image = '{tmp_path / 'black.png'}' is not allowed: the picture is transparent or black "
+                "everywhere, so --mass = 'brightness' gives no fluid"
+            ),
         ),
     ):
         assert main([*argv, "--quiet"]) == 2

@@ -108,4 +108,3 @@ def test_a_released_thread_context_is_made_again():
     thread.start()
     thread.join()
     assert seen["new"]
-
