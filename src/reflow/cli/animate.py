@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..io.atomic import unusable_name
+from ..io.atomic import shortened, unusable_name
 from ..scene.schema import DEFAULT_STIR
 from ..sim.params import MAX_MAGNITUDE
 from .arguments import float_in, grid_size, int_in, positive_int
@@ -73,7 +73,7 @@ def run(args) -> int:
                 )
     image = Path(args.image)
     if problem := unusable_name(image):
-        raise ValueError(f"image = {args.image[:40]!r}... is not allowed: {problem}")
+        raise ValueError(f"image = {shortened(args.image)} is not allowed: {problem}")
     if not image.is_file():  # named as typed, before any scene is made of it
         raise ValueError(f"image = {args.image!r} is not allowed: {'not a file' if image.exists() else 'no such file'}")
     width, height = args.size or picture_grid(image, args.width)

@@ -38,6 +38,11 @@ def target_of(path: Path) -> Path:
     return Path(os.path.realpath(path)) if path.is_symlink() else path
 
 
+def shortened(text: str, most: int = 40) -> str:
+    """``repr(text)``, cut after ``most`` characters (a name too long to print whole)."""
+    return repr(text) if len(text) <= most else f"{text[:most]!r}..."
+
+
 def unusable_name(path: Path) -> str | None:
     """Why ``path`` cannot be a file's or folder's path, or None: a NUL character in it, or a name
     in it too long (ask first: Python 3.11's ``Path.exists()`` raises for either)."""

@@ -106,6 +106,7 @@ class DiagnosticsLog:
             kept = [row for row, step in zip(rows, earlier["step"]) if step < resume_at]
             self._earlier = (header, kept)
             if dimensions is not None:  # known now: refused before a run, not at its first record
+                dimensions = integer("dimensions", dimensions, 2, 3)
                 self._check_resumed(COLUMNS if dimensions == 2 else COLUMNS_3D, f"{dimensions}D simulation")
         #: Rows written so far.
         self.records = 0

@@ -5,7 +5,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from ..io.atomic import unusable_name
+from ..io.atomic import shortened, unusable_name
 from .build import build
 from .schema import Scene, SceneError, load_scene, parse_scene
 
@@ -35,7 +35,7 @@ def resolve(name_or_path: str | Path) -> Scene:
         path = Path(str(_BUILTINS.joinpath(f"{text}.toml")))
         return parse_scene(path.read_text(encoding="utf-8"), text, path.parent)
     if problem := unusable_name(Path(text)):
-        raise SceneError(f"scene = {text[:40]!r}... is not allowed: {problem}")
+        raise SceneError(f"scene = {shortened(text)} is not allowed: {problem}")
     if not Path(text).exists() and not text.endswith(".toml"):
         raise SceneError(f"{text}: neither a scene file nor a built-in scene ({', '.join(builtin_scenes())})")
     return load_scene(text)
