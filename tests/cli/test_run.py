@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+import reflow
 from reflow.cli import main
 from reflow.io.checkpoint import read
 from reflow.io.diagnostics import DiagnosticsLog
@@ -460,9 +461,10 @@ def test_a_run_on_one_gpu_neither_needs_nor_starts_mpi(tmp_path):
     assert done.stdout.splitlines()[-1] == "False", done.stdout + done.stderr
 
 
-def test_a_resumed_run_keeps_the_checkpoints_obstacles_whatever_its_pictures_are_now(tmp_path, monkeypatch):
-    """A picture is compared as it is now (docs/scenes.md): the checkpoint's walls are kept, also where
-    they were edited after the build, as the viewer's tools do."""
+def test_a_resume_is_refused_where_an_obstacle_picture_changed_since(tmp_path, monkeypatch, capsys):
+    """The scene's text is the same, its picture is not (the checkpoint keeps what it held); without a
+    scene file the checkpoint's own scene and walls go on. Obstacles edited after the build (as the
+    viewer's tools do) are the checkpoint's and resume."""
     monkeypatch.chdir(tmp_path)
 
     def walls(rows):
@@ -476,7 +478,15 @@ def test_a_resumed_run_keeps_the_checkpoints_obstacles_whatever_its_pictures_are
         "[[fluid]]\nposition = [8, 8]\nsize = [4, 4]\n[run]\nsteps = 6\n[output.checkpoints]\nfolder = 'ck'\nevery = 2\n"
     )
     assert main(["run", "s.toml", "--quiet"]) == 0
+    edited = reflow.Simulation.load("ck/checkpoint_0000000002.npz")
+    solid = edited.obstacles.copy()
+    solid[6, 1] = True
+    edited.set_obstacles(solid)
+    edited.save("edited.npz")
+    assert main(["run", "s.toml", "--resume", "edited.npz", "--quiet"]) == 0
     walls(5)
-    assert main(["run", "s.toml", "--resume", "ck/checkpoint_0000000002.npz", "--quiet"]) == 0
+    assert main(["run", "s.toml", "--resume", "ck/checkpoint_0000000002.npz", "--quiet"]) == 2
+    assert "other obstacles (a picture or mask of theirs is another now)" in capsys.readouterr().err
+    assert main(["run", "--resume", "ck/checkpoint_0000000002.npz", "--quiet"]) == 0
     _, resumed = read("ck/checkpoint_0000000006.npz")
     assert resumed["solid"].sum() == 3 * 16

@@ -9,6 +9,7 @@ written atomically: an interrupted write leaves the previous checkpoint intact.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import shutil
@@ -70,8 +71,12 @@ def check_version(path, record: dict, version: int) -> None:
 
 
 def scene_record(scene) -> dict | None:
-    """What a checkpoint keeps of the scene it was built from (None: none): its text, name and folder."""
-    return None if scene is None else {"text": scene.text, "name": scene.name, "base": str(Path(scene.base).resolve())}
+    """What a checkpoint keeps of the scene it was built from (None: none): its text, name and folder,
+    and what its obstacles' pictures and masks held (a resume refuses them changed)."""
+    if scene is None:
+        return None
+    digests = scene.obstacle_files() if scene.obstacle_digests is None else scene.obstacle_digests
+    return {"text": scene.text, "name": scene.name, "base": str(Path(scene.base).resolve()), "obstacles": digests}
 
 
 def restored_scene(path, record: dict | None):
@@ -82,10 +87,14 @@ def restored_scene(path, record: dict | None):
     if record is None:
         return None
     try:
-        return parse_scene(record["text"], record["name"], Path(record["base"]))
+        scene = parse_scene(record["text"], record["name"], Path(record["base"]))
     except SceneError as error:
         warnings.warn(f"checkpoint {str(path)!r}: its scene did not load, the state did ({error})", stacklevel=3)
         return None
+    digests = record.get("obstacles")  # (checkpoints written before it was kept have none)
+    if isinstance(digests, list) and len(digests) == len(scene.obstacles):
+        scene = dataclasses.replace(scene, obstacle_digests=tuple(digests))
+    return scene
 
 
 def read(path) -> tuple[dict, dict]:

@@ -134,6 +134,7 @@ def resumed_scene(sim, scene: Scene | None, checkpoint) -> Scene:
     one the checkpoint holds; refused if it is not the same grid's. Kept as ``sim.scene``."""
     from ..io.checkpoint import describe_grid
 
+    given = scene is not None
     if scene is None:
         scene = sim.scene
         if scene is None:
@@ -156,6 +157,9 @@ def resumed_scene(sim, scene: Scene | None, checkpoint) -> Scene:
         differ = [name for name in PHYSICS if _same(getattr(scene, name)) != _same(getattr(sim.scene, name))]
     else:  # saved by the API without a scene: only the parameters are known
         differ = ["params"] if scene.params.replace(dim=sim.dimensions) != sim.params else []
+    saved = sim.scene.obstacle_digests if sim.scene is not None else None
+    if given and not differ and saved is not None and tuple(saved) != scene.obstacle_files():
+        differ = ["obstacles (a picture or mask of theirs is another now)"]
     if differ:
         raise ValueError(
             f"checkpoint = {str(checkpoint)!r} is not allowed with {scene.name}: its run has other "

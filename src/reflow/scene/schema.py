@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import hashlib
 import os
 import re
 import stat
@@ -627,6 +628,8 @@ class Scene:
     name: str = "scene"
     text: str = ""  # the TOML it was read from, kept in checkpoints
     base: Path = Path(".")  # the folder image and mask paths are relative to
+    #: A checkpoint's scene: :meth:`obstacle_files` as they were when its run read them (None: not known)
+    obstacle_digests: tuple[str | None, ...] | None = None
 
     @property
     def dimensions(self) -> int:
@@ -641,6 +644,14 @@ class Scene:
                     if file is not None:
                         inputs[f"{kind}[{i}].file"] = file.file
         self.outputs.check_paths(self.name, inputs)
+
+    def obstacle_files(self) -> tuple[str | None, ...]:
+        """The SHA-256 of each obstacle's picture or mask as it is now (None: a shape, or no such file)."""
+        digests = []
+        for o in self.obstacles:
+            file = o.picture.file if o.picture is not None else o.mask.file if o.mask is not None else None
+            digests.append(hashlib.sha256(file.read_bytes()).hexdigest() if file and file.is_file() else None)
+        return tuple(digests)
 
     @property
     def grid_size(self) -> tuple[int, ...]:
