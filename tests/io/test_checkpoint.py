@@ -164,6 +164,12 @@ def _set(container, key, value):
         (lambda meta, arrays: arrays["motion"].__setitem__((0, 0, 0), 0.9), "offset outside its cell"),
         (lambda meta, arrays: arrays["motion"].__setitem__((0, 0, 2), 1e30), "velocity beyond any step's reach"),
         (lambda meta, arrays: arrays["matter"].__setitem__((0, 0, 2), 7.0), "a colour outside \\[0, 1\\]"),
+        (
+            lambda meta, arrays: arrays["matter"][..., 0].__setitem__(
+                Ellipsis, 3e38
+            ),  # no step reaches it from write()'s
+            "a total mass of 1.152e\\+41' is not allowed: at most 1.26765e\\+30 \\(MAX_MASS",
+        ),
         (lambda meta, arrays: arrays["ledger"].__setitem__(0, -1.0), "a source that injected a negative mass"),
         (lambda meta, arrays: _set(arrays, "motion", arrays["motion"].astype(str)), "motion = .* expected float32"),
         (lambda meta, arrays: _set(arrays, "solid", np.ones_like(arrays["solid"])), "mass inside an obstacle"),

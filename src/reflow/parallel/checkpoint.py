@@ -228,7 +228,9 @@ def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str,
     if found["solid"].shape != slab.shape:
         raise corrupt(path, f"its slabs hold rows of shape {found['solid'].shape[1:]}, the grid's are {slab.shape[1:]}")
     try:
-        check_state(found["solid"], found["motion"], found["matter"], slab.dimensions, slab.params)
+        check_state(
+            found["solid"], found["motion"], found["matter"], slab.dimensions, slab.params, math.prod(sim.grid_size)
+        )
         if "force_field" in found:
             array("force_field", found["force_field"], slab.shape + (slab.dimensions,), -MAX_MAGNITUDE, MAX_MAGNITUDE)
     except ValueError as error:

@@ -651,7 +651,8 @@ class Simulation(Clocked, NotCopied):
 
         Mass must lie in [0, MAX_MASS] and be absent from obstacle cells, velocity components
         within :func:`velocity_bound` (with the packed storage, the ``R / dt`` it can store),
-        colour in [0, 1], and each position inside its own cell."""
+        colour in [0, 1], and each position inside its own cell. A cell holding less than about
+        1e-30 keeps its averages (velocity, colour, position) only to float32's subnormal precision."""
         dims = self.dimensions
         updates = checked_fields(
             self._solid, self._params, mass=mass, velocity=velocity, colour=colour, position=position

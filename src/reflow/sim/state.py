@@ -96,9 +96,11 @@ def checked_fields(solid: np.ndarray, params: Params, *, mass, velocity, colour,
     return updates
 
 
-def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params) -> None:
+def check_state(
+    solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params, cells: int | None = None
+) -> None:
     """A snapshot's state arrays: what the shaders or :meth:`Simulation.write` wrote, or refused
-    with the field that is not."""
+    with the field that is not. ``cells``: the whole grid's count, where the arrays are a part of it."""
     shape = solid.shape
     for name, values, width in (("motion", motion, 2 * dims), ("matter", matter, 4)):
         if values.dtype != np.float32 or values.shape != (*shape, width):
@@ -115,6 +117,15 @@ def check_state(solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims:
     mass = matter[..., 0]
     if (mass < 0).any():
         raise fail("matter", "a negative mass", "masses are >= 0")
+    # Steps move mass and a source adds at most 1e9 a step: no run from written states comes near this.
+    most = (solid.size if cells is None else cells) * MAX_MASS
+    total = float(mass.sum(dtype=np.float64))
+    if total > most:
+        raise fail(
+            "matter",
+            f"a total mass of {total:g}",
+            f"at most {MAX_MASS:g} (MAX_MASS, the most write() puts in a cell) times the grid's cells, {most:g}",
+        )
     colour = matter[..., 1:]
     if (colour < 0).any() or (colour > 1).any():
         raise fail("matter", "a colour outside [0, 1]", "colours lie in [0, 1]")
