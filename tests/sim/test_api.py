@@ -587,3 +587,31 @@ def test_painting_faster_than_the_step_keeps_is_warned_of_as_a_source_is():
     sim = reflow.Simulation(16, 16)
     with pytest.warns(UserWarning, match=r"velocity = \[5.0, 0.0\] is beyond max_speed"):
         sim.paint((8.0, 8.0), 3.0, velocity=(5.0, 0.0))
+
+
+@pytest.mark.parametrize("pipeline", ["separate", "blocked"])
+def test_an_interrupted_step_counts_the_steps_it_finished(rng, pipeline):
+    """A KeyboardInterrupt (Ctrl-C, a notebook's interrupt) inside ``step(n)`` leaves the state of
+    the steps that finished and the step count of them, so that a checkpoint saved then is true."""
+    sim = reflow.Simulation(16, 12, pipeline=pipeline)
+    random_state(sim, rng)
+    start = sim.snapshot()
+    name = "_forces" if pipeline == "separate" else "_whole_steps"
+    calls = []
+    original = getattr(sim, name)
+
+    def interrupted(*args):
+        calls.append(args)
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        original(*args)
+
+    setattr(sim, name, interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        sim.step(1000)
+    finished = 3 * (1 if pipeline == "separate" else 2)
+    assert sim.step_count == finished
+    again = reflow.Simulation.from_snapshot(start)
+    again.step(finished)
+    for field, values in again.read().items():
+        np.testing.assert_array_equal(sim.read()[field], values, err_msg=field)

@@ -573,22 +573,29 @@ class Simulation(Clocked, NotCopied):
         """Advance ``n`` steps on the GPU (emit, density, forces, reintegration); nothing is read back.
 
         The "blocked" pipeline runs two steps a dispatch and the remainder in one more; with
-        sources or sinks, which act between every two steps, it runs one step a dispatch."""
+        sources or sinks, which act between every two steps, it runs one step a dispatch. An
+        interrupted call (Ctrl-C) counts the steps it finished."""
         self._require_live()
         n = self._checked_steps(n)
         per_dispatch = STEPS_PER_DISPATCH.get(self._params.pipeline, 1)
-        if per_dispatch > 1 and not self._emitters:
-            blocks, rest = divmod(n, per_dispatch)
-            for _ in range(blocks):
-                self._whole_steps(per_dispatch)
-            if rest:
-                self._whole_steps(rest)
-        else:
-            passes = [run for _, run in self._passes()]
-            for _ in range(n):
-                for run in passes:
-                    run()
-        self._advance(n)
+        done = 0
+        try:
+            if per_dispatch > 1 and not self._emitters:
+                blocks, rest = divmod(n, per_dispatch)
+                for _ in range(blocks):
+                    self._whole_steps(per_dispatch)
+                    done += per_dispatch
+                if rest:
+                    self._whole_steps(rest)
+                    done += rest
+            else:
+                passes = [run for _, run in self._passes()]
+                for _ in range(n):
+                    for run in passes:
+                        run()
+                    done += 1
+        finally:
+            self._advance(done)
 
     def timed_step(self) -> dict[str, float]:
         """One step, with the GPU time of each pass in milliseconds (GL timer queries; see
