@@ -490,3 +490,72 @@ def test_a_resume_is_refused_where_an_obstacle_picture_changed_since(tmp_path, m
     assert main(["run", "--resume", "ck/checkpoint_0000000002.npz", "--quiet"]) == 0
     _, resumed = read("ck/checkpoint_0000000006.npz")
     assert resumed["solid"].sum() == 3 * 16
+
+
+LOGGED = """
+[grid]
+width = 24
+height = 16
+[run]
+steps = 60
+[params]
+viscosity = {viscosity}
+[[sources]]
+position = [6, 8]
+radius = 2
+velocity = [0.3, 0.0]
+[output.diagnostics]
+file = "{log}"
+every = 10
+[[output.frames]]
+format = "{frames}"
+folder = "out/frames"
+every = 10
+[output.video]
+file = "out/png/"
+every = 10
+[output.checkpoints]
+folder = "{checkpoints}"
+every = 20
+"""
+
+
+def test_a_resume_into_another_runs_log_is_refused_and_keeps_it(tmp_path, monkeypatch, capsys):
+    """A log whose row at the checkpoint's step another run wrote (other physics) would splice two
+    runs into one ledger: refused before the run, the log kept."""
+    monkeypatch.chdir(tmp_path)
+    scene = {"log": "out/run.csv", "frames": "npz", "checkpoints": "ck"}
+    (tmp_path / "a.toml").write_text(LOGGED.format(viscosity=0.1, **scene))
+    assert main(["run", "a.toml", "--quiet"]) == 0
+    (tmp_path / "b.toml").write_text(LOGGED.format(viscosity=0.2, **scene | {"log": "b.csv", "checkpoints": "bk"}))
+    assert main(["run", "b.toml", "--steps", "40", "--quiet"]) == 0
+    (tmp_path / "b.toml").write_text(LOGGED.format(viscosity=0.2, **scene | {"checkpoints": "bk"}))
+    log = (tmp_path / "out/run.csv").read_bytes()
+    capsys.readouterr()
+    assert main(["run", "b.toml", "--resume", "bk/checkpoint_0000000040.npz", "--quiet"]) == 2
+    error = capsys.readouterr().err
+    assert "the log out/run.csv is another run's: at step 40 it records " in error
+    assert "to start a log at step 40" in error
+    assert (tmp_path / "out/run.csv").read_bytes() == log
+    # the same run's log is continued (its row at step 40 is the checkpoint's)
+    assert main(["run", "a.toml", "--resume", "ck/checkpoint_0000000040.npz", "--quiet"]) == 0
+    assert (tmp_path / "out/run.csv").read_bytes() == log
+
+
+@pytest.mark.parametrize("frames", ["npz", "vti"])
+def test_a_resume_after_outputs_that_stop_short_of_its_checkpoint_says_so(tmp_path, monkeypatch, capsys, frames):
+    """Outputs of a run interrupted before the checkpoint's step (or of a fresh run started by
+    mistake over them) miss the steps between: a resume says which, and goes on."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.toml").write_text(LOGGED.format(viscosity=0.1, log="out/run.csv", frames=frames, checkpoints="ck"))
+    assert main(["run", "s.toml", "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["run", "s.toml", "--resume", "ck/checkpoint_0000000040.npz", "--quiet"]) == 0
+    assert "stops short" not in capsys.readouterr().err
+    shutil.copy("ck/checkpoint_0000000060.npz", "kept.npz")
+    assert main(["run", "s.toml", "--steps", "20", "--quiet"]) == 0  # a fresh run over the outputs
+    assert main(["run", "s.toml", "--resume", "kept.npz", "--steps", "70", "--quiet"]) == 0
+    error = capsys.readouterr().err
+    for output in ("output.diagnostics.file = 'out/run.csv'", "output.frames[0].folder = 'out/frames'"):
+        assert f"{output} stops short of the checkpoint's step 60" in error
+    assert "output.video.file = 'out/png/' stops short" in error

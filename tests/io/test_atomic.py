@@ -1,9 +1,11 @@
 """Atomic writes: the target is replaced whole or not at all."""
 
 import os
+from pathlib import Path
 
 import pytest
 
+from reflow.io import atomic
 from reflow.io.atomic import NAME_MAX, atomic_path, atomic_write, check_output_file
 
 
@@ -28,6 +30,33 @@ def test_a_failed_write_keeps_the_target_and_leaves_no_temporary(tmp_path):
         raise RuntimeError("disk full")
     assert target.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["data.bin"]
+
+
+def test_a_temporary_that_cannot_be_removed_leaves_the_writes_own_error(tmp_path, monkeypatch):
+    """Where the folder was made read-only during the write, the error said is the write's, not the
+    removal's of the hidden temporary."""
+    target = tmp_path / "data.bin"
+    target.write_bytes(b"old")
+
+    def refused(path, missing_ok=False):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    with pytest.raises(RuntimeError, match="disk full"), atomic_path(target) as temporary:
+        temporary.write_bytes(b"half")
+        monkeypatch.setattr(Path, "unlink", refused)
+        raise RuntimeError("disk full")
+    assert target.read_bytes() == b"old"
+
+
+def test_an_interrupt_while_the_temporary_is_made_leaves_nothing(tmp_path, monkeypatch):
+    def interrupted(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(atomic.os, "chmod", interrupted)
+    opened = len(os.listdir("/proc/self/fd"))
+    with pytest.raises(KeyboardInterrupt), atomic_write(tmp_path / "data.bin"):
+        pass
+    assert list(tmp_path.iterdir()) == [] and len(os.listdir("/proc/self/fd")) == opened
 
 
 def test_atomic_write_gives_a_file_object(tmp_path):

@@ -76,9 +76,22 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
         handle, name = tempfile.mkstemp(prefix=f"{prefix}-", suffix=suffix, dir=path.parent)
     except OSError as error:  # named as the file it would have written, not its temporary
         raise OSError(error.errno, error.strerror, str(path)) from None
-    # mkstemp makes it private: give it the mode of the file it replaces, or the mode open() would
-    os.chmod(name, stat.S_IMODE(path.stat().st_mode) if path.exists() else 0o666 & ~_umask())
+    try:  # mkstemp makes it private: give it the mode of the file it replaces, or the mode open() would
+        os.chmod(name, stat.S_IMODE(path.stat().st_mode) if path.exists() else 0o666 & ~_umask())
+    except BaseException:  # a failure or a Ctrl-C here leaves neither the file nor its descriptor
+        os.close(handle)
+        discard(Path(name))
+        raise
     return handle, Path(name)
+
+
+def discard(temporary: Path) -> None:
+    """Remove ``temporary`` if it is there; where it cannot be (a folder made read-only), it stays,
+    hidden, and the error that ended the write is the one raised, not this one."""
+    try:
+        temporary.unlink(missing_ok=True)
+    except OSError:
+        pass
 
 
 def unwritable_file(path: Path, what: str = "file") -> str | None:
@@ -159,7 +172,7 @@ def atomic_write(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
             yield file
             commit(file, temporary, path)
     finally:
-        temporary.unlink(missing_ok=True)  # gone already once committed
+        discard(temporary)  # gone already once committed
 
 
 @contextmanager
@@ -175,4 +188,4 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
             with open(temporary, "rb+") as file:
                 commit(file, temporary, path)
     finally:
-        temporary.unlink(missing_ok=True)
+        discard(temporary)

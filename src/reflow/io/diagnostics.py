@@ -7,6 +7,7 @@ steps, between calls to :meth:`Simulation.step`, never inside it.
 from __future__ import annotations
 
 import csv
+import math
 import os
 import sys
 import warnings
@@ -17,7 +18,8 @@ import numpy as np
 
 from ..sim.checks import fail, integer, number
 from ..sim.clock import MAX_STEPS
-from .atomic import checked_path, commit, named_as, temporary_beside
+from .atomic import checked_path, commit, discard, named_as, temporary_beside
+from .video import stops_short
 
 COLUMNS = (
     "step",
@@ -36,6 +38,10 @@ COLUMNS = (
 COLUMNS_3D = (*COLUMNS[: COLUMNS.index("momentum_y") + 1], "momentum_z", *COLUMNS[COLUMNS.index("momentum_y") + 1 :])
 #: Floor of the mass scale, so that an empty box still has a (tiny) tolerance.
 TINY_MASS = sys.float_info.min
+#: The columns that a resumed log's row and the simulation resumed at its step agree on (sums of
+#: one state, in any order: to SAME_RUN_TOLERANCE), unless the log is another run's.
+SAME_RUN_COLUMNS = ("time", "mass", "injected", "removed", "kinetic_energy", "max_speed", "filled_fraction")
+SAME_RUN_TOLERANCE = 1e-5
 
 
 def mass_summary(d: dict, mass0: float) -> str:
@@ -97,6 +103,8 @@ class DiagnosticsLog:
             raise fail("tolerance", tolerance, "must be > 0 (the accounting error allowed, relative to the mass)")
         #: The earlier log's header and rows before ``resume_at``, written ahead of the new rows.
         self._earlier: tuple[list[str], list[list[str]]] | None = None
+        self._earlier_later: dict[int, dict[str, str]] = {}  # its rows by step, for the first new row to match
+        self._resume_at = resume_at
         if resume_at is not None:
             resume_at = integer("resume_at", resume_at, 0, MAX_STEPS)
         if resume_at is not None and self.path.is_file():
@@ -105,6 +113,9 @@ class DiagnosticsLog:
                 header, *rows = list(csv.reader(file))
             kept = [row for row, step in zip(rows, earlier["step"]) if step < resume_at]
             self._earlier = (header, kept)
+            self._earlier_later = {
+                int(step): dict(zip(header, row)) for row, step in zip(rows, earlier["step"]) if step >= resume_at
+            }
             if dimensions is not None:  # known now: refused before a run, not at its first record
                 dimensions = integer("dimensions", dimensions, 2, 3)
                 self._check_resumed(COLUMNS if dimensions == 2 else COLUMNS_3D, f"{dimensions}D simulation")
@@ -135,6 +146,29 @@ class DiagnosticsLog:
                 "(it is kept as it is)"
             )
 
+    def _check_same_run(self, d: dict) -> None:
+        """Refuse to continue a log whose row at the first new record's step is another run's: its
+        earlier rows would be spliced to this run's, and its ledger would count from another start."""
+        earlier = self._earlier_later.get(int(d["step"]))
+        if earlier is None:
+            return
+        for column in SAME_RUN_COLUMNS:
+            if not math.isclose(float(earlier[column]), d[column], rel_tol=SAME_RUN_TOLERANCE, abs_tol=TINY_MASS):
+                raise ValueError(
+                    f"the log {self.path} is another run's: at step {d['step']} it records {column} "
+                    f"{float(earlier[column]):.9g}, the simulation resumed has {d[column]:.9g}; it is kept as it "
+                    f"is: move it away, or log to another file, to start a log at step {self._resume_at}"
+                )
+
+    def stops_short(self) -> bool:
+        """Whether the earlier rows that a resumed log keeps stop short of ``resume_at``: the rows of a
+        run that never stopped between are missing (a run interrupted before the checkpoint's step,
+        or one killed, whose rows are in ``.<name>-*.partial``; :func:`~reflow.io.video.stops_short`)."""
+        if self._earlier is None:
+            return False
+        steps = [int(row[0]) for row in self._earlier[1]]  # the step is the first column
+        return stops_short(steps, self._resume_at, inclusive=False)
+
     def _write(self, row) -> None:
         try:
             with named_as(self.path, self._temporary):
@@ -155,6 +189,7 @@ class DiagnosticsLog:
         columns = COLUMNS if len(d["momentum"]) == 2 else COLUMNS_3D
         if self._columns is None:
             self._check_resumed(columns, f"sim = {sim!r}")
+            self._check_same_run(d)
             self._write(columns)  # the header, once the simulation's dimensions are known
             self._columns = columns
             if self._earlier is not None and self._earlier[1]:
@@ -219,7 +254,7 @@ class DiagnosticsLog:
                     file.close()  # flushes, so it may fail too (a full disk)
             finally:
                 if not committed:
-                    temporary.unlink(missing_ok=True)
+                    discard(temporary)
 
     @staticmethod
     def read(path: str | os.PathLike) -> dict[str, np.ndarray]:

@@ -23,7 +23,7 @@ from ..render.fields import compute, field_names
 from ..sim.checks import fail, integer
 from .atomic import atomic_path, checked_path, unwritable_folder
 from .numpy_files import DAMAGED_FILE_ERRORS
-from .video import MAX_FRAME, frame_number, remove_later_frames
+from .video import MAX_FRAME, frame_number, remove_later_frames, stops_short
 
 DEFAULT_FIELDS = ("mass", "velocity", "colour")
 #: The fields that :mod:`reflow.render.fields` gives on 3D grids (the vorticity is 2D only).
@@ -58,13 +58,26 @@ class _Frames:
         none, the number it would have in a run that never stopped (step // every)."""
         if sim.step_count == 0:
             return 0
-        earlier = cls._numbers_up_to(Path(folder), sim)
+        earlier = cls._earlier_frames(Path(folder), sim)
         return max(earlier) + 1 if earlier else sim.step_count // every
 
     @classmethod
-    def _numbers_up_to(cls, folder: Path, sim) -> list[int]:
-        """The numbers of the frames in ``folder`` of ``sim``'s step or an earlier one."""
+    def stops_short(cls, folder: str | os.PathLike, sim) -> bool:
+        """Whether the frames in ``folder`` of ``sim``'s step or earlier stop short of it: the frames
+        a run that never stopped wrote between are missing (a run interrupted before that step, or
+        another run's frames; :func:`~reflow.io.video.stops_short`)."""
+        earlier = cls._earlier_frames(Path(folder), sim)
+        return stops_short([earlier[n] for n in sorted(earlier)], cls._now(sim), inclusive=True)
+
+    @classmethod
+    def _earlier_frames(cls, folder: Path, sim) -> dict[int, float]:
+        """The frames in ``folder`` of ``sim``'s step or an earlier one: number -> their step (or time,
+        as :meth:`_now` gives ``sim``'s)."""
         raise NotImplementedError
+
+    @staticmethod
+    def _now(sim) -> float:
+        return sim.step_count
 
     def write(self, sim) -> Path:
         """Write the next frame of ``sim`` (a :class:`reflow.Simulation`) and return its path.
@@ -98,8 +111,8 @@ class NpzFrames(_Frames):
             np.savez_compressed(file, step=np.int64(step), time=np.float64(time), **data)
 
     @classmethod
-    def _numbers_up_to(cls, folder, sim):
-        numbers = []
+    def _earlier_frames(cls, folder, sim):
+        steps = {}
         for path in folder.glob(f"frame_*{cls.suffix}"):
             if (number := frame_number(path.name, cls.suffix)) < 0:
                 continue
@@ -112,8 +125,8 @@ class NpzFrames(_Frames):
             except DAMAGED_FILE_ERRORS:  # a damaged frame is replaced
                 continue
             if step <= sim.step_count:
-                numbers.append(number)
-        return numbers
+                steps[number] = step
+        return steps
 
 
 def _vtk_cells(field: np.ndarray, dims: int):
@@ -151,9 +164,13 @@ class VtkFrames(_Frames):
         return [(name, time) for name, time in _listed(self.folder) if -1 < frame_number(name, self.suffix) < first]
 
     @classmethod
-    def _numbers_up_to(cls, folder, sim):
+    def _earlier_frames(cls, folder, sim):
         listed = [(frame_number(name, cls.suffix), time) for name, time in _listed(folder)]
-        return [number for number, time in listed if number >= 0 and time <= sim.time]
+        return {number: time for number, time in listed if number >= 0 and time <= sim.time}
+
+    @staticmethod
+    def _now(sim):  # the .pvd keeps the frames' times
+        return sim.time
 
     def _write(self, path, data, step, time, dims):
         with atomic_path(path) as temporary:

@@ -170,7 +170,31 @@ def resumed_first_png(folder: Path, step: int, every: int) -> int:
     that never stopped (as :meth:`reflow.io.export.NpzFrames.resumed_first` does)."""
     if step == 0:
         return 0
-    earlier = []
+    earlier = _earlier_pngs(folder, step)
+    return max(earlier) + 1 if earlier else step // every
+
+
+def stops_short(whens: list[float], now: float, *, inclusive: bool) -> bool:
+    """Whether a series of outputs written at ``whens`` (steps or times, in order), one a period,
+    stops short of ``now``: its next one, a period after its last (the period of its last two, or
+    with one, its own: a run from 0), was due before ``now``, or at it with ``inclusive`` (frames
+    are kept up to a resumed run's step, a log's rows before it)."""
+    period = (whens[-1] - whens[-2] if len(whens) > 1 else whens[-1]) if whens else 0
+    if period <= 0:  # none, or a log's one row at step 0: no period to go by
+        return False
+    due, slack = whens[-1] + period, 1e-9 * abs(now)  # times that are sums round apart
+    return due <= now + slack if inclusive else due < now - slack
+
+
+def png_frames_stop_short(folder: Path, step: int) -> bool:
+    """Whether the PNG frames in ``folder`` of ``step`` or earlier stop short of it (:func:`stops_short`)."""
+    earlier = _earlier_pngs(folder, step)
+    return stops_short([earlier[n] for n in sorted(earlier)], step, inclusive=True)
+
+
+def _earlier_pngs(folder: Path, step: int) -> dict[int, int]:
+    """The PNG frames in ``folder`` of ``step`` or an earlier one, as their text says: number -> step."""
+    earlier = {}
     for path in folder.glob("frame_*.png"):
         number = frame_number(path.name, ".png")
         try:
@@ -179,8 +203,8 @@ def resumed_first_png(folder: Path, step: int, every: int) -> int:
         except (OSError, ValueError, SyntaxError):  # a damaged frame is replaced
             continue
         if number >= 0 and 0 <= shown <= step:
-            earlier.append(number)
-    return max(earlier) + 1 if earlier else step // every
+            earlier[number] = shown
+    return earlier
 
 
 class FrameWriter:
@@ -316,5 +340,9 @@ class FrameWriter:
             complete = False
         if not complete:
             full = shutil.disk_usage(self._temporary.parent).free < FULL_DISK
-            reason = "no space is left on its device" if full else "ffmpeg's messages above say why"
+            reason = (
+                "no space is left on its device"
+                if full
+                else "ffmpeg's messages above say why, if it printed any: a file-size limit or a killed encoder prints none"
+            )
             raise OSError(errno.EIO, f"the encoder could not finish the video ({reason})", str(self.path))

@@ -20,7 +20,7 @@ from ..io.atomic import os_error_text
 from ..io.diagnostics import DiagnosticsLog, ledger_origin, mass_summary
 from ..io.export import NpzFrames, VtkFrames
 from ..scene import build, resolve
-from ..scene.run import advance, resumed_scene, steps_to_reach, warn_if_never
+from ..scene.run import advance, resumed_scene, steps_to_reach, warn_if_never, warn_if_short
 from ..scene.schema import Scene
 
 
@@ -63,8 +63,10 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
                 warn_if_never(scene, what, frames.every, sim.step_count, target)
             kind = NpzFrames if frames.format == "npz" else VtkFrames
 
-            def opened(kind=kind, frames=frames):  # on the root alone: the folder is the root's
+            def opened(kind=kind, frames=frames, i=i):  # on the root alone: the folder is the root's
                 first = kind.resumed_first(frames.folder, sim, frames.every)  # a resumed run continues its frames
+                short = kind.stops_short(frames.folder, sim)
+                warn_if_short(scene, f"output.frames[{i}].folder = {str(frames.folder)!r}", short, sim.step_count)
                 return kind(frames.folder, frames.fields, first=first)
 
             writer = _opened_on_root(sim, stack, opened)
@@ -83,6 +85,10 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
                     dimensions=sim.dimensions,
                 ),
             )
+
+            if log is not None:
+                short = log.stops_short()
+                warn_if_short(scene, f"output.diagnostics.file = {str(diagnostics.file)!r}", short, sim.step_count)
 
             def record(log=log):
                 _on_root(sim, log, _Gathered(sim, diagnostics=True), "record")

@@ -14,7 +14,14 @@ from ..io import FrameWriter, upscale
 from ..io.checkpoint import CheckpointSeries
 from ..io.diagnostics import DiagnosticsLog
 from ..io.export import NpzFrames, VtkFrames
-from ..io.video import check_frame_size, frame_size, resumed_first_png, resumed_video_path, video_kind
+from ..io.video import (
+    check_frame_size,
+    frame_size,
+    png_frames_stop_short,
+    resumed_first_png,
+    resumed_video_path,
+    video_kind,
+)
 from ..sim import Simulation
 from .schema import Scene
 
@@ -44,6 +51,9 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
                 scene, f"output.video.file = {str(file)!r} gets no frame", video.every, sim.step_count, target
             )
             first = resumed_first_png(Path(file), sim.step_count, video.every) if kind == "png" else 0
+            if kind == "png":
+                short = png_frames_stop_short(Path(file), sim.step_count)
+                warn_if_short(scene, f"output.video.file = {str(file)!r}", short, sim.step_count)
             writer = stack.enter_context(FrameWriter(file, fps=video.fps, name="output.video.file", first=first))
             every.append(
                 (
@@ -56,6 +66,8 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             warn_if_never(scene, what, frames.every, sim.step_count, target)
             kind = NpzFrames if frames.format == "npz" else VtkFrames
             first = kind.resumed_first(frames.folder, sim, frames.every)  # a resumed run continues the earlier frames
+            short = kind.stops_short(frames.folder, sim)
+            warn_if_short(scene, f"output.frames[{i}].folder = {str(frames.folder)!r}", short, sim.step_count)
             writer_of_frames = stack.enter_context(kind(frames.folder, frames.fields, first=first))
             every.append((frames.every, lambda w=writer_of_frames: w.write(sim)))
         if outputs.diagnostics is not None:
@@ -67,6 +79,8 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
                     dimensions=sim.dimensions,
                 )
             )
+            what = f"output.diagnostics.file = {str(outputs.diagnostics.file)!r}"
+            warn_if_short(scene, what, log.stops_short(), sim.step_count)
             # a resumed run logs the steps that a run which never stopped logs
             if sim.step_count % outputs.diagnostics.every == 0:
                 log.record(sim)
@@ -113,6 +127,18 @@ def warn_if_never(scene: Scene, what: str, every: int, step: int, target: int) -
         warnings.warn(
             f"{scene.name}: {what}: its first is due at step {(step // every + 1) * every}, after the run's "
             f"last, {target}",
+            stacklevel=3,
+        )
+
+
+def warn_if_short(scene: Scene, what: str, short: bool, step: int) -> None:
+    """Warn that the frames or rows that a run resumed at ``step`` continues, ``what``'s, stop short of
+    that step (:meth:`reflow.io.export.NpzFrames.stops_short`, :meth:`DiagnosticsLog.stops_short`)."""
+    if short:
+        warnings.warn(
+            f"{scene.name}: {what} stops short of the checkpoint's step {step}: what a run that never stopped "
+            "wrote between is missing (a run interrupted before that step, or another run's outputs; a killed "
+            "run's log rows are in a hidden .partial file beside the log)",
             stacklevel=3,
         )
 
