@@ -32,6 +32,11 @@ def test_wide_greys_are_scaled_not_clipped(tmp_path):
     floats = tmp_path / "ramp.tiff"
     Image.fromarray(np.tile(np.linspace(0, 1, 8, dtype=np.float32), (2, 1))).save(floats)
     np.testing.assert_allclose(load_image(floats, (8, 2))[0, :, 0], np.linspace(0, 1, 8), atol=1 / 255)
+    # as fluid by brightness, their own values, not their 8-bit rounding
+    for picture, full in ((path, 65535.0), (floats, 1.0)):
+        mass, _ = load_fluid(picture, (8, 2), mass="brightness")
+        expected = np.asarray(Image.open(picture), np.float64)[0] / full
+        np.testing.assert_allclose(mass[0], expected, rtol=1e-6, atol=1e-7)
     # its tRNS grey stays transparent
     see_through = tmp_path / "ramp16t.png"
     Image.fromarray(ramp).save(see_through, transparency=int(ramp[0, 3]))

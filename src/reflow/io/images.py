@@ -25,8 +25,9 @@ WIDE_GREYS = {"I": 65535.0, "I;16": 65535.0, "I;16B": 65535.0, "I;16L": 65535.0,
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
-def _open(path: Path, name: str = "image") -> Image.Image:
-    """The decoded RGBA image, or a ValueError that names it ``name`` and says why not."""
+def _open(path: Path, name: str = "image") -> tuple[Image.Image, np.ndarray | None]:
+    """The decoded RGBA image and, for greys wider than 8 bits, their float32 values in [0, 1] (the
+    RGBA's are rounded to 8 bits); or a ValueError that names it ``name`` and says why not."""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # from half the limit: a big photo
@@ -45,29 +46,31 @@ def _open(path: Path, name: str = "image") -> Image.Image:
         raise fail(name, str(path), f"could not be decoded ({error})") from None
 
 
-def _as_rgba(image: Image.Image) -> Image.Image:
-    """8-bit RGBA; Pillow's own conversion clips 16-bit and float greys to 255 instead of scaling them."""
+def _as_rgba(image: Image.Image) -> tuple[Image.Image, np.ndarray | None]:
+    """8-bit RGBA, and wide greys' values (:func:`_open`); Pillow's own conversion clips 16-bit and
+    float greys to 255 instead of scaling them."""
     if image.mode in WIDE_GREYS:
         values = np.asarray(image)
         grey = np.nan_to_num(values.astype(np.float64) / WIDE_GREYS[image.mode], nan=0.0)  # a NaN pixel is black
-        rebuilt = Image.fromarray(np.round(np.clip(grey, 0.0, 1.0) * 255.0).astype(np.uint8)).convert("RGBA")
+        grey = np.clip(grey, 0.0, 1.0)
+        rebuilt = Image.fromarray(np.round(grey * 255.0).astype(np.uint8)).convert("RGBA")
         transparent = image.info.get("transparency")  # a PNG's tRNS: the one grey that is see-through
         if isinstance(transparent, int):
             alpha = np.where(values == transparent, 0, 255).astype(np.uint8)
             rebuilt.putalpha(Image.fromarray(alpha))
-        return rebuilt
-    return image.convert("RGBA")
+        return rebuilt, grey.astype(np.float32)
+    return image.convert("RGBA"), None
 
 
 def image_size(path: str | os.PathLike) -> tuple[int, int]:
     """(width, height) in pixels."""
-    return _open(Path(path)).size
+    return _open(Path(path))[0].size
 
 
 def load_image(path: str | os.PathLike, size: tuple[int, int], *, name: str = "image") -> np.ndarray:
     """RGBA in [0, 1] as (H, W, 4) float64, resampled to ``size = (width, height)``, row 0 at the bottom.
     Colour is resampled with Lanczos' filter; alpha with one that does not ring (:func:`_mass_filter`)."""
-    image = _open(Path(path), name)
+    image = _open(Path(path), name)[0]
     resized = image.resize(tuple(size), Image.Resampling.LANCZOS)
     resized.putalpha(image.getchannel("A").resize(tuple(size), _mass_filter(image, size)))
     return np.asarray(resized, dtype=np.float64)[::-1] / 255.0
@@ -93,7 +96,7 @@ def load_fluid(
     filter."""
     choice("mass", mass, MASS_SOURCES)
     density = in_range("density", density, 0.0, 1e6, low_open=True)
-    image = _open(Path(path), name)
+    image, greys = _open(Path(path), name)
     size = tuple(size)
     # resampled in float32: in 8 bits a faint picture's averages and products round to nothing
     alpha = np.asarray(image.getchannel("A"), dtype=np.float32)
@@ -101,7 +104,10 @@ def load_fluid(
     if mass == "alpha":
         amount = Image.fromarray(alpha, "F")
     elif mass == "brightness":
-        luma = np.asarray(image.convert("RGB").convert("L", (*LUMA, 0.0)), dtype=np.float32)
+        if greys is None:
+            luma = np.asarray(image.convert("RGB"), dtype=np.float32) @ LUMA.astype(np.float32)
+        else:  # a 16-bit or float picture's own greys, not their 8-bit rounding
+            luma = greys * np.float32(255.0)
         amount = Image.fromarray(luma * alpha / np.float32(255.0), "F")
     else:
         amount = Image.fromarray(np.where(alpha > 0, np.float32(255.0), np.float32(0.0)), "F")

@@ -166,7 +166,7 @@ def resumed_scene(sim, scene: Scene | None, checkpoint) -> Scene:
         if scene is None:
             raise ValueError(
                 f"checkpoint = {str(checkpoint)!r} is not allowed without a scene: it holds none, or its "
-                "scene did not load (the warning above says why); give the scene file"
+                "scene did not load (the warning above says why): restore what it names, or give a scene file"
             )
     if scene.dimensions != sim.dimensions:
         raise ValueError(
