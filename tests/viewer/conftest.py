@@ -48,13 +48,18 @@ def _start_xvfb(xvfb: str) -> tuple[subprocess.Popen, str]:
 
 
 @pytest.fixture(scope="session")
-def display():
-    """A display for the viewer's windows: $DISPLAY if set, otherwise an Xvfb for the session."""
+def viewer_installed():
+    """The viewer's dependencies (the extra ``viewer``): without them ``reflow view`` says to install them."""
     for module in VIEWER_MODULES:
         try:
             importlib.import_module(module)
         except ImportError:
             unavailable(f"the viewer's dependency {module} is not installed (pip install -e '.[test]')")
+
+
+@pytest.fixture(scope="session")
+def display(viewer_installed):
+    """A display for the viewer's windows: $DISPLAY if set, otherwise an Xvfb for the session."""
     if os.environ.get("DISPLAY"):
         yield os.environ["DISPLAY"]
         return

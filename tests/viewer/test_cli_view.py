@@ -21,7 +21,7 @@ def test_view_has_help():
 
 
 @pytest.mark.parametrize("display", [":12345", None], ids=["display-nowhere", "no-display"])
-def test_without_a_display_view_points_to_the_headless_commands(display):
+def test_without_a_display_view_points_to_the_headless_commands(display, viewer_installed):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     if display is not None:
         env["DISPLAY"] = display
