@@ -104,9 +104,9 @@ class DiagnosticsLog:
         #: The earlier log's header and rows before ``resume_at``, written ahead of the new rows.
         self._earlier: tuple[list[str], list[list[str]]] | None = None
         self._earlier_later: dict[int, dict[str, str]] = {}  # its rows by step, for the first new row to match
-        self._resume_at = resume_at
         if resume_at is not None:
             resume_at = integer("resume_at", resume_at, 0, MAX_STEPS)
+        self._resume_at = resume_at
         if resume_at is not None and self.path.is_file():
             earlier = self.read(self.path)  # checked: a damaged log is refused, not overwritten
             with open(self.path, newline="", encoding="utf-8") as file:
