@@ -615,3 +615,20 @@ def test_an_interrupted_step_counts_the_steps_it_finished(rng, pipeline):
     again.step(finished)
     for field, values in again.read().items():
         np.testing.assert_array_equal(sim.read()[field], values, err_msg=field)
+
+
+def test_overlapping_emitters_act_in_the_order_they_were_added():
+    """A sink added after a source drains the cells they share at once; a source added after a sink
+    fills them after it (from an empty grid, the sink takes nothing in the first step)."""
+    removed = []
+    for order in (("source", "sink"), ("sink", "source")):
+        sim = reflow.Simulation(24, 16, gravity=(0.0, 0.0))
+        for kind in order:
+            if kind == "source":
+                sim.add_source((12.0, 8.0), 3.0)
+            else:
+                sim.add_sink((12.0, 8.0), 2.0)
+        sim.step(1)
+        removed.append(sim.removed_mass())
+        assert sim.total_mass() == pytest.approx(sim.injected_mass() - sim.removed_mass(), rel=1e-6)
+    assert removed[0] > 0 and removed[1] == 0

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import reflow
-from reflow.sim import reference
+from reflow.sim import Emitter, reference
 from tests.conftest import random_state, sim_centres
 from tests.sim.test_api import symmetric_set_up
 
@@ -141,6 +141,25 @@ def test_sources_and_sinks_match_reference(rng):
     np.testing.assert_allclose(got["mass"], expected.mass, rtol=0, atol=TOLERANCE * 2)
     np.testing.assert_allclose(got["velocity"], expected.velocity, rtol=0, atol=TOLERANCE)
     np.testing.assert_allclose(got["colour"], expected.colour, rtol=0, atol=TOLERANCE)
+
+
+def test_paint_matches_reference_and_keeps_the_motion_it_joins(rng):
+    """Paint mixes velocity by mass where it adds mass, so a cell full already keeps its motion and a
+    half-full one keeps its momentum; a source instead sets its cells' velocity."""
+    sim = reflow.Simulation(32, 24)
+    state = random_state(sim, rng, fill=0.9)
+    position, radius, velocity = (14.0, 11.0), 6.0, (0.2, -0.1)
+    added = sim.paint(position, radius, density=0.8, velocity=velocity, colour=(1.0, 0.0, 0.0))
+    covered = Emitter.make("source", position, radius, None, density=0.8, dims=2).covers(sim.shape)
+    expected, change = reference.emit(state, reference.PAINT_FILL, covered, 0.8, velocity, (1.0, 0.0, 0.0))
+    got = sim.read()
+    assert added == pytest.approx(change, rel=1e-6) and added > 0
+    for field in ("mass", "velocity", "colour"):
+        np.testing.assert_allclose(got[field], getattr(expected, field), rtol=0, atol=TOLERANCE, err_msg=field)
+    full = covered & ~state.solid & (state.mass >= 0.8)
+    assert full.any() and np.array_equal(got["velocity"][full], state.velocity.astype(np.float32)[full])
+    momentum = (state.mass[..., None] * state.velocity)[covered].sum(0) + change * np.asarray(velocity)
+    np.testing.assert_allclose((got["mass"][..., None] * got["velocity"])[covered].sum(0), momentum, rtol=1e-5)
 
 
 def test_force_field_matches_reference(rng):

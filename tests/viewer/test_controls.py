@@ -226,7 +226,8 @@ def test_panel_handlers_without_a_window():
     injected = sim.injected_mass()
     assert [e.kind for e in panel.emitters()] == ["source", "sink"]
     assert panel.apply_emitter(0, rate=2.0, colour=(0.0, 1.0, 0.0))
-    assert [e.kind for e in panel.emitters()] == ["source", "sink"]  # the edited source keeps its place
+    assert [e.kind for e in panel.emitters()] == ["source", "sink"]  # the edited source keeps its place,
+    assert [e.kind for e in sim.emitters] == ["source", "sink"]  # in the panel and in the order they act in
     replaced = panel.emitters()[0]
     assert replaced is not first and replaced.rate == 2.0 and replaced.velocity == (0.2, 0.0)
     assert sim.injected_mass() == pytest.approx(injected)  # what the old one added stays counted

@@ -6,7 +6,7 @@
 #include "include/layout.glsl"
 #include "include/slab.glsl"
 
-// The emitter kinds (SOURCE_RATE, SOURCE_FILL, SINK_RATE, else a drain) and SHAPE_CIRCLE (else a
+// The emitter kinds (SOURCE_RATE, SOURCE_FILL, PAINT_FILL, SINK_RATE, else a drain) and SHAPE_CIRCLE (else a
 // rectangle or box) are the host's (reflow/sim/reference.py, emitters.py).
 
 // One row of the table built by reflow/sim/emitters.py (z components unused in 2D).
@@ -45,15 +45,19 @@ bool covers(Emitter e, ivecD cell) {
 Cell emit(Emitter e, Cell c) {
     int kind = int(e.motion.w);
     float amount = e.extent.w;
-    if (kind == SOURCE_RATE || kind == SOURCE_FILL) {
+    if (kind == SOURCE_RATE || kind == SOURCE_FILL || kind == PAINT_FILL) {
         float added = kind == SOURCE_RATE ? amount : max(amount - c.mass, 0.0);
         float after = c.mass + added;
         if (after > 0.0) {
             c.colour = (c.mass * c.colour + added * e.colour.rgb) / after;
             c.offset = c.mass * c.offset / after;
         }
+        if (kind != PAINT_FILL) {
+            c.velocity = vecD(e.motion);  // a source sets its cells' motion: a nozzle
+        } else if (added > 0.0) {
+            c.velocity = (c.mass * c.velocity + added * vecD(e.motion)) / after;  // paint joins the fluid's
+        }
         c.mass = after;
-        c.velocity = vecD(e.motion);
     } else if (kind == SINK_RATE) {
         c.mass = max(c.mass - amount, 0.0);
     } else {

@@ -7,6 +7,7 @@ its cells gained or lost, so injected and removed mass are exact.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -153,6 +154,19 @@ class Emitter:
         if self.rate is not None:
             return reference.SINK_RATE, self.rate / max(cells, 1)
         return reference.SINK_DRAIN, 0.0
+
+
+@dataclass(frozen=True)
+class Paint(Emitter):
+    """The fluid of ``Simulation.paint``: a source that fills once, and whose mass joins the motion
+    of the fluid there (velocities mixed by mass) rather than setting it, as a source's nozzle does."""
+
+    @staticmethod
+    def of(source: Emitter) -> Paint:
+        return Paint(**{f.name: getattr(source, f.name) for f in dataclasses.fields(Emitter)})
+
+    def pass_kind(self, cells: int) -> tuple[int, float]:
+        return reference.PAINT_FILL, self.density
 
 
 def ledger_slots(emitters: list[Emitter], shape) -> list[tuple[int, int]]:

@@ -396,20 +396,21 @@ def gathered_cell(mass, weighted_offset, weighted_velocity, weighted_colour, sol
 
 # --- sources and sinks (emit.glsl) ---------------------------------------------------
 
-SOURCE_RATE, SOURCE_FILL, SINK_RATE, SINK_DRAIN = 0, 1, 2, 3
+SOURCE_RATE, SOURCE_FILL, SINK_RATE, SINK_DRAIN, PAINT_FILL = 0, 1, 2, 3, 4
 
 
 def emit(state: State, kind: int, covered: np.ndarray, amount: float, velocity=None, colour=(0.0, 0.0, 0.0)):
     """Apply one emitter to the fluid cells it ``covered``; returns (new state, change of total mass).
 
     Sources add ``amount`` a cell (``SOURCE_RATE``) or fill up to ``amount`` (``SOURCE_FILL``), give their
-    cells the source's velocity and mix colour by mass; sinks remove up to ``amount`` a cell
-    (``SINK_RATE``) or everything (``SINK_DRAIN``)."""
+    cells the source's velocity and mix colour by mass; paint (``PAINT_FILL``) fills as a source and
+    mixes the velocity by mass too, where it adds mass, so that the fluid there keeps its momentum;
+    sinks remove up to ``amount`` a cell (``SINK_RATE``) or everything (``SINK_DRAIN``)."""
     new = state.copy()
     velocity = np.zeros(state.velocity.shape[-1]) if velocity is None else np.asarray(velocity, float)
     cells = covered & ~state.solid
     m = state.mass
-    if kind in (SOURCE_RATE, SOURCE_FILL):
+    if kind in (SOURCE_RATE, SOURCE_FILL, PAINT_FILL):
         added = np.full(m.shape, amount) if kind == SOURCE_RATE else np.maximum(amount - m, 0.0)
         after = m + added
         safe = np.where(after > 0, after, 1.0)[..., None]
@@ -417,7 +418,11 @@ def emit(state: State, kind: int, covered: np.ndarray, amount: float, velocity=N
         mixed_offset = m[..., None] * state.offset / safe
         new.colour = np.where((cells & (after > 0))[..., None], mixed_colour, state.colour)
         new.offset = np.where((cells & (after > 0))[..., None], mixed_offset, state.offset)
-        new.velocity = np.where(cells[..., None], velocity, state.velocity)
+        if kind == PAINT_FILL:
+            mixed_velocity = (m[..., None] * state.velocity + added[..., None] * velocity) / safe
+            new.velocity = np.where((cells & (added > 0))[..., None], mixed_velocity, state.velocity)
+        else:
+            new.velocity = np.where(cells[..., None], velocity, state.velocity)
     else:
         after = np.maximum(m - amount, 0.0) if kind == SINK_RATE else np.zeros_like(m)
     new.mass = np.where(cells, after, m)

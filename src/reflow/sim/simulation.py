@@ -34,6 +34,7 @@ from .emitters import (
     CIRCLE,
     WORKGROUP,
     Emitter,
+    Paint,
     covered_fluid_cells,
     fluid_cells_under,
     ledger_slots,
@@ -406,6 +407,7 @@ class Simulation(Clocked, NotCopied):
             "MOMENT_FILLED": FILLED,
             "SOURCE_RATE": reference.SOURCE_RATE,
             "SOURCE_FILL": reference.SOURCE_FILL,
+            "PAINT_FILL": reference.PAINT_FILL,
             "SINK_RATE": reference.SINK_RATE,
             "SHAPE_CIRCLE": CIRCLE,
         }
@@ -792,19 +794,37 @@ class Simulation(Clocked, NotCopied):
     def _check_covered(self, emitter: Emitter, what: str | None = None) -> None:
         covered_fluid_cells(emitter, self._solid, what)
 
-    def _append_emitter(self, emitter: Emitter) -> None:
-        """Put ``emitter`` in the emit pass's table with ledger slots of its own, keeping the others' sums."""
+    def _append_emitter(self, emitter: Emitter, index: int | None = None) -> None:
+        """Put ``emitter`` in the emit pass's table (at ``index`` of its order; default: last) with ledger
+        slots of its own, keeping the others' sums."""
         self._require_live()
         old = self._read_ledger()
-        self._emitters.append(emitter)
+        sums = [old[first : first + count] for first, count in self._emitter_slots]
+        index = len(self._emitters) if index is None else index
+        self._emitters.insert(index, emitter)
         self._emitter_slots = ledger_slots(self._emitters, self.shape)
-        first, count = self._emitter_slots[-1]
-        ledger = np.zeros(first + count, np.float64)
-        ledger[: old.size] = old
+        sums.insert(index, np.zeros(self._emitter_slots[index][1], np.float64))
         if self._ledger is not None:
             self._ledger.release()
-        self._ledger = self.ctx.buffer(ledger.tobytes())
+        self._ledger = self.ctx.buffer(np.concatenate(sums).tobytes())
         self._upload_emitters()
+
+    def _replace_emitter(self, emitter: Emitter, new: Emitter) -> Emitter:
+        """Put ``new`` in the place of ``emitter`` in the emit order (where emitters overlap, the later
+        acts on what the earlier left); what ``emitter`` moved stays counted."""
+        index = self._emitter_index(emitter)
+        self._check_covered(new)
+        if message := new.too_fast(self._params):  # before: a warning made an error changes nothing
+            self._warn(message, 3)
+        self.remove_emitter(emitter)
+        self._append_emitter(new, index)
+        return new
+
+    def _emitter_index(self, emitter: Emitter) -> int:
+        index = next((i for i, e in enumerate(self._emitters) if e is emitter), None)
+        if index is None:
+            raise fail("emitter", emitter, "not an emitter of this simulation")
+        return index
 
     def _upload_emitters(self):
         if self._emitter_buffer is not None:
@@ -813,7 +833,9 @@ class Simulation(Clocked, NotCopied):
 
     @property
     def emitters(self) -> tuple[Emitter, ...]:
-        """The sources and sinks, in the order they were added."""
+        """The sources and sinks, in the order they were added, which is the order they act in: where
+        they overlap, a later one acts on what the earlier left (a sink added after a source drains
+        the cells they share, a source added after a sink refills them)."""
         return tuple(self._emitters)
 
     def _read_ledger(self) -> np.ndarray:
@@ -824,9 +846,7 @@ class Simulation(Clocked, NotCopied):
 
     def remove_emitter(self, emitter: Emitter) -> None:
         """Stop a source or sink; what it added or removed stays counted."""
-        index = next((i for i, e in enumerate(self._emitters) if e is emitter), None)
-        if index is None:
-            raise fail("emitter", emitter, "not an emitter of this simulation")
+        index = self._emitter_index(emitter)
         ledger = self._read_ledger()
         first, count = self._emitter_slots[index]
         moved = float(ledger[first : first + count].sum())  # a sink's ledger counts what it took as < 0
@@ -841,9 +861,12 @@ class Simulation(Clocked, NotCopied):
 
     def paint(self, position, radius: float, *, colour=(1.0, 1.0, 1.0), density=None, velocity=None) -> float:
         """Fill a disc (a ball in 3D) with fluid up to ``density`` (default: :attr:`Params.rest_mass`, at rest
-        at zero pressure) now; returns the mass added, which :meth:`injected_mass` counts."""
+        at zero pressure) now; returns the mass added, which :meth:`injected_mass` counts. The mass added
+        moves at ``velocity`` (default: at rest) and ``colour``, mixed by mass with the fluid it joins (a
+        cell full already keeps its motion; sources instead set their cells' velocity)."""
         density = self._params.rest_mass if density is None else density
-        emitter = Emitter.make("source", position, radius, None, velocity, colour, None, density, self.dimensions)
+        source = Emitter.make("source", position, radius, None, velocity, colour, None, density, self.dimensions)
+        emitter = Paint.of(source)
         if message := emitter.too_fast(self._params):  # before: a warning made an error paints nothing
             self._warn(message, 2)
         self._add_emitter(emitter, "painted disc" if self.dimensions == 2 else "painted ball")

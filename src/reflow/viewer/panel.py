@@ -22,6 +22,7 @@ from ..render.camera import MAX_ELEVATION, MAX_ZOOM, Camera
 from ..render.colormap import COLORMAP_NAMES
 from ..render.shading import SLICE_AXES
 from ..sim.checks import in_range
+from ..sim.emitters import Emitter
 from ..sim.params import (
     DENSITY_ESTIMATORS,
     EQUATIONS_OF_STATE,
@@ -94,14 +95,13 @@ class Panel:
         spec = {**dataclasses.asdict(old), **changes}
         where = (spec["position"], spec["radius"])
 
-        def replace():
+        def replace():  # in the old one's place in the order the emitters act in
             if old.kind == "source":
-                keep = {k: spec[k] for k in ("size", "velocity", "colour", "rate", "density")}
-                new = sim.add_source(*where, **keep)
+                keep = (spec[k] for k in ("size", "velocity", "colour", "rate", "density"))
+                new = Emitter.source(*where, *keep, sim.params)
             else:
-                new = sim.add_sink(*where, size=spec["size"], rate=spec["rate"])
-            sim.remove_emitter(old)
-            self._slots[index] = new
+                new = Emitter.make("sink", *where, spec["size"], rate=spec["rate"], dims=sim.dimensions)
+            self._slots[index] = sim._replace_emitter(old, new)
 
         return self.taken(replace)
 
