@@ -236,17 +236,30 @@ def test_run_errors(tmp_path, monkeypatch, capsys):
             "[[output.frames]]\nformat = 'vti'\nfolder = 'out'\n[[output.frames]]\nformat = 'vti'\nfolder = 'out/'\n",
             "output.frames[1].folder = 'out/' is not allowed: output.frames[0].folder writes files of the same names there",
         ),
+        (
+            '[output.diagnostics]\nfile = "a\\u0000b.csv"\n',
+            "output.diagnostics.file = 'a\\x00b.csv' is not allowed: it holds a NUL character",
+        ),
+        (
+            "[output.diagnostics]\nfile = 'link/run.csv'\n",
+            "output.diagnostics.file = 'link/run.csv' is not allowed: 'link' is a link to nothing ('nowhere')",
+        ),
+        (
+            "[[output.frames]]\nformat = 'npz'\nfolder = 'link'\n",
+            "output.frames[0].folder = 'link' is not allowed: 'link' is a link to nothing ('nowhere')",
+        ),
     ],
 )
 def test_outputs_on_the_wrong_kind_of_path_are_refused(tmp_path, monkeypatch, capsys, output, message):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "taken").write_text("kept")
     (tmp_path / "folder.mp4").mkdir()
+    (tmp_path / "link").symlink_to("nowhere")
     (tmp_path / "s.toml").write_text("[grid]\nwidth = 8\nheight = 8\n[run]\nsteps = 2\n" + output)
     assert main(["run", "s.toml", "--quiet"]) == 2
     assert f"s.toml: {message}" in capsys.readouterr().err
     assert (tmp_path / "taken").read_text() == "kept" and not any((tmp_path / "folder.mp4").iterdir())
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["folder.mp4", "s.toml", "taken"]  # nothing ran
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["folder.mp4", "link", "s.toml", "taken"]  # nothing ran
 
 
 def test_folder_outputs_share_a_folder_but_never_a_file_name(tmp_path, monkeypatch, capsys):

@@ -100,6 +100,15 @@ BAD_SCENES = [
     ),
     (MINIMAL + "[run]\nsteps = -5\n", "run.steps = -5 is not allowed"),
     (MINIMAL + "[grid\n", "not valid TOML"),
+    ("[grid]\nwidth = 1" + "0" * 4300 + "\nheight = 8\n", "not a scene: an integer in it has more than 4300 digits"),
+    (
+        MINIMAL + "[[sources]]\nposition = [4, 4]\nradius = 2\ndensity = 1e-300\n",
+        "sources[0].density = 1e-300 is not allowed: must lie in [1.17549e-38, 1e+06]",
+    ),
+    (
+        MINIMAL + "[[fluid]]\nshape = 'circle'\nposition = [4, 4]\nradius = 2\ndensity = 1e-40\n",
+        "fluid[0].density = 1e-40 is not allowed: must lie in [1.17549e-38",
+    ),
     ("[grid]\nwidth = 32\nwidth = 33\n", "not valid TOML"),
     (
         MINIMAL + "[force]\nkind = 'none'\nstrength = 0.1\n",
@@ -185,6 +194,7 @@ def test_scene_files_with_a_byte_order_mark_or_through_a_pipe_load_and_endless_f
 
     (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbf" + MINIMAL.encode())
     assert load_scene(tmp_path / "bom.toml").width == 32
+    assert parse_scene((tmp_path / "bom.toml").read_text(encoding="utf-8")).width == 32  # read by hand
     os.mkfifo(tmp_path / "pipe")  # as `reflow run <(cat s.toml)` gives it
     writer = threading.Thread(target=(tmp_path / "pipe").write_text, args=(MINIMAL,))
     writer.start()
@@ -269,6 +279,11 @@ def test_fraction_units_scale_with_the_grid(tmp_path):
         mass = sim.read()["mass"]
         rest = np.float32(sim.params.rest_mass)
         assert (mass[:, : size[0] // 2] == rest).all() and mass[:, size[0] // 2 :].max() == 0.0
+    # a plane's normal is a direction: one too small to divide by the grid's sides is still one
+    tiny = text.replace("size = [0.5, 1.0]", 'shape = "plane"\nnormal = [5e-324, 0.0]').replace("0.25", "0.5")
+    assert "normal" in tiny
+    mass = build(parse_scene(tiny, "f.toml", tmp_path)).read()["mass"]
+    assert (mass[:, :20] > 0).all() and mass[:, 20:].max() == 0.0
 
 
 def test_a_whole_grid_mask_scales_with_size_in_fraction_units(tmp_path):

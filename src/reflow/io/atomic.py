@@ -68,6 +68,8 @@ def temporary_beside(path: Path, suffix: str = ".partial") -> tuple[int, Path]:
     in_the_way = next((parent for parent in path.parents if parent.exists() and not parent.is_dir()), None)
     if in_the_way is not None:  # mkdir would say "File exists" of the file being written
         raise OSError(errno.ENOTDIR, "Not a directory (a file is in the way of the folder)", str(in_the_way))
+    if problem := _dangling_link(path.parent):
+        raise OSError(errno.ENOENT, f"No such folder: {problem}", str(path))
     prefix = f".{path.name}"
     while len(os.fsencode(prefix + suffix)) > NAME_MAX - _RANDOM_PART and len(prefix) > 1:  # cut a long name's
         prefix = prefix[:-1]
@@ -94,6 +96,15 @@ def discard(temporary: Path) -> None:
         pass
 
 
+def _dangling_link(folder: Path) -> str | None:
+    """Where ``folder`` or one on its way is a symbolic link to nothing (mkdir would say "File
+    exists" of it), what to do, or None."""
+    dangling = next((p for p in (folder, *folder.parents) if p.is_symlink() and not p.exists()), None)
+    if dangling is None:
+        return None
+    return f"{str(dangling)!r} is a link to nothing ({os.readlink(dangling)!r}): make what it names, or remove it"
+
+
 def unwritable_file(path: Path, what: str = "file") -> str | None:
     """Why a file (``what``, in the message) could not be written at ``path`` by replacing it, or
     None: a folder there, a device or pipe there (replacing it would not write it), a name too
@@ -113,6 +124,8 @@ def unwritable_folder(folder: Path) -> str | None:
     None: a name too long, a file in the way, or a first existing folder on the way that takes no
     new file (found by making one there, and removing it at once). Nothing is left behind."""
     if problem := unusable_name(folder):
+        return problem
+    if problem := _dangling_link(folder):
         return problem
     existing = next((p for p in (folder, *folder.parents) if p.exists()), None)
     if existing is None:

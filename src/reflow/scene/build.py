@@ -42,8 +42,10 @@ class _Units:
         return r * self.scale[axis]
 
     def direction(self, normal) -> tuple[float, ...]:
-        """A plane's normal: stretching the axes by ``scale`` divides its components by it."""
-        return tuple(v / s for v, s in zip(normal, self.scale))
+        """A plane's normal: stretching the axes by ``scale`` divides its components by it (the
+        largest made 1 first, so that a tiny normal's do not underflow to 0)."""
+        largest = max(abs(v) for v in normal)
+        return tuple(v / largest / s for v, s in zip(normal, self.scale))
 
 
 def distance(shape: Primitive, units: _Units, points: np.ndarray) -> np.ndarray:

@@ -13,11 +13,12 @@ import hashlib
 import os
 import re
 import stat
+import sys
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..io.atomic import unusable_name, unwritable_file, unwritable_folder
+from ..io.atomic import shortened, unusable_name, unwritable_file, unwritable_folder
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
 from ..io.images import MASS_SOURCES, OBSTACLE_SELECTIONS
 from ..io.video import MAX_GIF_FPS, video_kind
@@ -25,7 +26,7 @@ from ..render.fields import FIELDS
 from ..render.shading import RENDER_MODES, VOLUME_MODES
 from ..sim.checks import choice, fail, in_range, integer, vector
 from ..sim.emitters import ROUND, SQUARE
-from ..sim.params import Params, field_names
+from ..sim.params import FLOAT32_TINY, Params, field_names
 
 UNITS = ("cells", "fraction")
 #: The keys each shape of :mod:`reflow.scene.sdf` takes; rectangle and circle are box and sphere.
@@ -207,6 +208,7 @@ def _strings(choices):
 
 
 _POSITIVE = _range(0.0, 1e6, low_open=True)
+_MASS = _range(FLOAT32_TINY, 1e6)  # float32's smallest normal on: a cell holds less as 0, or a denormal
 
 
 @dataclass(frozen=True)
@@ -340,7 +342,7 @@ class FluidRegion:
             shape,
             area,
             picture,
-            t.take("density", _POSITIVE, None),
+            t.take("density", _MASS, None),
             t.take("velocity", _point(dims), (0.0,) * dims),
             t.take("colour", _vec(3, 0.0, 1.0), (1.0, 1.0, 1.0)),
             t.take("mass", _choice(MASS_SOURCES), "alpha") if shape == "image" else "alpha",
@@ -366,10 +368,10 @@ class EmitterSpec:
         if kind == "source":
             velocity = t.take("velocity", _point(dims), (0.0,) * dims)
             colour = t.take("colour", _vec(3, 0.0, 1.0), (1.0, 1.0, 1.0))
-            density = t.take("density", _POSITIVE, None)
+            density = t.take("density", _MASS, None)
         else:
             velocity, colour, density = (0.0,) * dims, (0.0, 0.0, 0.0), None
-        rate = t.take("rate", _range(0.0, 1e9, low_open=True), None)
+        rate = t.take("rate", _range(FLOAT32_TINY, 1e9), None)
         if rate is not None and density is not None:
             raise fail(
                 t.name("rate"), rate, "give either rate (mass per step) or density (fill to this mass), not both"
@@ -506,6 +508,9 @@ class Outputs:
         paths += [(f"output.frames[{i}].folder", f.folder, FOLDER_FILES[f.format]) for i, f in enumerate(self.frames)]
         if self.checkpoints is not None:
             paths.append(("output.checkpoints.folder", self.checkpoints.folder, FOLDER_FILES["checkpoints"]))
+        for key, path, _ in paths:  # before any is resolved: Path.resolve() raises for these
+            if problem := unusable_name(Path(path)):
+                raise SceneError(f"{where}: {key} = {shortened(str(path))} is not allowed: {problem}")
         users = {Path(path).resolve(): what for what, path in (protected or {}).items()}
         files = {Path(path).resolve(): key for key, path, names in paths if names is None}
         folders: dict[tuple[Path, str], str] = {}  # (folder, the names written there): the output writing them
@@ -514,7 +519,7 @@ class Outputs:
             if problem is None and names is not None:
                 problem = _folder_problem(Path(path).resolve(), names, users, folders)
             if problem:
-                raise SceneError(f"{where}: {key} = {path!r} is not allowed: {problem}")
+                raise SceneError(f"{where}: {key} = {shortened(str(path))} is not allowed: {problem}")
             users[Path(path).resolve()] = key
             if names is not None:
                 folders[Path(path).resolve(), names.pattern] = key
@@ -674,9 +679,17 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
     """A validated Scene from TOML text; errors are :class:`SceneError` naming ``name`` and the key."""
     if not isinstance(text, str):
         raise SceneError(f"{name}: text = {type(text).__name__} is not allowed: expected the scene's TOML as a str")
+    try:
+        data = tomllib.loads(text.removeprefix("\ufeff"))  # a byte order mark, as some editors write, is dropped
+    except tomllib.TOMLDecodeError as error:
+        raise SceneError(f"{name}: not valid TOML: {error}") from None
+    except RecursionError:  # tomllib reads nested arrays and tables by recursion
+        raise SceneError(f"{name}: not a scene: its arrays or tables are nested too deeply to read") from None
+    except ValueError:  # Python's limit on the digits of an integer it reads from text
+        limit = sys.get_int_max_str_digits()
+        raise SceneError(f"{name}: not a scene: an integer in it has more than {limit} digits") from None
     top = None
     try:
-        data = tomllib.loads(text)
         top = _Table(data, "")
         grid = top.table("grid")
         if grid is None:
@@ -710,13 +723,11 @@ def parse_scene(text: str, name: str = "scene", base: Path = Path(".")) -> Scene
         )
         top.done()
         return scene
-    except tomllib.TOMLDecodeError as error:
-        raise SceneError(f"{name}: not valid TOML: {error}") from None
-    except RecursionError:  # tomllib reads nested arrays and tables by recursion
+    except RecursionError:  # a value nested too deeply for the checks' own recursion
         raise SceneError(f"{name}: not a scene: its arrays or tables are nested too deeply to read") from None
     except ValueError as error:
         # the table being read when the error came is the last one made
-        tables = [] if top is None else reversed(top.tables_read)  # (tomllib's own ValueErrors come first)
+        tables = [] if top is None else reversed(top.tables_read)
         misspelt = next(filter(None, (t.misspelt() for t in tables)), error)
         raise SceneError(f"{name}: {misspelt}") from None
 
@@ -731,7 +742,7 @@ def load_scene(path: str | Path) -> Scene:
             base = path.parent if stat.S_ISREG(os.fstat(file.fileno()).st_mode) else Path(".")
         if len(data) > MAX_SCENE_BYTES:
             raise SceneError(f"{path}: more than a scene file's {MAX_SCENE_BYTES} bytes")
-        text = data.decode("utf-8-sig")  # a byte order mark, as some editors write, is dropped
+        text = data.decode("utf-8")  # a byte order mark stays, for parse_scene to drop
     except FileNotFoundError:
         raise SceneError(f"{path}: no such scene file") from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:

@@ -15,6 +15,7 @@ import numpy as np
 
 from . import reference
 from .checks import fail, in_range, vector
+from .params import FLOAT32_TINY
 
 KINDS = ("source", "sink")
 
@@ -70,9 +71,9 @@ class Emitter:
         velocity = vector("velocity", (0.0,) * dims if velocity is None else velocity, dims, -1e6, 1e6)
         colour = vector("colour", colour, 3, 0.0, 1.0)
         if rate is not None:
-            rate = in_range("rate", rate, 0.0, 1e9, low_open=True)
+            rate = in_range("rate", rate, FLOAT32_TINY, 1e9)
         if density is not None:
-            density = in_range("density", density, 0.0, 1e6, low_open=True)
+            density = in_range("density", density, FLOAT32_TINY, 1e6)  # less: 0 or a denormal in float32
         if kind == "source" and rate is not None and density is not None:
             raise fail("rate", rate, "give either rate (mass per step) or density (fill to this mass), not both")
         if kind == "source" and rate is None and density is None:
