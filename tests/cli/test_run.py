@@ -572,3 +572,14 @@ def test_a_resume_after_outputs_that_stop_short_of_its_checkpoint_says_so(tmp_pa
     for output in ("output.diagnostics.file = 'out/run.csv'", "output.frames[0].folder = 'out/frames'"):
         assert f"{output} stops short of the checkpoint's step 60" in error
     assert "output.video.file = 'out/png/' stops short" in error
+
+
+def test_a_resume_where_a_killed_run_left_its_log_hidden_says_where(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.toml").write_text(LOGGED.format(viscosity=0.1, log="out/run.csv", frames="npz", checkpoints="ck"))
+    assert main(["run", "s.toml", "--steps", "40", "--quiet"]) == 0
+    (tmp_path / "out/run.csv").rename(tmp_path / "out/.run.csv-k1ll3d.partial")  # as a SIGKILL leaves it
+    capsys.readouterr()
+    assert main(["run", "s.toml", "--resume", "ck/checkpoint_0000000040.npz", "--quiet"]) == 0
+    error = capsys.readouterr().err
+    assert "output.diagnostics.file = 'out/run.csv' is missing, and 'out/.run.csv-k1ll3d.partial' beside it" in error

@@ -168,7 +168,7 @@ def _set(container, key, value):
             lambda meta, arrays: arrays["matter"][..., 0].__setitem__(
                 Ellipsis, 3e38
             ),  # no step reaches it from write()'s
-            "a total mass of 1.152e\\+41' is not allowed: at most 1.26765e\\+30 \\(MAX_MASS",
+            "a total mass of 1.152e\\+41' is not allowed: at most twice 1.26765e\\+30 \\(MAX_MASS",
         ),
         (lambda meta, arrays: arrays["ledger"].__setitem__(0, -1.0), "a source that injected a negative mass"),
         (lambda meta, arrays: _set(arrays, "motion", arrays["motion"].astype(str)), "motion = .* expected float32"),

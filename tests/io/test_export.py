@@ -327,6 +327,8 @@ def test_a_resumed_series_counts_the_frames_of_its_step_or_before_and_passes_a_s
     np.save(tmp_path / "frame_00007.npy", np.zeros(3))
     (tmp_path / "frame_00007.npy").rename(tmp_path / "frame_00007.npz")  # an array named as a frame
     sim.step_count = 4
-    assert NpzFrames.resumed_first(tmp_path, sim, every=2) == 2  # after frame 1, of step 4
+    assert NpzFrames.resumed(tmp_path, sim, every=2) == (2, False)  # after frame 1, of step 4
+    sim.step_count = 10
+    assert NpzFrames.resumed(tmp_path, sim, every=2) == (3, True)  # the frame of step 8 is missing
     sim.step_count = 0
-    assert NpzFrames.resumed_first(tmp_path, sim, every=2) == 0
+    assert NpzFrames.resumed(tmp_path, sim, every=2) == (0, False)

@@ -60,6 +60,10 @@ DOCTORED = [
         "its slabs are inconsistent (matter = 'not finite'",
     ),
     (lambda m, s: s["matter"].__setitem__((0, 0, 0), -1.0), "a negative mass"),
+    (
+        lambda m, s: s["matter"][..., 0].__setitem__(Ellipsis, 3e38),
+        "its slabs are inconsistent (matter = 'a total mass",
+    ),
     (lambda m, s: s["motion"].__setitem__((0, 0, 0), 3.0), "an offset outside its cell"),
     (lambda m, s: _set(s, "motion", s["motion"].astype("float64")), "motion = 'float64"),
     (lambda m, s: _set(s, "solid", s["solid"].astype("int32")), "solid = 'int32' is not allowed: expected a bool mask"),

@@ -90,6 +90,11 @@ def test_a_cell_may_gather_more_than_is_written_and_still_restart():
     assert sim.read()["mass"].max() > MAX_MASS
     again = reflow.Simulation.from_snapshot(sim.snapshot())
     np.testing.assert_array_equal(again.read()["mass"], sim.read()["mass"])
+    # a grid full of it, whose total the gather's rounding lifts a little
+    full = reflow.Simulation(16, 16, gravity=(0.0, 0.0))
+    full.write(mass=np.full(full.shape, MAX_MASS), velocity=np.random.default_rng(1).uniform(-0.3, 0.3, (16, 16, 2)))
+    full.step(50)
+    reflow.Simulation.from_snapshot(full.snapshot())
 
 
 def test_mass_cannot_be_written_into_obstacles():

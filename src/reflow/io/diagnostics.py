@@ -19,7 +19,7 @@ import numpy as np
 from ..sim.checks import fail, integer, number
 from ..sim.clock import MAX_STEPS
 from .atomic import checked_path, commit, discard, named_as, temporary_beside
-from .video import stops_short
+from .series import stops_short
 
 COLUMNS = (
     "step",
@@ -103,7 +103,9 @@ class DiagnosticsLog:
             raise fail("tolerance", tolerance, "must be > 0 (the accounting error allowed, relative to the mass)")
         #: The earlier log's header and rows before ``resume_at``, written ahead of the new rows.
         self._earlier: tuple[list[str], list[list[str]]] | None = None
-        self._earlier_later: dict[int, dict[str, str]] = {}  # its rows by step, for the first new row to match
+        self._earlier_at_resume: dict[str, str] | None = (
+            None  # its row of step resume_at, for the first new one to match
+        )
         if resume_at is not None:
             resume_at = integer("resume_at", resume_at, 0, MAX_STEPS)
         self._resume_at = resume_at
@@ -113,9 +115,9 @@ class DiagnosticsLog:
                 header, *rows = list(csv.reader(file))
             kept = [row for row, step in zip(rows, earlier["step"]) if step < resume_at]
             self._earlier = (header, kept)
-            self._earlier_later = {
-                int(step): dict(zip(header, row)) for row, step in zip(rows, earlier["step"]) if step >= resume_at
-            }
+            self._earlier_at_resume = next(
+                (dict(zip(header, row)) for row, step in zip(rows, earlier["step"]) if step == resume_at), None
+            )
             if dimensions is not None:  # known now: refused before a run, not at its first record
                 dimensions = integer("dimensions", dimensions, 2, 3)
                 self._check_resumed(COLUMNS if dimensions == 2 else COLUMNS_3D, f"{dimensions}D simulation")
@@ -147,10 +149,12 @@ class DiagnosticsLog:
             )
 
     def _check_same_run(self, d: dict) -> None:
-        """Refuse to continue a log whose row at the first new record's step is another run's: its
-        earlier rows would be spliced to this run's, and its ledger would count from another start."""
-        earlier = self._earlier_later.get(int(d["step"]))
-        if earlier is None:
+        """Refuse to continue a log whose row at ``resume_at`` is another run's: its earlier rows would
+        be spliced to this run's, and its ledger would count from another start. Checked where the
+        first new record is of that step, before a resumed run's first step (:func:`reflow.scene.run.run`
+        records then when a row is due): a later step's would need the steps between to round alike."""
+        earlier = self._earlier_at_resume
+        if earlier is None or int(d["step"]) != self._resume_at:
             return
         for column in SAME_RUN_COLUMNS:
             if not math.isclose(float(earlier[column]), d[column], rel_tol=SAME_RUN_TOLERANCE, abs_tol=TINY_MASS):
@@ -160,14 +164,24 @@ class DiagnosticsLog:
                     f"is: move it away, or log to another file, to start a log at step {self._resume_at}"
                 )
 
-    def stops_short(self) -> bool:
+    def stops_short(self, every: int) -> bool:
         """Whether the earlier rows that a resumed log keeps stop short of ``resume_at``: the rows of a
         run that never stopped between are missing (a run interrupted before the checkpoint's step,
-        or one killed, whose rows are in ``.<name>-*.partial``; :func:`~reflow.io.video.stops_short`)."""
+        or one killed, whose rows are in ``.<name>-*.partial``); ``every``: the resumed run's steps
+        between rows (:func:`~reflow.io.series.stops_short`)."""
         if self._earlier is None:
             return False
         steps = [int(row[0]) for row in self._earlier[1]]  # the step is the first column
-        return stops_short(steps, self._resume_at, inclusive=False)
+        return stops_short(steps, self._resume_at, every, inclusive=False)
+
+    def killed_rows(self) -> list[Path]:
+        """Where there is no log at ``path``, the hidden ``.<name>-*.partial`` files beside it: the rows
+        of runs killed before they could put them there (newest last)."""
+        if self.path.exists():
+            return []
+        own = None if self._temporary is None else self._temporary.name
+        left = [p for p in self.path.parent.glob(f".{self.path.name}-*.partial") if p.name != own]
+        return sorted(left, key=lambda p: p.stat().st_mtime)
 
     def _write(self, row) -> None:
         try:

@@ -23,7 +23,7 @@ from ..render.fields import compute, field_names
 from ..sim.checks import fail, integer
 from .atomic import atomic_path, checked_path, unwritable_folder
 from .numpy_files import DAMAGED_FILE_ERRORS
-from .video import MAX_FRAME, frame_number, remove_later_frames, stops_short
+from .series import MAX_FRAME, frame_number, remove_later_frames, resumed
 
 DEFAULT_FIELDS = ("mass", "velocity", "colour")
 #: The fields that :mod:`reflow.render.fields` gives on 3D grids (the vorticity is 2D only).
@@ -51,23 +51,15 @@ class _Frames:
         return None
 
     @classmethod
-    def resumed_first(cls, folder: str | os.PathLike, sim, every: int) -> int:
-        """The number of the first frame that a run resumed at ``sim``'s step, with a frame every
-        ``every`` steps, writes in ``folder``: one past the last frame there of that step or an
-        earlier one, whatever the steps between the earlier run's frames were; where there is
-        none, the number it would have in a run that never stopped (step // every)."""
-        if sim.step_count == 0:
-            return 0
-        earlier = cls._earlier_frames(Path(folder), sim)
-        return max(earlier) + 1 if earlier else sim.step_count // every
-
-    @classmethod
-    def stops_short(cls, folder: str | os.PathLike, sim) -> bool:
-        """Whether the frames in ``folder`` of ``sim``'s step or earlier stop short of it: the frames
-        a run that never stopped wrote between are missing (a run interrupted before that step, or
-        another run's frames; :func:`~reflow.io.video.stops_short`)."""
-        earlier = cls._earlier_frames(Path(folder), sim)
-        return stops_short([earlier[n] for n in sorted(earlier)], cls._now(sim), inclusive=True)
+    def resumed(cls, folder: str | os.PathLike, sim, every: int) -> tuple[int, bool]:
+        """How a run resumed at ``sim``'s step, with a frame every ``every`` steps, continues the frames
+        in ``folder``: the number of its first frame, one past the last there of that step or an
+        earlier one, whatever the steps between the earlier run's frames were (where there is none,
+        the number it would have in a run that never stopped, step // every); and whether those
+        stop short of that step, the frames that a run which never stopped wrote between missing (a
+        run interrupted before it, or another run's frames; :func:`~reflow.io.series.resumed`)."""
+        earlier = cls._earlier_frames(Path(folder), sim) if sim.step_count else {}
+        return resumed(earlier, *cls._now(sim, every), sim.step_count // every)
 
     @classmethod
     def _earlier_frames(cls, folder: Path, sim) -> dict[int, float]:
@@ -76,8 +68,9 @@ class _Frames:
         raise NotImplementedError
 
     @staticmethod
-    def _now(sim) -> float:
-        return sim.step_count
+    def _now(sim, every: int) -> tuple[float, float]:
+        """``sim``'s step and ``every`` steps, in the units of :meth:`_earlier_frames`."""
+        return sim.step_count, every
 
     def write(self, sim) -> Path:
         """Write the next frame of ``sim`` (a :class:`reflow.Simulation`) and return its path.
@@ -169,8 +162,8 @@ class VtkFrames(_Frames):
         return {number: time for number, time in listed if number >= 0 and time <= sim.time}
 
     @staticmethod
-    def _now(sim):  # the .pvd keeps the frames' times
-        return sim.time
+    def _now(sim, every):  # the .pvd keeps the frames' times
+        return sim.time, every * sim.params.dt
 
     def _write(self, path, data, step, time, dims):
         with atomic_path(path) as temporary:

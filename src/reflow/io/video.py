@@ -11,7 +11,6 @@ import contextlib
 import errno
 import itertools
 import os
-import re
 import shutil
 from pathlib import Path
 from typing import Self
@@ -23,14 +22,13 @@ from PIL import Image
 from PIL.PngImagePlugin import PngInfo
 
 from ..sim.checks import fail, in_range, integer
-from ..sim.clock import MAX_STEPS
 from .atomic import atomic_path, atomic_write, unusable_name, unwritable_file, unwritable_folder
+from .series import MAX_FRAME, frame_number, remove_later_frames, resumed
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: The longest side of a frame each kind of video holds: libx264's, and a GIF's 16-bit sides.
 LARGEST_SIDE = {"mp4": 16384, "gif": 65535}
 MP4_PIXEL_LIMIT = 2**31 // 8  # ffmpeg's bound on (width + 128) * (height + 128)
-MAX_FRAME = MAX_STEPS  # the largest frame number (a step count's bound)
 FULL_DISK = 1 << 20  # bytes free below which a video that could not be finished is put down to a full disk
 
 
@@ -148,48 +146,11 @@ def gif_durations(repeats: list[bool], fps: float) -> list[int]:
     return durations
 
 
-def frame_number(name: str, suffix: str) -> int:
-    """The number of a frame's file name (``frame_00012.vti``: 12, ``frame_123456.vti``: 123456), or -1."""
-    found = re.fullmatch(r"frame_(\d+)" + re.escape(suffix), name)
-    return int(found[1]) if found else -1
-
-
-def remove_later_frames(folder: Path, suffix: str, number: int) -> None:
-    """Remove the frames ``frame_<n><suffix>`` of ``folder`` after frame ``number``: once a run has
-    written its first frame there, the later ones are an earlier run's (or an abandoned future of a
-    resumed one), and a sequence that mixed them would play another run's ending."""
-    for path in folder.glob(f"frame_*{suffix}"):
-        if frame_number(path.name, suffix) > number and path.is_file():
-            path.unlink(missing_ok=True)
-
-
-def resumed_first_png(folder: Path, step: int, every: int) -> int:
-    """The number of the first PNG frame that a run resumed at ``step``, with a frame every
-    ``every`` steps, writes in ``folder``: one past the last frame there of that step or an
-    earlier one (as its text says), or where there is none, the number it would have in a run
-    that never stopped (as :meth:`reflow.io.export.NpzFrames.resumed_first` does)."""
-    if step == 0:
-        return 0
-    earlier = _earlier_pngs(folder, step)
-    return max(earlier) + 1 if earlier else step // every
-
-
-def stops_short(whens: list[float], now: float, *, inclusive: bool) -> bool:
-    """Whether a series of outputs written at ``whens`` (steps or times, in order), one a period,
-    stops short of ``now``: its next one, a period after its last (the period of its last two, or
-    with one, its own: a run from 0), was due before ``now``, or at it with ``inclusive`` (frames
-    are kept up to a resumed run's step, a log's rows before it)."""
-    period = (whens[-1] - whens[-2] if len(whens) > 1 else whens[-1]) if whens else 0
-    if period <= 0:  # none, or a log's one row at step 0: no period to go by
-        return False
-    due, slack = whens[-1] + period, 1e-9 * abs(now)  # times that are sums round apart
-    return due <= now + slack if inclusive else due < now - slack
-
-
-def png_frames_stop_short(folder: Path, step: int) -> bool:
-    """Whether the PNG frames in ``folder`` of ``step`` or earlier stop short of it (:func:`stops_short`)."""
-    earlier = _earlier_pngs(folder, step)
-    return stops_short([earlier[n] for n in sorted(earlier)], step, inclusive=True)
+def resumed_png(folder: Path, step: int, every: int) -> tuple[int, bool]:
+    """How a run resumed at ``step``, with a PNG frame every ``every`` steps, continues the frames in
+    ``folder`` (each frame's step is in its text): the number of its first frame, and whether the
+    earlier ones stop short of ``step`` (:func:`reflow.io.series.resumed`)."""
+    return resumed(_earlier_pngs(folder, step) if step else {}, step, every, step // every)
 
 
 def _earlier_pngs(folder: Path, step: int) -> dict[int, int]:

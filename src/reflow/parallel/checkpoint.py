@@ -37,7 +37,7 @@ from ..io.numpy_files import DAMAGED_FILE_ERRORS, load_npz
 from ..sim.checks import array
 from ..sim.clock import MAX_STEPS, restored_clock
 from ..sim.params import MAX_MAGNITUDE
-from ..sim.state import check_state, restored_emitters, restored_params, restored_retired
+from ..sim.state import check_state, check_total_mass, restored_emitters, restored_params, restored_retired
 from .simulation import ROOT, DistributedSimulation, agree
 
 FORMAT = "reflow-distributed-checkpoint"
@@ -228,9 +228,7 @@ def _local_arrays(path, manifest: dict, sim: DistributedSimulation) -> dict[str,
     if found["solid"].shape != slab.shape:
         raise corrupt(path, f"its slabs hold rows of shape {found['solid'].shape[1:]}, the grid's are {slab.shape[1:]}")
     try:
-        check_state(
-            found["solid"], found["motion"], found["matter"], slab.dimensions, slab.params, math.prod(sim.grid_size)
-        )
+        check_state(found["solid"], found["motion"], found["matter"], slab.dimensions, slab.params, whole_grid=False)
         if "force_field" in found:
             array("force_field", found["force_field"], slab.shape + (slab.dimensions,), -MAX_MAGNITUDE, MAX_MAGNITUDE)
     except ValueError as error:
@@ -252,6 +250,11 @@ def load(path, *, comm=None, steps_per_exchange: int = 1) -> DistributedSimulati
         raise corrupt(path, f"its {MANIFEST} is corrupted ({error})") from None
     sim = DistributedSimulation(*manifest["grid_size"], params, comm=comm, steps_per_exchange=steps_per_exchange)
     arrays = agree(sim.comm, lambda: _local_arrays(path, manifest, sim))
+    total = sim.comm.allreduce(float(arrays["matter"][sim.bounds.owned][..., 0].sum(dtype=np.float64)))
+    try:  # the same total on every rank: the same outcome
+        check_total_mass(total, math.prod(manifest["grid_size"]))
+    except ValueError as error:
+        raise corrupt(path, f"its slabs are inconsistent ({error})") from None
     slab = sim._slab
     slab.restore(arrays["motion"], arrays["matter"], arrays["solid"])
     if "force_field" in arrays:

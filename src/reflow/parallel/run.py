@@ -20,7 +20,7 @@ from ..io.atomic import os_error_text
 from ..io.diagnostics import DiagnosticsLog, ledger_origin, mass_summary
 from ..io.export import NpzFrames, VtkFrames
 from ..scene import build, resolve
-from ..scene.run import advance, resumed_scene, steps_to_reach, warn_if_never, warn_if_short
+from ..scene.run import advance, resumed_scene, steps_to_reach, warn_if_never, warn_if_short, warn_of_killed_rows
 from ..scene.schema import Scene
 
 
@@ -64,8 +64,7 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
             kind = NpzFrames if frames.format == "npz" else VtkFrames
 
             def opened(kind=kind, frames=frames, i=i):  # on the root alone: the folder is the root's
-                first = kind.resumed_first(frames.folder, sim, frames.every)  # a resumed run continues its frames
-                short = kind.stops_short(frames.folder, sim)
+                first, short = kind.resumed(frames.folder, sim, frames.every)  # a resumed run continues its frames
                 warn_if_short(scene, f"output.frames[{i}].folder = {str(frames.folder)!r}", short, sim.step_count)
                 return kind(frames.folder, frames.fields, first=first)
 
@@ -87,8 +86,9 @@ def run_scene(sim, scene: Scene, steps: int | None = None, *, progress: bool = T
             )
 
             if log is not None:
-                short = log.stops_short()
-                warn_if_short(scene, f"output.diagnostics.file = {str(diagnostics.file)!r}", short, sim.step_count)
+                what = f"output.diagnostics.file = {str(diagnostics.file)!r}"
+                warn_if_short(scene, what, log.stops_short(diagnostics.every), sim.step_count)
+                warn_of_killed_rows(scene, what, log, sim.step_count)
 
             def record(log=log):
                 _on_root(sim, log, _Gathered(sim, diagnostics=True), "record")

@@ -14,14 +14,7 @@ from ..io import FrameWriter, upscale
 from ..io.checkpoint import CheckpointSeries
 from ..io.diagnostics import DiagnosticsLog
 from ..io.export import NpzFrames, VtkFrames
-from ..io.video import (
-    check_frame_size,
-    frame_size,
-    png_frames_stop_short,
-    resumed_first_png,
-    resumed_video_path,
-    video_kind,
-)
+from ..io.video import check_frame_size, frame_size, resumed_png, resumed_video_path, video_kind
 from ..sim import Simulation
 from .schema import Scene
 
@@ -50,10 +43,8 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             warn_if_never(
                 scene, f"output.video.file = {str(file)!r} gets no frame", video.every, sim.step_count, target
             )
-            first = resumed_first_png(Path(file), sim.step_count, video.every) if kind == "png" else 0
-            if kind == "png":
-                short = png_frames_stop_short(Path(file), sim.step_count)
-                warn_if_short(scene, f"output.video.file = {str(file)!r}", short, sim.step_count)
+            first, short = resumed_png(Path(file), sim.step_count, video.every) if kind == "png" else (0, False)
+            warn_if_short(scene, f"output.video.file = {str(file)!r}", short, sim.step_count)
             writer = stack.enter_context(FrameWriter(file, fps=video.fps, name="output.video.file", first=first))
             every.append(
                 (
@@ -65,8 +56,7 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
             what = f"output.frames[{i}].folder = {str(frames.folder)!r} gets no frame"
             warn_if_never(scene, what, frames.every, sim.step_count, target)
             kind = NpzFrames if frames.format == "npz" else VtkFrames
-            first = kind.resumed_first(frames.folder, sim, frames.every)  # a resumed run continues the earlier frames
-            short = kind.stops_short(frames.folder, sim)
+            first, short = kind.resumed(frames.folder, sim, frames.every)  # a resumed run continues the earlier frames
             warn_if_short(scene, f"output.frames[{i}].folder = {str(frames.folder)!r}", short, sim.step_count)
             writer_of_frames = stack.enter_context(kind(frames.folder, frames.fields, first=first))
             every.append((frames.every, lambda w=writer_of_frames: w.write(sim)))
@@ -80,7 +70,8 @@ def run(sim: Simulation, scene: Scene, steps: int | None = None, *, progress: bo
                 )
             )
             what = f"output.diagnostics.file = {str(outputs.diagnostics.file)!r}"
-            warn_if_short(scene, what, log.stops_short(), sim.step_count)
+            warn_if_short(scene, what, log.stops_short(outputs.diagnostics.every), sim.step_count)
+            warn_of_killed_rows(scene, what, log, sim.step_count)
             # a resumed run logs the steps that a run which never stopped logs
             if sim.step_count % outputs.diagnostics.every == 0:
                 log.record(sim)
@@ -139,6 +130,17 @@ def warn_if_short(scene: Scene, what: str, short: bool, step: int) -> None:
             f"{scene.name}: {what} stops short of the checkpoint's step {step}: what a run that never stopped "
             "wrote between is missing (a run interrupted before that step, or another run's outputs; a killed "
             "run's log rows are in a hidden .partial file beside the log)",
+            stacklevel=3,
+        )
+
+
+def warn_of_killed_rows(scene: Scene, what: str, log: DiagnosticsLog, step: int) -> None:
+    """Warn that a run resumed at ``step`` starts a new log where a killed run left its rows hidden."""
+    if step > 0 and (rows := log.killed_rows()):
+        warnings.warn(
+            f"{scene.name}: {what} is missing, and {str(rows[-1])!r} beside it holds the rows of a run killed "
+            f"before it wrote the log: rename it to the log's name to continue that log; this run's starts at "
+            f"step {step}",
             stacklevel=3,
         )
 

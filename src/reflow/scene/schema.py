@@ -18,7 +18,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..io.atomic import shortened, unusable_name, unwritable_file, unwritable_folder
+from ..io.atomic import unusable_name, unwritable_file, unwritable_folder
 from ..io.export import DEFAULT_FIELDS, FIELDS_3D
 from ..io.images import MASS_SOURCES, OBSTACLE_SELECTIONS
 from ..io.video import MAX_GIF_FPS, video_kind
@@ -510,7 +510,7 @@ class Outputs:
             paths.append(("output.checkpoints.folder", self.checkpoints.folder, FOLDER_FILES["checkpoints"]))
         for key, path, _ in paths:  # before any is resolved: Path.resolve() raises for these
             if problem := unusable_name(Path(path)):
-                raise SceneError(f"{where}: {key} = {shortened(str(path))} is not allowed: {problem}")
+                raise SceneError(f"{where}: {key} = {str(path)!r} is not allowed: {problem}")
         users = {Path(path).resolve(): what for what, path in (protected or {}).items()}
         files = {Path(path).resolve(): key for key, path, names in paths if names is None}
         folders: dict[tuple[Path, str], str] = {}  # (folder, the names written there): the output writing them
@@ -519,7 +519,7 @@ class Outputs:
             if problem is None and names is not None:
                 problem = _folder_problem(Path(path).resolve(), names, users, folders)
             if problem:
-                raise SceneError(f"{where}: {key} = {shortened(str(path))} is not allowed: {problem}")
+                raise SceneError(f"{where}: {key} = {str(path)!r} is not allowed: {problem}")
             users[Path(path).resolve()] = key
             if names is not None:
                 folders[Path(path).resolve(), names.pattern] = key

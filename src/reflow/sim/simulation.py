@@ -576,7 +576,8 @@ class Simulation(Clocked, NotCopied):
 
         The "blocked" pipeline runs two steps a dispatch and the remainder in one more; with
         sources or sinks, which act between every two steps, it runs one step a dispatch. An
-        interrupted call (Ctrl-C) counts the steps it finished."""
+        interrupted call (Ctrl-C) counts the steps it finished; in the one it was in, the sources
+        and sinks may have acted already (what they moved counted), the motion not."""
         self._require_live()
         n = self._checked_steps(n)
         per_dispatch = STEPS_PER_DISPATCH.get(self._params.pipeline, 1)

@@ -97,10 +97,10 @@ def checked_fields(solid: np.ndarray, params: Params, *, mass, velocity, colour,
 
 
 def check_state(
-    solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params, cells: int | None = None
+    solid: np.ndarray, motion: np.ndarray, matter: np.ndarray, dims: int, params: Params, whole_grid: bool = True
 ) -> None:
     """A snapshot's state arrays: what the shaders or :meth:`Simulation.write` wrote, or refused
-    with the field that is not. ``cells``: the whole grid's count, where the arrays are a part of it."""
+    with the field that is not; with ``whole_grid``, their total mass too (:func:`check_total_mass`)."""
     shape = solid.shape
     for name, values, width in (("motion", motion, 2 * dims), ("matter", matter, 4)):
         if values.dtype != np.float32 or values.shape != (*shape, width):
@@ -117,20 +117,26 @@ def check_state(
     mass = matter[..., 0]
     if (mass < 0).any():
         raise fail("matter", "a negative mass", "masses are >= 0")
-    # Steps move mass and a source adds at most 1e9 a step: no run from written states comes near this.
-    most = (solid.size if cells is None else cells) * MAX_MASS
-    total = float(mass.sum(dtype=np.float64))
-    if total > most:
-        raise fail(
-            "matter",
-            f"a total mass of {total:g}",
-            f"at most {MAX_MASS:g} (MAX_MASS, the most write() puts in a cell) times the grid's cells, {most:g}",
-        )
+    if whole_grid:
+        check_total_mass(float(mass.sum(dtype=np.float64)), solid.size)
     colour = matter[..., 1:]
     if (colour < 0).any() or (colour > 1).any():
         raise fail("matter", "a colour outside [0, 1]", "colours lie in [0, 1]")
     if (mass[solid] != 0).any():
         raise fail("matter", "mass inside an obstacle", "obstacle cells hold no mass")
+
+
+def check_total_mass(total: float, cells: int) -> None:
+    """Refuse a state of ``total`` mass on a grid of ``cells`` that no run from written states
+    reaches: :meth:`Simulation.write` puts at most MAX_MASS in a cell, steps move mass (rounding
+    adds a little) and a source adds at most 1e9 a step. Twice that, as its first step overflows."""
+    most = 2 * cells * MAX_MASS
+    if total > most:
+        raise fail(
+            "matter",
+            f"a total mass of {total:g}",
+            f"at most twice {MAX_MASS:g} (MAX_MASS, the most write() puts in a cell) a cell, {most:g} on this grid",
+        )
 
 
 def restored_retired(retired) -> dict[str, float]:
