@@ -24,10 +24,11 @@ def test_glsl_samples_hold_every_map_in_order():
 
 @pytest.mark.parametrize("name", COLORMAP_NAMES)
 def test_shader_draws_the_twin(name):
-    """A ramp of densities through the whole map, and past both ends."""
+    """A ramp of densities through the whole map, and past both ends (a cell's drawn density is its
+    mass times the lattice density: fluid at rest, Params.rest_mass a cell, draws at rest_density)."""
     sim = reflow.Simulation(70, 3)
     ramp = np.linspace(0.01, 2.4, 70)
-    sim.write(mass=np.tile(ramp, (3, 1)))
+    sim.write(mass=np.tile(ramp / sim.params.lattice_density, (3, 1)))
     image = sim.render("density", colormap=name, scale=2.0)
     expected = np.round(colormap(name, ramp / 2.0) * 255)
     assert np.abs(image[1].astype(float) - expected).max() <= 1

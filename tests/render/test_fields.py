@@ -155,3 +155,14 @@ def test_bad_field_names_are_named(names, shown):
     assert message.startswith(f"fields = {shown} is not allowed")
     if "once" not in message:
         assert "mass, velocity, colour, position, density, pressure, vorticity, speed, solid" in message
+
+
+def test_fluid_at_rest_draws_full_and_at_the_rest_density():
+    """A cell of Params.rest_mass is full: its dye at full strength, its density the rest density
+    (the middle of the default density map, which tops at twice it)."""
+    for estimator in ("kernel", "cell"):
+        sim = reflow.Simulation(12, 8, density_estimator=estimator)
+        sim.write(mass=np.full(sim.shape, sim.params.rest_mass), colour=np.ones(sim.shape + (3,)))
+        assert (sim.render("colour") >= 254).all(), estimator
+        expected = np.round(colormap("inferno", 0.5) * 255)
+        assert np.abs(sim.render("density")[4, 6] - expected).max() <= 1, estimator

@@ -15,11 +15,11 @@ BEHIND = Camera(azimuth=180.0, elevation=0.0)
 
 
 def filled(sim, colour=(0.9, 0.5, 0.1), where=None):
-    """Fluid at the rest density of ``colour`` in the cells ``where`` (default: all)."""
+    """Fluid at rest (Params.rest_mass a cell: the rest density) of ``colour`` in the cells ``where`` (default: all)."""
     where = np.ones(sim.shape, bool) if where is None else where
     paint = np.zeros(sim.shape + (3,))
     paint[where] = colour
-    sim.write(mass=np.where(where, sim.params.rest_density, 0.0), colour=paint)
+    sim.write(mass=np.where(where, sim.params.rest_mass, 0.0), colour=paint)
 
 
 def test_an_empty_box_shows_only_the_background():
@@ -188,7 +188,7 @@ def test_slice_pictures_are_the_planes_of_the_fields(rng):
         size = shading.slice_size(sim.grid_size, axis)
         colour = sim.render_slice(axis, index)
         assert colour.shape == (size[1], size[0], 3)
-        fill = np.clip(fields.plane(state["mass"], axis, index) / sim.params.rest_density, 0.0, 1.0)
+        fill = np.clip(fields.plane(state["mass"], axis, index) / sim.params.rest_mass, 0.0, 1.0)
         dye = np.round(fields.plane(state["colour"], axis, index) * fill[..., None] * 255.0)
         assert np.abs(colour[~solid] - dye[~solid]).max() <= 1
         assert np.all(colour[solid] == colour[solid][0]) and solid.any()

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from ..sim import reference, storage
 from ..sim.checks import choice, fail, in_range, integer, vector
-from ..sim.params import Params
+from ..sim.params import FLOAT32_TINY, Params
 from .camera import Camera
 from .colormap import COLORMAP_NAMES
 
@@ -52,7 +52,8 @@ def shading_uniforms(
         colormap_index, scale = 0, 1.0  # unused by the dye
     else:
         colormap = DEFAULT_COLORMAPS[mode] if colormap is None else choice("colormap", colormap, COLORMAP_NAMES)
-        scale = default_scale(mode, params) if scale is None else in_range("scale", scale, 0.0, 1e30, low_open=True)
+        # from float32's smallest normal: a smaller one reaches the shader as 0
+        scale = default_scale(mode, params) if scale is None else in_range("scale", scale, FLOAT32_TINY, 1e30)
         colormap_index = COLORMAP_NAMES.index(colormap)
     return {
         "grid_size": grid_size,
@@ -60,6 +61,7 @@ def shading_uniforms(
         "colormap_index": colormap_index,
         "scale": scale,
         "rest_density": params.rest_density,
+        "lattice_density": params.lattice_density,
         "stiffness": params.stiffness,
         "exponent": params.exponent,
         "max_pressure": reference.max_pressure(params),

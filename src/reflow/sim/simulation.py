@@ -941,8 +941,10 @@ class Simulation(Clocked, NotCopied):
         """A picture drawn by a shader: (H, W, 3) uint8, row 0 at the bottom like every array of
         reflow; ``origin="upper"`` gives image order (row 0 at the top).
 
-        In 2D, one pixel a cell. Modes: ``"colour"`` (the dye, opacity by mass); through a colour
-        map, ``"density"`` (the cell's mass), ``"speed"`` (dimmed where the cell is less than full),
+        In 2D, one pixel a cell. Modes: ``"colour"`` (the dye, dimmed where the cell is less than full:
+        below :attr:`Params.rest_mass`); through a colour map, ``"density"`` (each cell's own: its mass
+        times :attr:`Params.lattice_density`, the density of uniform fluid of such cells, so that
+        fluid at rest draws at ``rest_density``), ``"speed"`` (dimmed where the cell is less than full),
         ``"vorticity"`` (the curl ``dvy/dx - dvx/dy``: ``-scale`` at the bottom of the map, 0 in the
         middle, ``+scale`` at the top) and ``"pressure"`` (the equation of state of the density that
         the params' estimator gives now; tension draws as the bottom of the map).

@@ -11,6 +11,19 @@ const vec3 SOLID_COLOUR = vec3(0.35, 0.36, 0.4);
 uniform int mode;
 uniform int colormap_index;  // into COLORMAP_NAMES of reflow/render/colormap.py
 uniform float scale;         // value drawn at the top of the colour map (vorticity: +scale; -scale at the bottom)
+uniform float lattice_density;  // Params.lattice_density: the density of a lattice of cells of unit mass
+
+// The density of a lattice of cells like this one (its mass times lattice_density): what "density"
+// draws, and over rest_density how full the cell is, so that a cell of Params.rest_mass, fluid at
+// rest, draws as full (with the "cell" estimator, the cell's mass).
+float lattice_mass_density(Cell c) {
+    return c.mass * lattice_density;
+}
+
+// How full the cell is: 1 from the rest density up.
+float fullness(Cell c) {
+    return clamp(lattice_mass_density(c) / rest_density, 0.0, 1.0);
+}
 
 // The plane a flat picture shows: the grid itself in 2D; in 3D the slice normal to axis
 // slice_axis (0: x, 1: y, 2: z) at cell slice_index of that axis, seen from the axis's positive
@@ -89,7 +102,7 @@ float current_density(ivecD cell, Cell me) {
 // The colour of a cell holding fluid in the mode, before any dimming by how full it is.
 vec3 mode_colour(ivecD cell, Cell c) {
     if (mode == MODE_COLOUR) return c.colour;
-    if (mode == MODE_DENSITY) return colormap(colormap_index, c.mass / scale);
+    if (mode == MODE_DENSITY) return colormap(colormap_index, lattice_mass_density(c) / scale);
     if (mode == MODE_SPEED) return colormap(colormap_index, length(c.velocity) / scale);
     if (mode == MODE_VORTICITY) return colormap(colormap_index, 0.5 + 0.5 * vorticity(cell) / scale);
     return colormap(colormap_index, equation_of_state(current_density(cell, c)) / scale);
@@ -100,7 +113,7 @@ vec3 mode_colour(ivecD cell, Cell c) {
 vec3 shade(ivecD cell) {
     if (is_solid(cell)) return SOLID_COLOUR;
     Cell c = load_cell(cell);
-    float fill = clamp(c.mass / rest_density, 0.0, 1.0);
+    float fill = fullness(c);
     if (mode == MODE_COLOUR) return c.colour * fill;
     if (c.mass <= 0.0) return vec3(0.0);
     vec3 colour = mode_colour(cell, c);

@@ -4,7 +4,8 @@
 // traversal, so that no cell is skipped or sampled twice) and composites front to back:
 //   fluid:     each cell is a uniform absorbing medium whose colour is shade.glsl's mode_colour
 //              and whose absorption is `opacity` per cell at the rest density (scaled by how
-//              full the cell is), so the light it lets through is exp(-opacity * fill * length);
+//              full the cell is, shade.glsl's fullness), so the light it lets through is
+//              exp(-opacity * fullness * length);
 //              lit by a light at the camera where the mass changes (the free surface), its normal
 //              the mass gradient's direction; unlit inside the fluid, where the gradient vanishes;
 //   obstacles: opaque, the same grey as in flat pictures, lit by the face the ray entered;
@@ -85,8 +86,7 @@ vec3 march(vec2 ndc) {
         }
         Cell c = load_cell(cell);
         if (c.mass > 0.0) {
-            float fill = clamp(c.mass / rest_density, 0.0, 1.0);
-            float alpha = 1.0 - exp(-opacity * fill * (t_exit - t));
+            float alpha = 1.0 - exp(-opacity * fullness(c) * (t_exit - t));
             colour += transmittance * alpha * lit(mode_colour(cell, c), fluid_normal(cell));
             transmittance *= 1.0 - alpha;
             if (transmittance < OPAQUE) break;
