@@ -103,6 +103,8 @@ def test_demo_bad_output(capsys, tmp_path):
         (["view", "dam-break", "--width", "40"], "width = 40 is not allowed with 'dam-break': --width is for an image"),
         (["view", "--screenshots", "{tmp}/file"], "screenshots = '{tmp}/file' is not allowed: it is a file"),
         (["plot", "{tmp}"], "csv = '{tmp}' is not allowed: it is a folder"),
+        (["view", "--window", "20000x20000"], "window = 20000x20000 is not allowed: its sides must lie in [1, 8192]"),
+        (["view", "--checkpoints", "{tmp}/link"], "is a link to nothing ('nowhere')"),
     ],
 )
 def test_options_that_would_be_ignored_or_fail_later_are_refused(argv, message, capsys, tmp_path):
@@ -112,6 +114,7 @@ def test_options_that_would_be_ignored_or_fail_later_are_refused(argv, message, 
     Image.fromarray(np.full((8, 8, 3), 200, np.uint8)).save(tmp_path / "x.png")
     (tmp_path / "file").write_text("")
     (tmp_path / "d.mp4").mkdir()
+    (tmp_path / "link").symlink_to("nowhere")
     argv = [part.replace("{tmp}", str(tmp_path)).replace("x.png", str(tmp_path / "x.png")) for part in argv]
     assert main([*argv, "--quiet"] if argv[0] in ("demo", "animate") else argv) == 2
     error = capsys.readouterr().err

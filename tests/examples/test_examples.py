@@ -1,6 +1,7 @@
 """Every example runs: headless to a video, in the viewer's absence with a clear message, and the
 reference check within its tolerance."""
 
+import os
 import pkgutil
 import re
 import subprocess
@@ -28,6 +29,27 @@ def test_example_runs_headless_and_keeps_its_mass_ledger(example, tmp_path, caps
 def test_example_refuses_a_bad_output_before_it_runs(tmp_path, capsys):
     assert main(two_sources.make, "two_sources", argv=["--headless", "--out", str(tmp_path / "x.avi")]) == 2
     assert "out = " in capsys.readouterr().err and not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    "program,said",
+    [
+        (["-m", "reflow.examples.two_sources", "--headless", "--frames", "1"], "two_sources: error: REFLOW_DEVICE"),
+        (["-m", "reflow", "demo", "--size", "32x24", "--frames", "1"], "reflow demo: error: REFLOW_DEVICE"),
+    ],
+)
+def test_without_an_opengl_context_an_example_or_a_command_says_why_in_one_line(tmp_path, program, said):
+    """A bad REFLOW_DEVICE (a process's first context reads it) is said as such, not blamed on an option."""
+    env = {**os.environ, "REFLOW_DEVICE": "gpu0"}
+    done = subprocess.run(
+        [sys.executable, *program, "--out", str(tmp_path / "x.gif")],
+        check=False,
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert done.returncode == 2 and done.stderr.startswith(said) and done.stderr.count("\n") == 1, done.stderr
 
 
 def test_example_refuses_a_file_in_the_way_of_its_frames_folder(tmp_path, capsys):

@@ -26,7 +26,7 @@ def test_software_renderers_are_recognised():
 
 def test_bad_device_index(monkeypatch):
     monkeypatch.setenv("REFLOW_DEVICE", "gpu0")
-    with pytest.raises(ValueError, match="REFLOW_DEVICE"):
+    with pytest.raises(context.GLUnavailableError, match="REFLOW_DEVICE"):
         context.create_context()
     monkeypatch.setenv("REFLOW_DEVICE", "99")
     with pytest.raises(context.GLUnavailableError, match="EGL device 99.*OpenGL 4.3"):
@@ -35,7 +35,7 @@ def test_bad_device_index(monkeypatch):
     with pytest.raises(context.GLUnavailableError, match="EGL device 99"):
         context.create_context()
     monkeypatch.setenv("REFLOW_DEVICE", "0,x")
-    with pytest.raises(ValueError, match=r"REFLOW_DEVICE = '0,x' is not allowed: expected EGL device indices"):
+    with pytest.raises(context.GLUnavailableError, match=r"REFLOW_DEVICE = '0,x' is not allowed: expected EGL"):
         context.create_context()
 
 

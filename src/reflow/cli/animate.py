@@ -29,8 +29,8 @@ def register(commands) -> None:
         "--width", type=positive_int, default=256, help="grid width (default 256); the height follows the picture"
     )
     grid.add_argument("--size", type=grid_size, metavar="WxH", help="grid size (instead of --width)")
-    parser.add_argument("--frames", type=positive_int, default=200, help="frames (default 200)")
-    parser.add_argument("--steps-per-frame", type=positive_int, default=5, help="steps between frames (default 5)")
+    parser.add_argument("--frames", type=int_in(1, 10**9), default=200, help="frames (default 200)")
+    parser.add_argument("--steps-per-frame", type=int_in(1, 10**6), default=5, help="steps between frames (default 5)")
     parser.add_argument(
         "--stir",
         type=float_in(0.0, MAX_MAGNITUDE),

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..bench.measure import FILL_SECONDS, FILL_TARGET, VARIANTS
 from ..io.atomic import atomic_write, check_output_file
-from .arguments import non_negative_float, positive_int, same_files, scene_size
+from .arguments import int_in, non_negative_float, same_files, scene_size
 
 
 def register(commands) -> None:
@@ -28,7 +28,7 @@ def register(commands) -> None:
     parser.add_argument("--3d", dest="three_d", action="store_true", help="3D grids of voxels (the default sizes)")
     parser.add_argument(
         "--steps",
-        type=positive_int,
+        type=int_in(1, 10**9),
         default=200,
         help="steps a timed batch; batches repeat for at least 0.5 s (default 200)",
     )

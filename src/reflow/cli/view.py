@@ -64,8 +64,12 @@ def register(commands) -> None:
 
 
 def run(args) -> int:
+    from ..render.shading import MAX_PICTURE_SIDE
     from ..viewer.app import Viewer
 
+    if args.window is not None and max(args.window) > MAX_PICTURE_SIDE:
+        window = "x".join(map(str, args.window))
+        raise ValueError(f"window = {window} is not allowed: its sides must lie in [1, {MAX_PICTURE_SIDE}]")
     if args.pixels_per_cell is not None and args.grid != "window":
         raise ValueError(
             f"pixels-per-cell = {args.pixels_per_cell} is not allowed with --grid {args.grid}: it sets the grid "

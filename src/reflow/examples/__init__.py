@@ -30,7 +30,7 @@ def main(
 ) -> int:
     """Run the example ``make`` builds: in the viewer's window, or with ``--headless`` stepping
     ``steps_per_frame`` steps a frame and writing the frames to a video (``--out``)."""
-    from ..cli.arguments import Parser, positive_int
+    from ..cli.arguments import Parser, int_in
 
     parser = Parser(
         prog=f"python -m reflow.examples.{name}",
@@ -39,30 +39,34 @@ def main(
     )
     parser.add_argument("--headless", action="store_true", help="write a video instead of opening a window")
     parser.add_argument(
-        "--frames", type=positive_int, default=frames, help=f"frames to write headless (default {frames})"
+        "--frames", type=int_in(1, 10**9), default=frames, help=f"frames to write headless (default {frames})"
     )
     parser.add_argument(
         "--out", default=f"{name}.mp4", help=f"headless output: .mp4, .gif or folder/ (default {name}.mp4)"
     )
     args = parser.parse_args(argv)
     if args.headless:
+        from ..gpu import GLUnavailableError
         from ..io import FrameWriter
         from ..io.atomic import os_error_text
         from ..io.diagnostics import ledger_origin, mass_summary
 
-        sim = make(None)
-        mass0 = ledger_origin(sim)
         try:  # a bad --out is found as the writer opens, or takes its first frame
+            sim = make(None)
+            mass0 = ledger_origin(sim)
             with FrameWriter(args.out) as writer:
                 for _ in range(args.frames):
                     sim.step(steps_per_frame)
                     writer.append(sim.render(origin="upper"))
-        except ValueError as error:
+        except (GLUnavailableError, ValueError) as error:  # as the commands say it: one line
             print(f"{name}: error: {error}", file=sys.stderr)
             return 2
-        except OSError as error:  # an --out that cannot be written: one line, as the commands say it
+        except OSError as error:
             print(f"{name}: error: {os_error_text(error)}", file=sys.stderr)
             return 1
+        except KeyboardInterrupt:  # the video so far is dropped, an earlier one kept
+            print(f"{name}: interrupted", file=sys.stderr)
+            return 130
         print(
             f"{name}: {sim.step_count} steps on {sim.ctx.info['GL_RENDERER']}; "
             f"{mass_summary(sim.diagnostics(), mass0)}; wrote {args.out}: {args.frames} frames"

@@ -44,9 +44,9 @@ def compare(sim: reflow.Simulation, steps: int) -> dict[str, float]:
 
 
 def main(argv=None) -> int:
-    from ..cli.arguments import int_in, positive_int
+    from ..cli.arguments import Parser, int_in
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="python -m reflow.examples.against_reference",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -54,8 +54,8 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--stencil-radius", type=int, choices=(1, 2), default=1, help="1: the 3x3 stencil (default); 2: 5x5"
     )
-    parser.add_argument("--steps", type=positive_int, default=1, help="steps compared (default 1)")
-    parser.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the random state")
+    parser.add_argument("--steps", type=int_in(1, 10**6), default=1, help="steps compared (default 1)")
+    parser.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the random state (default 0)")
     args = parser.parse_args(argv)
     sim = random_simulation(np.random.default_rng(args.seed), args.stencil_radius)
     worst = compare(sim, args.steps)

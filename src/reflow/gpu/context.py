@@ -55,7 +55,10 @@ def chosen_devices() -> list[int]:
         return []
     devices = [part.strip() for part in value.split(",")]
     if not all(device.isascii() and device.isdigit() for device in devices):
-        raise ValueError(f"REFLOW_DEVICE = {value!r} is not allowed: expected EGL device indices (0 or 0,1,2,3)")
+        # no context, as for a device that is not there: not an error of what the caller passed
+        raise GLUnavailableError(
+            f"REFLOW_DEVICE = {value!r} is not allowed: expected EGL device indices (0 or 0,1,2,3)"
+        )
     return [int(device) for device in devices]
 
 

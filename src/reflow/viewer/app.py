@@ -26,6 +26,7 @@ import moderngl
 import numpy as np
 
 from ..gpu.shaders import draw_program, forget, set_uniforms
+from ..io.atomic import unwritable_folder
 from ..io.images import load_fluid, load_image, obstacle_mask
 from ..io.video import letterbox
 from ..render import shading
@@ -145,6 +146,8 @@ class Viewer:
         for name, folder in (("screenshots", self.screenshots), ("checkpoints", self.checkpoint_folder)):
             if folder.exists() and not folder.is_dir():  # said now, not when S or C is pressed
                 raise ValueError(f"{name} = {str(folder)!r} is not allowed: it is a file; give a folder")
+            if problem := unwritable_folder(folder):
+                raise ValueError(f"{name} = {str(folder)!r} is not allowed: {problem}")
         self.checkpoint_every = int(checkpoint_every)
         self.quiet = quiet
         self._script = script
