@@ -105,6 +105,11 @@ def test_demo_bad_output(capsys, tmp_path):
         (["plot", "{tmp}"], "csv = '{tmp}' is not allowed: it is a folder"),
         (["view", "--window", "20000x20000"], "window = 20000x20000 is not allowed: its sides must lie in [1, 8192]"),
         (["view", "--checkpoints", "{tmp}/link"], "is a link to nothing ('nowhere')"),
+        (["validate", "budget", "--out", ""], "out = '' is not allowed: give a folder for the plots"),
+        (
+            ["animate", "x.png", "--frames", "10000000", "--steps-per-frame", "1000000"],
+            "--frames x --steps-per-frame = 10000000000000 is not allowed",
+        ),
     ],
 )
 def test_options_that_would_be_ignored_or_fail_later_are_refused(argv, message, capsys, tmp_path):

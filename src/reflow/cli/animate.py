@@ -89,21 +89,22 @@ def run(args) -> int:
                 f"--force = {args.force!r} is not allowed: it holds an array of shape {force.shape}; expected "
                 f"(H, W, 2) = {(height, width, 2)} for the {width}x{height} grid"
             )
-    scene = fluid_picture_scene(
-        image,
-        width,
-        height,
-        stir=0.0 if args.force else DEFAULT_STIR if args.stir is None else args.stir,
-        gravity=args.gravity,
-        mass=args.mass,
-        seed=args.seed or 0,
-        steps=args.frames * args.steps_per_frame,
-        outputs=Outputs(video=VideoOutput(out, every=args.steps_per_frame, fps=args.fps)),
-    )
-    try:
+    try:  # what is said of the scene animate makes is said in the command's own options
+        scene = fluid_picture_scene(
+            image,
+            width,
+            height,
+            stir=0.0 if args.force else DEFAULT_STIR if args.stir is None else args.stir,
+            gravity=args.gravity,
+            mass=args.mass,
+            seed=args.seed or 0,
+            steps=args.frames * args.steps_per_frame,
+            outputs=Outputs(video=VideoOutput(out, every=args.steps_per_frame, fps=args.fps)),
+        )
         sim = build(scene)
-    except ValueError as error:  # said of the scene animate made: named by the command's own options
-        raise ValueError(_in_options(str(error), scene.name, args.image)) from None
+        scene.check_output_paths()
+    except ValueError as error:
+        raise ValueError(_in_options(str(error), image.name, args.image)) from None
     if force is not None:
         try:
             sim.set_force_field(force)
@@ -123,6 +124,8 @@ _OPTIONS = (
     ("fluid[0].mass", "--mass"),
     ("mass =", "--mass ="),
     ("grid:", "--width or --size:"),
+    ("run.steps", "--frames x --steps-per-frame"),
+    ("output.video.file", "--out"),
 )
 
 

@@ -28,7 +28,7 @@ def register(commands) -> None:
         "large: four times the column, for a GPU (hours on llvmpipe)",
     )
     parser.add_argument(
-        "--out", type=Path, default=DEFAULT_OUT, metavar="FOLDER", help=f"where the plots go (default: {DEFAULT_OUT}/)"
+        "--out", default=str(DEFAULT_OUT), metavar="FOLDER", help=f"where the plots go (default: {DEFAULT_OUT}/)"
     )
     parser.set_defaults(run=run)
 
@@ -37,26 +37,27 @@ def run(args) -> int:
     from ..io.atomic import unwritable_folder
     from ..validate import CASES, case
 
+    if not args.out.strip():
+        raise ValueError(f"out = {args.out!r} is not allowed: give a folder for the plots")
+    out = Path(args.out)
     names = list(dict.fromkeys(args.cases)) or list(CASES)  # a case named twice runs once
     modules = [case(name) for name in names]  # an unknown name stops here, before anything runs
     try:  # made before the cases run, so that a folder that cannot be is a bad argument (exit 2)
-        args.out.mkdir(parents=True, exist_ok=True)
+        out.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError):
-        what = "it is a file" if args.out.is_file() else "a file is in its way"
-        raise ValueError(f"out = '{args.out}' is not allowed: {what}; give a folder for the plots") from None
+        what = "it is a file" if out.is_file() else "a file is in its way"
+        raise ValueError(f"out = '{out}' is not allowed: {what}; give a folder for the plots") from None
     except OSError as error:
-        raise ValueError(f"out = '{args.out}' is not allowed: the folder cannot be made ({error.strerror})") from None
-    if problem := unwritable_folder(args.out):
-        raise ValueError(f"out = '{args.out}' is not allowed: {problem}")
+        raise ValueError(f"out = '{out}' is not allowed: the folder cannot be made ({error.strerror})") from None
+    if problem := unwritable_folder(out):
+        raise ValueError(f"out = '{out}' is not allowed: {problem}")
     for name in names:  # before any case runs
-        if (args.out / f"{name}.png").is_dir():
-            raise ValueError(
-                f"out = '{args.out}' is not allowed: its {name}.png, where the {name} plot goes, is a folder"
-            )
+        if (out / f"{name}.png").is_dir():
+            raise ValueError(f"out = '{out}' is not allowed: its {name}.png, where the {name} plot goes, is a folder")
     missed = []
     for name, module in zip(names, modules):
         result = module.run(args.size)
-        path = result.write_plot(args.out / f"{name}.png")
+        path = result.write_plot(out / f"{name}.png")
         print(result.line(), flush=True)
         print(f"  {path} ({result.device})", flush=True)
         if not result.passed:
