@@ -68,6 +68,8 @@ def test_plot_fails_cleanly_on_a_bad_csv(tmp_path, capsys, text, message):
 def test_plot_rejects_other_formats(log_path, capsys, tmp_path):
     assert main(["plot", str(log_path), "-o", str(tmp_path / "run.jpg")]) == 2
     assert "expected a .png file" in capsys.readouterr().err
+    assert main(["plot", str(log_path), "-o", ""]) == 2
+    assert "out = '' is not allowed: expected a .png file" in capsys.readouterr().err
 
 
 def test_failed_write_keeps_the_previous_png(log_path, tmp_path, monkeypatch, capsys):

@@ -20,7 +20,7 @@ def register(commands) -> None:
         ),
     )
     parser.add_argument("csv", type=Path, help="the diagnostics log")
-    parser.add_argument("-o", "--out", type=Path, help="the PNG to write (default: the CSV's name with .png)")
+    parser.add_argument("-o", "--out", help="the PNG to write (default: the CSV's name with .png)")
     parser.set_defaults(run=run)
 
 
@@ -69,9 +69,10 @@ def run(args) -> int:
 
     if args.csv.is_dir():
         raise ValueError(f"csv = {str(args.csv)!r} is not allowed: it is a folder; give a diagnostics .csv file")
-    out = args.out or args.csv.with_suffix(".png")
-    if out.suffix.lower() != ".png":
-        raise ValueError(f"out = {str(out)!r} is not allowed: expected a .png file")  # before the log is read
+    out = args.csv.with_suffix(".png") if args.out is None else Path(args.out)
+    if out.suffix.lower() != ".png":  # before the log is read; an empty --out said as typed
+        shown = str(out) if args.out is None else args.out
+        raise ValueError(f"out = {shown!r} is not allowed: expected a .png file")
     try:
         columns = DiagnosticsLog.read(args.csv)  # first: a file that is no log is said to be none
     except OSError as error:
